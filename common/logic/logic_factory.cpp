@@ -3,12 +3,15 @@
 #include <stdexcept>
 
 #include "logic/baseline/baseline_logic.hpp"
+#include "logic/deliberative/deliberative_logic.hpp"
 
 namespace cafarm {
 
 const char* logic_name_forms() {
   return "allowed logic names: \"none\"; \"CAS-<time threshold s>-<distance threshold ft>\" "
-         "(e.g. CAS-30-500, Table 4.4), optionally with \"@<update rate>Hz\" (e.g. CAS-30-500@2Hz)";
+         "(e.g. CAS-30-500, Table 4.4), optionally with \"@<update rate>Hz\" (e.g. CAS-30-500@2Hz); "
+         "\"CAS-<time threshold s>-<distance threshold ft>-TP\", the deliberative logic of Chapter 6, "
+         "optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz)";
 }
 
 LogicOutput NoLogic::update(const LogicInput& input) {
@@ -19,6 +22,9 @@ LogicOutput NoLogic::update(const LogicInput& input) {
 
 std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, const LogicDefaults& defaults) {
   if (name == "none") return std::make_unique<NoLogic>();
+  if (looks_like_deliberative_name(name)) {
+    return std::make_unique<DeliberativeLogic>(DeliberativeParams::from_name(name, defaults.deliberative));
+  }
   if (looks_like_baseline_name(name)) {
     // from_name throws with the form and the offending field.
     return std::make_unique<BaselineLogic>(BaselineParams::from_name(name, defaults.baseline));
@@ -28,6 +34,10 @@ std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, con
 
 void validate_logic_name(const std::string& name, const LogicDefaults& defaults) {
   if (name == "none") return;
+  if (looks_like_deliberative_name(name)) {
+    (void)DeliberativeParams::from_name(name, defaults.deliberative);
+    return;
+  }
   if (looks_like_baseline_name(name)) {
     (void)BaselineParams::from_name(name, defaults.baseline);
     return;

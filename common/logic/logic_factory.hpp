@@ -6,12 +6,16 @@
 //   "CAS-<t>-<d>"             the baseline of §3.6 with time threshold t [s] and
 //                             distance threshold d [ft] (Table 4.4), at 10 Hz
 //   "CAS-<t>-<d>@<rate>Hz"    the same at another update rate, e.g. "CAS-30-500@2Hz"
+//   "CAS-<t>-<d>-TP"          the deliberative (trajectory-planning) logic of Chapter 6
+//                             with the CAS-<t>-<d> detection, planning at 2 Hz, tracking at 10 Hz
+//   "CAS-<t>-<d>-TP@<rate>Hz" the same with another planning rate (logic/deliberative/)
 // Numbers are digits with an optional decimal part, > 0. Anything else throws
 // std::invalid_argument listing the allowed forms.
 #include <memory>
 #include <string>
 
 #include "logic/baseline/baseline_params.hpp"
+#include "logic/deliberative/deliberative_params.hpp"
 #include "logic/logic.hpp"
 
 namespace cafarm {
@@ -19,6 +23,7 @@ namespace cafarm {
 // Values a name does not set (trigger zone, clear-of-conflict time, ...).
 struct LogicDefaults {
   BaselineParams baseline;  // t_TH, R_TH and the rate come from the name
+  DeliberativeParams deliberative;  // for "CAS-<t>-<d>-TP..." names: t_TH, R_TH and the planning rate from the name
 };
 
 // "none": the nominal command, no alert, no conflict ever.

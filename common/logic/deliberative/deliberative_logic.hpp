@@ -1,0 +1,86 @@
+#pragma once
+// The deliberative (trajectory-planning) collision avoidance logic of the
+// thesis Chapter 6 (Figure 6.1b): the baseline's conflict detection and state
+// machine (Figure 3.18, §6.1, baseline_step()) with the geometric resolution
+// replaced by the three layers of §6.2:
+//   Trajectory Planner  (trajectory_planner.hpp)  plans from the projected state;
+//   Trajectory Manager  (trajectory_manager.hpp)  keeps, shifts, assesses and selects the plan;
+//   Trajectory Tracker  (trajectory_tracker.hpp)  flies the execution trajectory.
+//
+// Timing. update() is called every tracker period (update_period_s(), 0.1 s
+// by default). Every tracker_steps_per_plan()-th update (the first one
+// included) is a planning update: the state machine steps (at the planning
+// rate, 2 Hz, as the thesis's "Deliberative (2Hz)") and, while resolving, the
+// manager updates the plan and the planner is asked for the next resolution
+// trajectory from the state projected one planning period ahead; its answer
+// is used at the next planning update (the 0.5 s response time of §6.2.1).
+// Every update runs the tracker while resolving.
+//
+// Inputs (LogicInput): host navigation (position, inertial velocity @frame N),
+// the track, the nominal command. Outputs (LogicOutput), by state-machine mode:
+//   ConflictDetection:                the nominal command of this update;
+//   ConflictResolution / Estimated:   the tracker's command on the execution trajectory;
+//   ConflictClearance:                the last resolution command (held, as the
+//                                     baseline holds its "last cleared velocity").
+// mode / alert / resolving / conflicts / intruder estimate: from the last
+// state-machine step (they change at planning updates only).
+// At the update that opens a conflict no plan exists yet: the memory is
+// initialised with a straight line (Figure 6.5; InitialPlan), flown until
+// the first resolution trajectory is usable. An infeasible planner answer is
+// assessed like any other (§6.4.1: no separate emergency strategy).
+#include <memory>
+
+#include "logic/baseline/baseline_logic.hpp"
+#include "logic/deliberative/deliberative_params.hpp"
+#include "logic/deliberative/trajectory_manager.hpp"
+#include "logic/deliberative/trajectory_planner.hpp"
+#include "logic/deliberative/trajectory_tracker.hpp"
+#include "logic/logic.hpp"
+
+namespace cafarm {
+
+// Counters of one run, for measurements (not part of any result).
+struct DeliberativeCounters {
+  int planner_calls = 0;
+  int planner_feasible = 0;
+  long planner_evaluations = 0;
+  int fresh_selected = 0;      // the new resolution trajectory won the selection
+  int previous_selected = 0;   // the shifted previous plan won
+};
+
+struct DeliberativeState {
+  BaselineState machine;       // Figure 3.18
+  LogicOutput machine_output;  // of the last planning update
+  long updates = 0;            // tracker updates so far
+  bool plan_active = false;    // a resolution plan is in memory (a conflict is being resolved)
+  ResolutionPlan plan;         // the selected resolution plan (Figure 6.5 "Memory Store")
+  bool has_pending = false;    // a resolution trajectory planned at the previous planning update
+  ResolutionPlan pending;
+  RouteState route;            // the host's nominal route, fixed when the conflict opened
+  TrackerState tracker;
+  ManoeuvreCommand last_resolution_command;
+  DeliberativeCounters counters;
+};
+
+class DeliberativeLogic : public CollisionAvoidanceLogic {
+ public:
+  // Throws std::invalid_argument when params.validate() reports errors.
+  explicit DeliberativeLogic(const DeliberativeParams& params);
+  double update_period_s() const override { return params_.tracker.period_s(); }
+  LogicOutput update(const LogicInput& input) override;
+
+  const DeliberativeParams& params() const { return params_; }
+  const DeliberativeState& state() const { return state_; }
+
+ private:
+  void open_plan(const LogicInput& input, const LogicOutput& machine);
+  void update_plan(const LogicInput& input, const IntruderState& intruder);
+  void request_plan(const IntruderState& intruder);
+  ManoeuvreCommand track(const LogicInput& input);
+
+  DeliberativeParams params_;
+  std::unique_ptr<planner::Solver> solver_;
+  DeliberativeState state_;
+};
+
+}  // namespace cafarm

@@ -1,0 +1,127 @@
+#include "logic/deliberative/deliberative_params.hpp"
+
+#include <cmath>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+namespace cafarm {
+
+namespace {
+
+constexpr const char* kNameForm =
+    "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" with an optional "
+    "\"@<planning rate>Hz\", numbers > 0 (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz)";
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+void check(std::vector<std::string>& errors, bool ok, const std::string& message) {
+  if (!ok) errors.push_back(message);
+}
+
+bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
+bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+void check_pid(std::vector<std::string>& errors, const PidGains& g, const std::string& field) {
+  check(errors, finite_nonnegative(g.kp), field + ".kp = " + number_text(g.kp) + ": allowed >= 0");
+  check(errors, finite_nonnegative(g.ki), field + ".ki = " + number_text(g.ki) + ": allowed >= 0");
+  check(errors, finite_nonnegative(g.kd), field + ".kd = " + number_text(g.kd) + ": allowed >= 0");
+  check(errors, std::isfinite(g.upper) && std::isfinite(g.lower) && g.lower < g.upper,
+        field + ".lower/upper = " + number_text(g.lower) + "/" + number_text(g.upper) +
+            ": allowed finite with lower < upper");
+  check(errors, g.lower <= 0.0 && g.upper >= 0.0,
+        field + ".lower/upper = " + number_text(g.lower) + "/" + number_text(g.upper) + ": must bracket 0");
+}
+
+}  // namespace
+
+int DeliberativeParams::tracker_steps_per_plan() const {
+  return static_cast<int>(std::lround(planning_period_s() / tracker.period_s()));
+}
+
+std::vector<std::string> DeliberativeParams::validate() const {
+  std::vector<std::string> errors;
+  for (const std::string& e : baseline.validate()) errors.push_back("baseline." + e);
+  for (const std::string& e : planner.validate()) errors.push_back("planner." + e);
+  check(errors, solver == "slsqp" || solver == "hj-slsqp" || solver == "hooke-jeeves" || solver == "ipopt",
+        "solver = \"" + solver + "\": allowed slsqp, hj-slsqp, hooke-jeeves, ipopt");
+  check(errors, planner_max_evaluations >= 1 && planner_max_evaluations <= 1000000,
+        "planner_max_evaluations = " + std::to_string(planner_max_evaluations) + ": allowed [1, 1000000]");
+  check(errors, finite_positive(trajectory_sample_s) && trajectory_sample_s <= 1.0,
+        "trajectory_sample_s = " + number_text(trajectory_sample_s) + " s: allowed (0, 1]");
+  check(errors, finite_positive(tracker.rate_hz) && tracker.rate_hz <= 1000.0,
+        "tracker.rate_hz = " + number_text(tracker.rate_hz) + " Hz: allowed (0, 1000]");
+  if (finite_positive(tracker.rate_hz) && finite_positive(baseline.update_rate_hz)) {
+    // The state machine and the planner run on every n-th tracker update.
+    const double ratio = planning_period_s() / tracker.period_s();
+    check(errors, std::lround(ratio) >= 1 && std::abs(ratio - std::lround(ratio)) < 1e-9,
+          "planning rate " + number_text(baseline.update_rate_hz) + " Hz: the planning period must be a " +
+              "whole multiple (>= 1) of the tracker period (tracker.rate_hz = " + number_text(tracker.rate_hz) +
+              " Hz)");
+  }
+  check_pid(errors, tracker.along, "tracker.along");
+  check_pid(errors, tracker.cross, "tracker.cross");
+  check_pid(errors, tracker.vertical, "tracker.vertical");
+  check(errors, finite_nonnegative(tracker.back_calculation_gain),
+        "tracker.back_calculation_gain = " + number_text(tracker.back_calculation_gain) + ": allowed >= 0");
+  const AssessorWeights& w = weights;
+  check(errors, finite_nonnegative(w.direct_collision),
+        "weights.direct_collision = " + number_text(w.direct_collision) + ": allowed >= 0");
+  check(errors, finite_nonnegative(w.trajectory_collision),
+        "weights.trajectory_collision = " + number_text(w.trajectory_collision) + ": allowed >= 0");
+  check(errors, finite_nonnegative(w.flyability),
+        "weights.flyability = " + number_text(w.flyability) + ": allowed >= 0");
+  check(errors, finite_nonnegative(w.deviation),
+        "weights.deviation = " + number_text(w.deviation) + ": allowed >= 0");
+  check(errors, finite_positive(w.trajectory_collision_scale_pct),
+        "weights.trajectory_collision_scale_pct = " + number_text(w.trajectory_collision_scale_pct) +
+            ": allowed > 0");
+  check(errors, finite_positive(w.flyability_scale_pct),
+        "weights.flyability_scale_pct = " + number_text(w.flyability_scale_pct) + ": allowed > 0");
+  check(errors, finite_positive(w.deviation_scale_m),
+        "weights.deviation_scale_m = " + number_text(w.deviation_scale_m) + ": allowed > 0");
+  check(errors, finite_nonnegative(w.violation_dead_zone_pct),
+        "weights.violation_dead_zone_pct = " + number_text(w.violation_dead_zone_pct) + ": allowed >= 0");
+  return errors;
+}
+
+DeliberativeParams DeliberativeParams::from_name(const std::string& name) {
+  return from_name(name, DeliberativeParams{});
+}
+
+DeliberativeParams DeliberativeParams::from_name(const std::string& name, const DeliberativeParams& base) {
+  static const std::regex pattern(
+      R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)-TP(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
+  std::smatch m;
+  if (!std::regex_match(name, m, pattern)) {
+    throw std::invalid_argument("logic name \"" + name + "\": " + kNameForm);
+  }
+  DeliberativeParams p = base;
+  p.baseline = BaselineParams::cas(std::stod(m[1].str()), std::stod(m[2].str()), base.baseline);
+  if (m[3].matched) p.baseline.update_rate_hz = std::stod(m[3].str());
+  const std::vector<std::string> errors = p.validate();
+  if (!errors.empty()) {
+    std::string message = "logic name \"" + name + "\": ";
+    for (std::size_t i = 0; i < errors.size(); ++i) message += (i ? "; " : "") + errors[i];
+    throw std::invalid_argument(message);
+  }
+  return p;
+}
+
+std::string DeliberativeParams::name() const {
+  std::string s = "CAS-" + number_text(baseline.detection.time_threshold_s) + "-" +
+                  number_text(baseline.detection.distance_threshold_m / units::ft) + "-TP";
+  if (std::abs(baseline.update_rate_hz - 2.0) > 1e-12) s += "@" + number_text(baseline.update_rate_hz) + "Hz";
+  return s;
+}
+
+bool looks_like_deliberative_name(const std::string& name) {
+  return name.rfind("CAS-", 0) == 0 && name.find("-TP") != std::string::npos;
+}
+
+}  // namespace cafarm

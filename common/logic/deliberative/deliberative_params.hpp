@@ -1,0 +1,132 @@
+#pragma once
+// Parameters of the deliberative (trajectory-planning) collision avoidance
+// logic of the thesis Chapter 6 (Figure 6.1b): the baseline's conflict
+// detection and state machine (§6.1) with the three-layer resolution of §6.2
+// (Trajectory Planner, Trajectory Manager, Trajectory Tracker). Values the
+// thesis leaves open are named defaults here and rows of
+// docs/assumptions/deliberative.md.
+//
+// Name form (logic_factory.hpp): "CAS-<t s>-<d ft>-TP" with an optional
+// "@<planning rate>Hz", e.g. CAS-30-500-TP (= CAS-30-500-TP@2Hz, the thesis's
+// "Deliberative (2Hz)"): the CAS-<t>-<d> detection of Table 4.4 and the
+// Trajectory-Planning resolution. The rate is the rate of the state machine
+// and of the planner; the tracker runs at tracker_rate_hz (10 Hz).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/units.hpp"
+#include "logic/baseline/baseline_params.hpp"
+#include "planner/params.hpp"
+
+namespace cafarm {
+
+// One PID loop of the Trajectory Tracker (Figure 6.8, Table 6.1): output =
+// Kp e + Ki integral(e) + Kd e-dot, saturated to [lower, upper].
+struct PidGains {
+  double kp = 0.0;
+  double ki = 0.0;
+  double kd = 0.0;
+  double upper = 0.0;  // output saturation, in the output's unit
+  double lower = 0.0;
+};
+
+// Anti-windup of the PID integrators (Figure 6.8 shows "saturation and
+// anti-windup" without saying which kind; open value).
+enum class AntiWindup : std::uint8_t {
+  clamping = 0,         // conditional integration: hold the integral while the output is
+                        // saturated and the error would drive it further into saturation
+  back_calculation = 1, // the integral (in output units) also integrates K_b (u_sat - u)
+};
+
+struct TrackerParams {
+  // Update rate of the tracker [Hz] = the logic's update rate (open value:
+  // the thesis's tracker runs inside the Simulink loop; 10 Hz is the rate of
+  // the reactive logic and of the farm's 0.1 s samples).
+  double rate_hz = 10.0;
+  // Table 6.1. Along-track error e_x [m] -> horizontal speed V_H,fb [m/s].
+  PidGains along{.kp = 2.0, .ki = 1.0, .kd = 8.0, .upper = 15.0, .lower = -15.0};
+  // Off-track error e_y [m] -> track correction chi_fb, gains in deg per m
+  // (deg/(m s), deg/(m/s)) and limits +-9 deg (Table 6.1 prints [deg]); stored in rad.
+  PidGains cross{.kp = 1.0 * units::deg, .ki = 0.025 * units::deg, .kd = 5.0 * units::deg,
+                 .upper = 9.0 * units::deg, .lower = -9.0 * units::deg};
+  // Vertical-track error e_z [m] (down) -> -V_V,fb [m/s] (the footnote to
+  // §6.2.3: e_z is down, V_V up, hence the minus).
+  PidGains vertical{.kp = 1.0, .ki = 1.0, .kd = 15.0, .upper = 10.0, .lower = -10.0};
+  AntiWindup anti_windup = AntiWindup::clamping;
+  double back_calculation_gain = 1.0;  // K_b [1/s], only with back_calculation
+
+  double period_s() const { return 1.0 / rate_hz; }
+};
+
+// Plan Selector (§6.2.2, Figure 6.5): metric = sum_k w_k * criterion_k / scale_k
+// over the four criteria of the Plan Assessor; the smaller metric wins. The
+// thesis gives neither weights nor normalisation (open values).
+struct AssessorWeights {
+  double direct_collision = 1.0;      // w for the logical direct collision risk (0 or 1)
+  double trajectory_collision = 1.0;  // w for the max obstacle violation [%]
+  double flyability = 1.0;            // w for the max performance violation [%]
+  double deviation = 1.0;             // w for the deviation risk [m]
+  double trajectory_collision_scale_pct = 100.0;  // 100 %: the intruder at the volume's centre (E = 0)
+  double flyability_scale_pct = 100.0;            // 100 %: a limit exceeded by its own size
+  double deviation_scale_m = 500.0 * units::ft;   // the NMAC horizontal radius
+  // Violations up to this are counted as zero (the planner's "feasible"
+  // tolerance, Table 5.3), so numerical noise between two feasible plans
+  // does not decide; ties go to the new resolution trajectory.
+  double violation_dead_zone_pct = 1.0;
+};
+
+// What the host flies before the first resolution trajectory is usable
+// (the update of the alert, §6.2.1 latency). Figure 6.5 (update i-1): the
+// memory is initialised "with a straight-line trajectory via projecting the
+// navigation state".
+enum class InitialPlan : std::uint8_t {
+  straight_line = 0,        // the host's current velocity (Figure 6.5)
+  baseline_resolution = 1,  // a straight line at the baseline's resolution velocity (§3.6.2)
+};
+
+struct DeliberativeParams {
+  // Conflict detection and state machine (§6.1: the same as the baseline's,
+  // Figure 3.18). baseline.update_rate_hz is the planning rate: the state
+  // machine and the planner run together every planning period.
+  BaselineParams baseline = [] {
+    BaselineParams b;
+    b.update_rate_hz = 2.0;  // "Deliberative (2Hz)", Table 6.2
+    return b;
+  }();
+  // Trajectory Planner (§6.2.1, Chapter 5).
+  planner::PlannerParams planner;
+  std::string solver = "slsqp";  // never "ipopt" by default: not safe concurrently
+  // Planner budget in problem evaluations (deterministic, never wall time);
+  // the slsqp default total (docs/planner.md).
+  int planner_max_evaluations = 600;
+  // The planner answers one planning period later (§6.2.1 response time 0.5 s):
+  // it plans from the state projected one planning period ahead.
+  // Samples of a planned trajectory kept for the tracker [s].
+  double trajectory_sample_s = 0.1;
+  TrackerParams tracker;
+  AssessorWeights weights;
+  InitialPlan initial_plan = InitialPlan::straight_line;
+
+  double planning_period_s() const { return baseline.update_period_s(); }
+  // Tracker updates per planning update (planning period / tracker period).
+  int tracker_steps_per_plan() const;
+
+  // Empty when valid; otherwise one readable message per offending field.
+  std::vector<std::string> validate() const;
+
+  // Parses "CAS-<t s>-<d ft>-TP" or "CAS-<t s>-<d ft>-TP@<rate>Hz" (numbers:
+  // digits with an optional decimal part, > 0); other fields from `base`.
+  // Throws std::invalid_argument naming the form for a malformed name and
+  // the field with its range for a value out of range.
+  static DeliberativeParams from_name(const std::string& name);
+  static DeliberativeParams from_name(const std::string& name, const DeliberativeParams& base);
+  // Canonical name, e.g. "CAS-30-500-TP" (rate suffix only when not 2 Hz).
+  std::string name() const;
+};
+
+// True when `name` starts like a deliberative name ("CAS-" and "-TP"),
+// whether or not it is well formed.
+bool looks_like_deliberative_name(const std::string& name);
+
+}  // namespace cafarm

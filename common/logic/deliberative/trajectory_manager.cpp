@@ -1,0 +1,79 @@
+#include "logic/deliberative/trajectory_manager.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cafarm {
+
+ResolutionPlan straight_line_plan(double now_s, const Vec3& position_m, const Vec3& velocity_mps,
+                                  double duration_s, double dt_s) {
+  ResolutionPlan plan;
+  plan.reference = PlannedTrajectory::straight_line(now_s, position_m, velocity_mps, duration_s, dt_s);
+  plan.execution_start_s = now_s;
+  plan.source = PlanSource::straight_line;
+  return plan;
+}
+
+ResolutionPlan shift_plan_to(const ResolutionPlan& plan, double now_s) {
+  ResolutionPlan shifted = plan;
+  shifted.execution_start_s = now_s;
+  return shifted;
+}
+
+ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const IntruderState& intruder_now) {
+  ProjectedState s;
+  s.time_s = plan.execution_start_s + period_s;
+  s.host = plan.reference.at(s.time_s);
+  s.intruder.position_m = intruder_now.position_m + period_s * intruder_now.velocity_mps;
+  s.intruder.velocity_mps = intruder_now.velocity_mps;
+  return s;
+}
+
+PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3& host_position_m,
+                           const IntruderState& intruder, const ConflictDetectionParams& detection,
+                           const planner::PlannerParams& planner_params, const AssessorWeights& weights,
+                           double assess_dt_s) {
+  PlanAssessment a;
+  const TrajectoryPoint start = plan.reference.at(now_s);
+  // Direct collision risk: eq. 3.6.10 on the plan's initial state.
+  a.direct_collision =
+      alert_condition(cpa_geometry(start.position_m, start.velocity_mps, intruder.position_m, intruder.velocity_mps),
+                      detection);
+  // Trajectory collision risk: max of the obstacle rows 1 - E (eq. 5.2.8) in
+  // percent (eq. 5.4.13 with the limit 1), protected volume growing from now
+  // (eq. 5.2.9-5.2.11).
+  const double a0 = planner_params.volume_scale * std::sqrt(2.0) * planner_params.separation_horizontal_m;
+  const double b0 = planner_params.volume_scale * std::sqrt(2.0) * planner_params.separation_vertical_m;
+  const int n = static_cast<int>(std::floor(planner_params.horizon_s / assess_dt_s + 1e-9));
+  double worst = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    const double tau = k * assess_dt_s;
+    const Vec3 d = intruder.position_m + tau * intruder.velocity_mps - plan.reference.at(now_s + tau).position_m;
+    const double g = std::pow(planner_params.growth_factor, tau / planner_params.growth_time_constant_s);
+    const double ai = a0 * g, bi = b0 * g;
+    const double e = (d.x() * d.x() + d.y() * d.y()) / (ai * ai) + d.z() * d.z() / (bi * bi);
+    worst = std::max(worst, (1.0 - e) * 100.0);
+  }
+  a.trajectory_collision_pct = worst;
+  // Flyability risk: the max performance violation of the solve (the part
+  // already flown included: conservative, and the same number for every shift).
+  a.flyability_pct = plan.flyability_pct;
+  // Deviation risk.
+  a.deviation_m = (host_position_m - start.position_m).norm();
+  a.metric = selection_metric(a, weights);
+  return a;
+}
+
+double selection_metric(const PlanAssessment& a, const AssessorWeights& w) {
+  auto beyond_dead_zone = [&](double pct) { return pct > w.violation_dead_zone_pct ? pct : 0.0; };
+  return w.direct_collision * (a.direct_collision ? 1.0 : 0.0) +
+         w.trajectory_collision * beyond_dead_zone(a.trajectory_collision_pct) / w.trajectory_collision_scale_pct +
+         w.flyability * beyond_dead_zone(a.flyability_pct) / w.flyability_scale_pct +
+         w.deviation * a.deviation_m / w.deviation_scale_m;
+}
+
+PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fresh) {
+  return fresh.metric <= previous.metric ? PlanChoice::fresh : PlanChoice::previous;
+}
+
+}  // namespace cafarm

@@ -1,0 +1,103 @@
+#pragma once
+// Trajectory Manager of the deliberative logic (thesis §6.2.2, Figures 6.4,
+// 6.5): keeps the resolution plan and updates it every planning update with
+// the Plan Generator, the Plan Assessor and the Plan Selector.
+//
+// A resolution plan (Figure 6.5) is
+//   reference trajectory  the whole trajectory it came from (a planner
+//                         answer, or the straight-line projection of the
+//                         navigation state when no plan exists yet);
+//   execution trajectory  the reference from the current update on (what the
+//                         Trajectory Tracker flies); here the reference plus
+//                         the time execution_start_s it is executed from;
+//   projected state       the execution trajectory one planning period ahead
+//                         with the intruder projected linearly: the
+//                         Trajectory Planner's input (§6.2.1).
+// At update i the Plan Generator shifts the previous plan and the resolution
+// trajectory planned at i-1 (which starts at i: it was planned from the state
+// projected to i) to the current time; the Assessor scores both on the four
+// criteria of §6.2.2 and the Selector keeps the smaller weighted normalised sum.
+//
+// All positions and velocities @frame N, times absolute simulation time [s].
+#include <memory>
+
+#include "core/frames.hpp"
+#include "core/signals.hpp"
+#include "logic/cpa.hpp"
+#include "logic/deliberative/deliberative_params.hpp"
+#include "logic/deliberative/trajectory_tracker.hpp"
+#include "planner/problem.hpp"
+#include "planner/solver.hpp"  // PlanResult
+
+namespace cafarm {
+
+enum class PlanSource : std::uint8_t { straight_line = 0, planner = 1 };
+
+// What a planner answer carries besides its trajectory: the flyability of
+// its solve and what a warm start of the next solve needs (shift_plan).
+struct PlannerAnswer {
+  planner::PlanningProblem problem;
+  planner::PlanResult result;
+  double planned_at_s = 0.0;  // absolute time of the problem's origin (the projected instant)
+};
+
+struct ResolutionPlan {
+  PlannedTrajectory reference;
+  double execution_start_s = 0.0;
+  PlanSource source = PlanSource::straight_line;
+  // Max performance violation of the planner's solve [%] (Remark 5.4); 0 for a straight line.
+  double flyability_pct = 0.0;
+  // Present for planner plans (shared: plans are copied between updates).
+  std::shared_ptr<const PlannerAnswer> answer;
+};
+
+// The intruder as the logic knows it at one instant (the conflict picture's estimate).
+struct IntruderState {
+  Vec3 position_m = Vec3::Zero();
+  Vec3 velocity_mps = Vec3::Zero();
+};
+
+// The Trajectory Planner's input (Figure 6.2): host and intruder at time_s.
+struct ProjectedState {
+  double time_s = 0.0;
+  TrajectoryPoint host;       // from the execution trajectory
+  IntruderState intruder;     // linear projection
+};
+
+// Figure 6.5, update i-1 "otherwise": a straight line from the host's
+// position at `velocity_mps`, reference = execution trajectory, from now.
+ResolutionPlan straight_line_plan(double now_s, const Vec3& position_m, const Vec3& velocity_mps,
+                                  double duration_s, double dt_s);
+
+// Plan Generator: the plan shifted so that its execution trajectory starts at now_s.
+ResolutionPlan shift_plan_to(const ResolutionPlan& plan, double now_s);
+
+// The projected state one planning period after the plan's execution start.
+ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const IntruderState& intruder_now);
+
+// The four criteria of the Plan Assessor (§6.2.2).
+struct PlanAssessment {
+  bool direct_collision = false;     // eq. 3.6.10 holds at the plan's initial state
+  double trajectory_collision_pct = 0.0;  // max obstacle violation (1 - E) over the plan [%] (eq. 5.2.8, 5.2.13)
+  double flyability_pct = 0.0;       // max performance violation over the plan [%]
+  double deviation_m = 0.0;          // |p_H - p(plan start)|
+  double metric = 0.0;               // the Selector's weighted normalised sum
+};
+
+// Scores `plan` at now_s against the intruder estimate: the obstacle
+// constraint is evaluated every `assess_dt_s` over one planning horizon from
+// now with the growing protected volume of eq. 5.2.9-5.2.11 (time from now).
+PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3& host_position_m,
+                           const IntruderState& intruder, const ConflictDetectionParams& detection,
+                           const planner::PlannerParams& planner_params, const AssessorWeights& weights,
+                           double assess_dt_s = 0.5);
+
+// The Selector's metric: sum of w_k criterion_k / scale_k, violations inside
+// the dead zone counting zero.
+double selection_metric(const PlanAssessment& a, const AssessorWeights& weights);
+
+enum class PlanChoice : std::uint8_t { previous = 0, fresh = 1 };
+// Smaller metric wins; ties go to the fresh resolution trajectory.
+PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fresh);
+
+}  // namespace cafarm

@@ -1,0 +1,56 @@
+#include "logic/deliberative/trajectory_planner.hpp"
+
+#include <optional>
+
+namespace cafarm {
+
+planner::PlanningInputs planning_inputs(const ProjectedState& projected, const RouteState& route) {
+  planner::PlanningInputs in;
+  in.host.position_m = projected.host.position_m;
+  in.host.velocity_mps = projected.host.velocity_mps;
+  in.host.acceleration_mps2 = projected.host.acceleration_mps2;  // eq. 5.3.14b
+  in.host.airspeed_mps = projected.host.velocity_mps.norm();
+  in.intruder.position_m = projected.intruder.position_m;
+  in.intruder.velocity_mps = projected.intruder.velocity_mps;
+  in.route.point_m = route.at(projected.time_s);
+  in.route.velocity_mps = route.velocity_mps;
+  return in;
+}
+
+ResolutionPlan plan_resolution(const planner::Solver& solver, const DeliberativeParams& params,
+                               const ProjectedState& projected, const RouteState& route,
+                               const ResolutionPlan* warm) {
+  auto answer = std::make_shared<PlannerAnswer>(PlannerAnswer{
+      planner::PlanningProblem(planning_inputs(projected, route), params.planner), planner::PlanResult{},
+      projected.time_s});
+  // Warm start (§6.2.2 "shifting the previous Resolution Plan"): the previous
+  // planner answer shifted to the new origin.
+  std::optional<Eigen::VectorXd> guess;
+  if (warm != nullptr && warm->answer != nullptr) {
+    const double dt = projected.time_s - warm->answer->planned_at_s;
+    if (dt > 0.0 && dt < params.planner.horizon_s) {
+      guess = planner::shift_plan(warm->answer->result, warm->answer->problem, answer->problem, dt);
+    }
+  }
+  planner::SolverBudget budget;
+  budget.max_evaluations = params.planner_max_evaluations;
+  answer->result = solver.solve(answer->problem, budget, guess);
+
+  // The resolution trajectory at the tracker's resolution, in absolute time.
+  const std::vector<planner::TrajectorySample> samples =
+      answer->problem.sample(answer->result.zbar, params.trajectory_sample_s);
+  std::vector<TrajectoryPoint> points;
+  points.reserve(samples.size());
+  for (const planner::TrajectorySample& s : samples) {
+    points.push_back(TrajectoryPoint{projected.time_s + s.t_s, s.position_m, s.velocity_mps, s.acceleration_mps2});
+  }
+  ResolutionPlan plan;
+  plan.reference = PlannedTrajectory(std::move(points));
+  plan.execution_start_s = projected.time_s;
+  plan.source = PlanSource::planner;
+  plan.flyability_pct = answer->result.constraints.max_performance_violation_pct;
+  plan.answer = std::move(answer);
+  return plan;
+}
+
+}  // namespace cafarm

@@ -1,0 +1,37 @@
+#pragma once
+// Trajectory Planner of the deliberative logic (thesis §6.2.1, Figure 6.2):
+// runs the trajectory planning algorithm of Chapter 5 (common/planner/) on the
+// projected state handed over by the Trajectory Manager.
+//
+// In:  the projected state (host position, velocity, acceleration and
+//      intruder estimate one planning period ahead, @frame N), the route, the
+//      previous plan (warm start), the planner's parameters and budget.
+// Out: the resolution trajectory as a ResolutionPlan whose reference starts at
+//      the projected instant, with the solve's flyability (max performance
+//      violation) and what the next warm start needs.
+// Latency (§6.2.1): the caller uses the answer one planning period later, at
+// the projected instant, whatever the real solve time; the budget is problem
+// evaluations, never wall time, so the answer is deterministic.
+#include "logic/deliberative/trajectory_manager.hpp"
+
+namespace cafarm {
+
+// The host's route (L1 of eq. 5.2.21): straight, at a constant velocity.
+struct RouteState {
+  Vec3 point_m = Vec3::Zero();       // route position at time_s @frame N
+  Vec3 velocity_mps = Vec3::Zero();  // constant @frame N
+  double time_s = 0.0;
+  Vec3 at(double t_s) const { return point_m + (t_s - time_s) * velocity_mps; }
+};
+
+// The planner's inputs for a projected state: no wind, so the airspeed of the
+// planning model is the inertial speed (as planner::advance_inputs does).
+planner::PlanningInputs planning_inputs(const ProjectedState& projected, const RouteState& route);
+
+// Solves and wraps the answer. `warm`: the plan to warm-start from (used only
+// when it is a planner plan planned at most one horizon earlier); nullptr for a cold start.
+ResolutionPlan plan_resolution(const planner::Solver& solver, const DeliberativeParams& params,
+                               const ProjectedState& projected, const RouteState& route,
+                               const ResolutionPlan* warm);
+
+}  // namespace cafarm
