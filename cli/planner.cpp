@@ -1,5 +1,6 @@
 // `cafarm plan` and `cafarm bench planner`: the trajectory planner (thesis
 // Chapter 5) on one case, or on the shipped case set with every solver.
+#include <fstream>
 #include <iostream>
 #include <iterator>
 #include <sstream>
@@ -10,8 +11,6 @@
 #include "planner/cases.hpp"
 #include "planner/solver.hpp"
 #include "sim/planner_cases.hpp"
-
-#include <fstream>
 
 namespace cafarm::cli {
 
@@ -63,6 +62,7 @@ void add_planner_commands(CLI::App& app) {
   auto solvers = std::make_shared<std::vector<std::string>>();
   auto json = std::make_shared<bool>(false);
   auto cold_only = std::make_shared<bool>(false);
+  auto per_case_file = std::make_shared<std::string>();
   CLI::App* bench_planner = bench->add_subcommand(
       "planner",
       "Run every solver on a planner case set (cold starts as in thesis §5.5, then warm\n"
@@ -74,13 +74,27 @@ void add_planner_commands(CLI::App& app) {
   bench_planner->add_option("--solver", *solvers, "Solver(s) to run (default: all)");
   bench_planner->add_flag("--json", *json, "Print {\"solvers\": [...]}");
   bench_planner->add_flag("--cold-only", *cold_only, "Skip the warm re-plans");
-  bench_planner->callback([cases_file, solvers, json, cold_only] {
+  bench_planner->add_option("--per-case", *per_case_file,
+                            "Also write one CSV row per case and solver (class, evaluations, times) to FILE");
+  bench_planner->callback([cases_file, solvers, json, cold_only, per_case_file] {
     const auto cases = planner::load_case_set(*cases_file);
     const std::vector<std::string> names = solvers->empty() ? planner::solver_names() : *solvers;
     nlohmann::json out{{"cases_file", *cases_file}, {"solvers", nlohmann::json::array()}};
+    std::ofstream per_case;
+    if (!per_case_file->empty()) {
+      per_case.open(*per_case_file);
+      if (!per_case) throw std::runtime_error("--per-case: cannot write " + *per_case_file);
+    }
+    bool header = true;
     for (const auto& name : names) {
       const auto solver = planner::make_solver(name);
       const planner::SolverStats stats = planner::run_case_set(cases, *solver, planner::PlannerParams{}, {}, !*cold_only);
+      if (per_case.is_open()) {
+        std::string csv = stats.per_case_csv();
+        if (!header) csv.erase(0, csv.find('\n') + 1);
+        header = false;
+        per_case << csv;
+      }
       if (*json) {
         out["solvers"].push_back(nlohmann::json::parse(stats.to_json()));
       } else {

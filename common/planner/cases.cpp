@@ -227,6 +227,23 @@ std::vector<PlannerCase> load_case_set(const std::string& path) {
 
 std::string default_case_set_path() { return std::string(CAFARM_DATA_DIR) + "/planner/cases.json"; }
 
+std::string SolverStats::per_case_csv() const {
+  std::ostringstream os;
+  os << "solver,id,critical,class,evaluations,wall_ms,cpu_ms,warm_class,warm_evaluations,warm_wall_ms,warm_cpu_ms,status\n";
+  for (const CaseRecord& r : per_case) {
+    os << solver << ',' << r.id << ',' << (r.critical ? 1 : 0) << ',' << to_string(r.result_class) << ','
+       << r.evaluations << ',' << r.wall_ms << ',' << r.cpu_ms << ',';
+    if (r.warm_run)
+      os << to_string(r.warm_class) << ',' << r.warm_evaluations << ',' << r.warm_wall_ms << ',' << r.warm_cpu_ms;
+    else
+      os << ",,,";
+    std::string status = r.status;
+    std::replace(status.begin(), status.end(), '"', '\'');
+    os << ",\"" << status << "\"\n";
+  }
+  return os.str();
+}
+
 std::string SolverStats::to_json() const {
   json cc;
   for (int k = 0; k < 5; ++k) cc[to_string(static_cast<ResultClass>(k))] = class_counts[k];
@@ -261,6 +278,14 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
   for (const PlannerCase& c : cases) {
     const PlanningProblem pb(c.inputs, params);
     const PlanResult r = solver.solve(pb, budget, std::nullopt);
+    CaseRecord rec;
+    rec.id = c.id;
+    rec.critical = c.critical;
+    rec.result_class = r.result_class;
+    rec.evaluations = r.evaluations;
+    rec.wall_ms = r.wall_ms;
+    rec.cpu_ms = r.cpu_ms;
+    rec.status = r.status;
     ++s.cases;
     if (!c.critical) ++s.noncritical_cases;
     ms.push_back(r.wall_ms);
@@ -278,7 +303,13 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
       warm_ms.push_back(w.wall_ms);
       warm_cpu.push_back(w.cpu_ms);
       if (w.feasible()) ++warm_feasible;
+      rec.warm_run = true;
+      rec.warm_class = w.result_class;
+      rec.warm_evaluations = w.evaluations;
+      rec.warm_wall_ms = w.wall_ms;
+      rec.warm_cpu_ms = w.cpu_ms;
     }
+    s.per_case.push_back(rec);
   }
   if (s.cases > 0) {
     s.feasible_rate = static_cast<double>(feasible) / s.cases;

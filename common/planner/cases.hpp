@@ -52,6 +52,20 @@ std::vector<PlannerCase> case_set_from_json(const std::string& json);
 std::vector<PlannerCase> load_case_set(const std::string& path);
 std::string default_case_set_path();  // CAFARM_DATA_DIR/planner/cases.json
 
+// One case of a run_case_set: what the cold solve and the warm re-plan gave.
+struct CaseRecord {
+  int id = 0;
+  bool critical = false;
+  ResultClass result_class = ResultClass::both_infeasible;
+  int evaluations = 0;
+  double wall_ms = 0.0, cpu_ms = 0.0;
+  std::string status;     // the solver's informational status of the cold solve
+  bool warm_run = false;  // the warm fields are set
+  ResultClass warm_class = ResultClass::both_infeasible;
+  int warm_evaluations = 0;
+  double warm_wall_ms = 0.0, warm_cpu_ms = 0.0;
+};
+
 struct SolverStats {
   std::string solver;
   int cases = 0;
@@ -65,7 +79,9 @@ struct SolverStats {
   // The same from the thread CPU time (closer to an unloaded core on a busy machine).
   double cpu_p50_ms = 0.0, cpu_p95_ms = 0.0, cpu_max_ms = 0.0, warm_cpu_p50_ms = 0.0, warm_cpu_max_ms = 0.0;
   std::array<int, 5> class_counts{};       // by ResultClass (Table 5.3)
-  std::string to_json() const;
+  std::vector<CaseRecord> per_case;        // in case order
+  std::string to_json() const;             // the summary (without per_case)
+  std::string per_case_csv() const;        // one row per case, with a header
 };
 
 // Runs every case cold, then (warm) re-plans dt later. Single-threaded.
