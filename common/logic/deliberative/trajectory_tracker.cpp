@@ -28,14 +28,12 @@ PlannedTrajectory PlannedTrajectory::straight_line(double t0_s, const Vec3& posi
 TrajectoryPoint PlannedTrajectory::at(double t_s) const {
   const TrajectoryPoint& first = points_.front();
   const TrajectoryPoint& last = points_.back();
-  // Outside the samples: constant velocity from the nearest end.
-  if (t_s <= first.t_s || points_.size() == 1) {
-    const TrajectoryPoint& end = t_s <= first.t_s ? first : last;
+  // At an end sample: that sample; outside: constant velocity from the nearest end.
+  if (t_s == first.t_s) return first;
+  if (t_s == last.t_s) return last;
+  if (t_s < first.t_s || t_s > last.t_s) {
+    const TrajectoryPoint& end = t_s < first.t_s ? first : last;
     return TrajectoryPoint{t_s, end.position_m + (t_s - end.t_s) * end.velocity_mps, end.velocity_mps, Vec3::Zero()};
-  }
-  if (t_s >= last.t_s) {
-    return TrajectoryPoint{t_s, last.position_m + (t_s - last.t_s) * last.velocity_mps, last.velocity_mps,
-                           Vec3::Zero()};
   }
   const auto it = std::upper_bound(points_.begin(), points_.end(), t_s,
                                    [](double t, const TrajectoryPoint& p) { return t < p.t_s; });

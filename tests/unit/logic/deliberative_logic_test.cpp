@@ -1,0 +1,187 @@
+// Unit / functional tests of the deliberative logic (thesis Chapter 6) as a
+// whole: name parsing, the pass-through before any conflict, and a small
+// kinematic closed loop (as in baseline_closed_loop_test.cpp: a lagged
+// point-mass host, a straight intruder, an ideal tracker) in which
+// CAS-30-500-TP must turn a head-on and a crossing NMAC into misses, the same
+// way on every run.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "core/units.hpp"
+#include "logic/baseline/resolution.hpp"
+#include "logic/deliberative/deliberative_logic.hpp"
+#include "logic/logic_factory.hpp"
+
+namespace cafarm {
+namespace {
+
+std::string error_of(const std::string& name) {
+  try {
+    validate_logic_name(name);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DeliberativeParams, DefaultsAndNames) {
+  const DeliberativeParams p;
+  EXPECT_TRUE(p.validate().empty());
+  EXPECT_DOUBLE_EQ(p.planning_period_s(), 0.5);
+  EXPECT_EQ(p.tracker_steps_per_plan(), 5);
+  EXPECT_EQ(p.solver, "slsqp");
+  EXPECT_EQ(p.name(), "CAS-30-500-TP");
+
+  const DeliberativeParams q = DeliberativeParams::from_name("CAS-15-820-TP@5Hz");
+  EXPECT_DOUBLE_EQ(q.baseline.detection.time_threshold_s, 15.0);
+  EXPECT_DOUBLE_EQ(q.baseline.detection.distance_threshold_m, 820.0 * units::ft);
+  EXPECT_EQ(q.tracker_steps_per_plan(), 2);
+  EXPECT_EQ(q.name(), "CAS-15-820-TP@5Hz");
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TP@2Hz").name(), "CAS-30-500-TP");
+
+  auto logic = make_logic("CAS-30-500-TP");
+  auto* d = dynamic_cast<DeliberativeLogic*>(logic.get());
+  ASSERT_NE(d, nullptr);
+  EXPECT_DOUBLE_EQ(logic->update_period_s(), 0.1);  // the tracker's period
+  EXPECT_NO_THROW(validate_logic_name("CAS-30-500-TP@10Hz"));
+}
+
+TEST(DeliberativeParams, MalformedNamesAreRefusedNamingTheFormOrField) {
+  for (const char* bad : {"CAS-30-TP", "CAS-30-500-TP@2", "CAS-30-500-TP@Hz", "CAS-30-500-TPX",
+                          "CAS-30-500-TP ", "CAS-30-500@2Hz-TP", "CAS-x-500-TP", "CAS-30-500-TP@2Hz@2Hz"}) {
+    const std::string e = error_of(bad);
+    EXPECT_NE(e.find("CAS-<time threshold s>-<distance threshold ft>-TP"), std::string::npos) << bad << ": " << e;
+  }
+  EXPECT_FALSE(error_of("CAS-30-500-tp").empty());
+  EXPECT_NE(error_of("CAS-0-500-TP").find("detection.time_threshold_s"), std::string::npos);
+  // 3 Hz is not a whole number of 0.1 s tracker periods.
+  const std::string e = error_of("CAS-30-500-TP@3Hz");
+  EXPECT_NE(e.find("planning rate"), std::string::npos) << e;
+  EXPECT_NE(error_of("CAS-30-500-TP@20Hz").find("planning rate"), std::string::npos);
+  DeliberativeParams p;
+  p.tracker.cross.upper = -1.0;
+  p.weights.deviation_scale_m = 0.0;
+  p.solver = "magic";
+  const auto errors = p.validate();
+  ASSERT_EQ(errors.size(), 4u);  // upper < lower, and no longer brackets 0
+  EXPECT_NE(errors[0].find("solver"), std::string::npos);
+  EXPECT_NE(errors[1].find("tracker.cross"), std::string::npos);
+  EXPECT_NE(errors[3].find("weights.deviation_scale_m"), std::string::npos);
+}
+
+TEST(DeliberativeLogic, PassesTheNominalWithoutConflict) {
+  auto logic = make_logic("CAS-30-500-TP");
+  for (int k = 0; k < 12; ++k) {
+    LogicInput in;
+    in.time_s = 0.1 * k;
+    in.host.position_m = Vec3(100.0 * in.time_s, 0, -3000);
+    in.host.velocity_mps = Vec3(100, 0, 0);
+    in.track.status = TrackStatus::updated_track;
+    in.track.position_m = Vec3(0, 5000, -3000);  // abeam, parallel: no conflict
+    in.track.velocity_mps = Vec3(100, 0, 0);
+    in.nominal = ManoeuvreCommand{100.0, 0.01 * k, 0.5};
+    const LogicOutput o = logic->update(in);
+    EXPECT_FALSE(o.alert);
+    EXPECT_EQ(o.mode, LogicMode::conflict_detection);
+    EXPECT_EQ(o.command.track_rad, in.nominal.track_rad);
+    EXPECT_EQ(o.command.vertical_speed_mps, 0.5);
+  }
+}
+
+struct Geometry {
+  const char* name;
+  Vec3 host_velocity_mps;
+  Vec3 intruder_velocity_mps;
+  Vec3 intruder_at_tca_m;  // relative to the host at tca = 40 s
+};
+
+struct RunResult {
+  bool nmac = false;
+  bool alerted = false;
+  double min_range_m = 1e300;
+  double min_horizontal_m = 1e300;
+  std::vector<double> commands;  // every command component, for the repeatability check
+  DeliberativeCounters counters;
+};
+
+RunResult run(const Geometry& g, const std::string& logic_name) {
+  constexpr double dt = 0.1, tca = 40.0, duration = 50.0;
+  auto logic = make_logic(logic_name);
+  const int steps_per_update = static_cast<int>(std::lround(logic->update_period_s() / dt));
+  Vec3 p_h = Vec3(0, 0, -3000) - tca * g.host_velocity_mps;
+  Vec3 p_i = Vec3(0, 0, -3000) + g.intruder_at_tca_m - tca * g.intruder_velocity_mps;
+  Vec3 v_h = g.host_velocity_mps;
+  const ManoeuvreCommand nominal = command_from_velocity(g.host_velocity_mps, 0.0);
+  ManoeuvreCommand cmd = nominal;
+  RunResult res;
+  const int n = static_cast<int>(std::lround(duration / dt));
+  for (int k = 0; k <= n; ++k) {
+    const double t = k * dt;
+    if (k % steps_per_update == 0) {
+      LogicInput in;
+      in.time_s = t;
+      in.host.position_m = p_h;
+      in.host.velocity_mps = v_h;
+      in.track.status = TrackStatus::updated_track;
+      in.track.in_field_of_regard = true;
+      in.track.position_m = p_i;
+      in.track.velocity_mps = g.intruder_velocity_mps;
+      in.nominal = nominal;
+      const LogicOutput out = logic->update(in);
+      cmd = out.command;
+      res.alerted = res.alerted || out.alert;
+      res.commands.insert(res.commands.end(), {cmd.ground_speed_mps, cmd.track_rad, cmd.vertical_speed_mps});
+    }
+    const Vec3 r = p_i - p_h;
+    res.min_range_m = std::min(res.min_range_m, r.norm());
+    res.min_horizontal_m = std::min(res.min_horizontal_m, std::hypot(r.x(), r.y()));
+    if (std::hypot(r.x(), r.y()) < 500.0 * units::ft && std::abs(r.z()) < 100.0 * units::ft) res.nmac = true;
+    // Lagged host: ground speed tau 5 s, track tau 2 s limited to 9 deg/s, vertical speed tau 2 s.
+    const double vg = std::hypot(v_h.x(), v_h.y());
+    const double chi = std::atan2(v_h.y(), v_h.x());
+    const double vv = -v_h.z();
+    const double chi_rate = std::clamp(wrap_pi(cmd.track_rad - chi) / 2.0, -9.0 * units::deg, 9.0 * units::deg);
+    v_h = ned_velocity(vg + dt * (cmd.ground_speed_mps - vg) / 5.0, chi + dt * chi_rate,
+                       vv + dt * (cmd.vertical_speed_mps - vv) / 2.0);
+    p_h += dt * v_h;
+    p_i += dt * g.intruder_velocity_mps;
+  }
+  if (auto* d = dynamic_cast<DeliberativeLogic*>(logic.get())) res.counters = d->state().counters;
+  return res;
+}
+
+const Geometry kHeadOn{"head-on, 30 m offset", Vec3(100, 0, 0), Vec3(-100, 0, 0), Vec3(0, 30, 0)};
+const Geometry kCrossing{"crossing from the left", Vec3(100, 0, 0), Vec3(0, 80, 0), Vec3(20, 0, -15)};
+
+TEST(DeliberativeClosedLoop, ResolvesHeadOnAndCrossingConflicts) {
+  for (const Geometry& g : {kHeadOn, kCrossing}) {
+    const RunResult unequipped = run(g, "none");
+    EXPECT_TRUE(unequipped.nmac) << g.name;
+    const RunResult r = run(g, "CAS-30-500-TP");
+    EXPECT_TRUE(r.alerted) << g.name;
+    EXPECT_FALSE(r.nmac) << g.name << ": min range " << r.min_range_m << " m, horizontal " << r.min_horizontal_m;
+    std::printf("%s: min range %.0f m (horizontal %.0f m), planner calls %d, feasible %d, evaluations %ld, "
+                "fresh/previous selected %d/%d\n",
+                g.name, r.min_range_m, r.min_horizontal_m, r.counters.planner_calls, r.counters.planner_feasible,
+                r.counters.planner_evaluations, r.counters.fresh_selected, r.counters.previous_selected);
+    EXPECT_GT(r.counters.planner_calls, 10) << g.name;
+    EXPECT_GT(r.counters.planner_feasible, 0) << g.name;
+    EXPECT_GT(r.counters.fresh_selected, 0) << g.name;
+  }
+}
+
+TEST(DeliberativeClosedLoop, RepeatedRunsAreIdentical) {
+  const RunResult a = run(kCrossing, "CAS-30-500-TP");
+  const RunResult b = run(kCrossing, "CAS-30-500-TP");
+  ASSERT_EQ(a.commands.size(), b.commands.size());
+  for (std::size_t i = 0; i < a.commands.size(); ++i) ASSERT_EQ(a.commands[i], b.commands[i]) << i;  // bit-identical
+  EXPECT_EQ(a.counters.planner_evaluations, b.counters.planner_evaluations);
+}
+
+}  // namespace
+}  // namespace cafarm
