@@ -107,13 +107,15 @@ HookeJeevesStages hooke_jeeves_two_stage(const PlanningProblem& problem, const H
 
 std::unique_ptr<Solver> make_solver(const std::string& name, const HookeJeevesParams& hj) {
   if (name == "hooke-jeeves") return std::make_unique<HookeJeevesSolver>(hj);
-  if (name == "slsqp") return make_slsqp_solver(hj, false);
-  if (name == "hj-slsqp") return make_slsqp_solver(hj, true);
+  if (name == "slsqp") return make_slsqp_solver(hj, false, false);
+  if (name == "hj-slsqp") return make_slsqp_solver(hj, true, false);
+  if (name == "sqp") return make_slsqp_solver(hj, false, true);
+  if (name == "hj-sqp") return make_slsqp_solver(hj, true, true);
   if (name == "ipopt") return make_ipopt_solver();
-  throw std::invalid_argument("planner: unknown solver '" + name + "' (hooke-jeeves, slsqp, hj-slsqp, ipopt)");
+  throw std::invalid_argument("planner: unknown solver '" + name + "' (hooke-jeeves, slsqp, hj-slsqp, sqp, hj-sqp, ipopt)");
 }
 
-std::vector<std::string> solver_names() { return {"hooke-jeeves", "slsqp", "hj-slsqp", "ipopt"}; }
+std::vector<std::string> solver_names() { return {"hooke-jeeves", "slsqp", "hj-slsqp", "sqp", "hj-sqp", "ipopt"}; }
 
 Eigen::VectorXd shift_plan(const PlanResult& previous, const PlanningProblem& previous_problem,
                            const PlanningProblem& next_problem, double dt_s) {

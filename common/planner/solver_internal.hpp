@@ -21,13 +21,24 @@ struct HookeJeevesStages {
 HookeJeevesStages hooke_jeeves_two_stage(const PlanningProblem& problem, const HookeJeevesParams& p,
                                          const VecZ& start, int stage1_budget, int stage2_budget);
 
-std::unique_ptr<Solver> make_slsqp_solver(const HookeJeevesParams& hj, bool seed_with_hooke_jeeves);
+// The multi-start gradient solver: NLopt's SLSQP, or the project's own SQP (sqp.hpp).
+std::unique_ptr<Solver> make_slsqp_solver(const HookeJeevesParams& hj, bool seed_with_hooke_jeeves, bool own_sqp);
 std::unique_ptr<Solver> make_ipopt_solver();
 
 // Forward-mode AD (Eigen AutoDiffScalar, fixed 15-vector derivatives) of the one
 // templated evaluation: constraint values and Jacobian, scaled cost and gradient.
 using AdScalar = Eigen::AutoDiffScalar<Eigen::Matrix<double, kNumVariables, 1>>;
 using Jacobian = Eigen::Matrix<double, Eigen::Dynamic, kNumVariables, Eigen::RowMajor>;
+
+// The share of the scaled cost F-bar that is the intruder-invisibility running
+// cost L3 (eq. 5.2.25-5.2.30). L3 is piecewise constant in the variables: its
+// gradient is zero wherever it exists, and its jumps stall a gradient solver's
+// line search, so the SQP's merit function leaves it out (the plans are still
+// compared on the full cost).
+inline double invisibility_share(const PlanningProblem& problem, double invisibility_term) {
+  const PlannerParams& p = problem.params();
+  return invisibility_term * p.cost_weights[kCostInvisibility] / p.cost_scales[kCostInvisibility];
+}
 
 class GradientEvaluator {
  public:
@@ -49,6 +60,7 @@ class GradientEvaluator {
     AdScalar terms[kNumCostTerms];
     const AdScalar f = problem_.evaluate<AdScalar>(z, c_ad_.data(), terms);
     cost = f.value();
+    smooth_cost = cost - invisibility_share(problem_, terms[kCostInvisibility].value());
     grad = f.derivatives();
     for (int k = 0; k < m_; ++k) {
       c[k] = c_ad_[k].value();
@@ -65,6 +77,7 @@ class GradientEvaluator {
   Eigen::VectorXd c;
   Jacobian jac;
   double cost = 0.0;
+  double smooth_cost = 0.0;  // cost without the piecewise-constant L3 share
   VecZ grad = VecZ::Zero();
   int evaluations = 0;
 

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "planner/solver_internal.hpp"
+#include "planner/sqp.hpp"
 
 namespace cafarm::planner {
 
@@ -165,6 +166,46 @@ nlopt_result run_slsqp(Context& ctx, VecZ& x, int max_evaluations) {
   return rc;
 }
 
+// One run of the project's own SQP (sqp.hpp) on the same rows, scaling and
+// stopping rules as run_slsqp. Returns its status text.
+std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, VecZ& x, int max_evaluations,
+                        int& value_evaluations) {
+  const PlanningProblem& pb = ev.problem_;
+  Eigen::VectorXd c_full(pb.num_constraints());
+  const int m = static_cast<int>(rows.size());
+  SqpFunctions fn;
+  fn.value = [&](const Eigen::VectorXd& z, double& f, Eigen::VectorXd& c) {
+    double terms[kNumCostTerms];
+    f = pb.evaluate<double>(z.data(), c_full.data(), terms);
+    f -= invisibility_share(pb, terms[kCostInvisibility]);
+    c.resize(m);
+    for (int k = 0; k < m; ++k) c[k] = c_full[rows[k]] * 0.01;
+    ++value_evaluations;
+  };
+  fn.value_and_gradient = [&](const Eigen::VectorXd& z, double& f, Eigen::VectorXd& g, Eigen::VectorXd& c,
+                              RowMatrix& jac) {
+    ev.evaluate(z.data());
+    f = ev.smooth_cost;
+    g = ev.grad;
+    c.resize(m);
+    jac.resize(m, kNumVariables);
+    for (int k = 0; k < m; ++k) {
+      c[k] = ev.c[rows[k]] * 0.01;
+      jac.row(k) = ev.jac.row(rows[k]) * 0.01;
+    }
+  };
+  SqpOptions opt;
+  opt.max_evaluations = max_evaluations;
+  opt.feasibility_tolerance = kConstraintTolerance;
+  opt.stall_evaluations = kStallCalls;
+  opt.stall_improvement_rel = kStallImprovement;
+  const Eigen::VectorXd lo = Eigen::VectorXd::Constant(kNumVariables, -1.0);
+  const Eigen::VectorXd hi = Eigen::VectorXd::Constant(kNumVariables, 1.0);
+  const SqpResult r = solve_sqp(fn, Eigen::VectorXd(x), lo, hi, opt);
+  x = r.x;
+  return r.status + " after " + std::to_string(r.iterations) + " QPs";
+}
+
 bool better(const PlanResult& a, const PlanResult& b) {
   if (a.feasible() != b.feasible()) return a.feasible();
   if (a.feasible()) return a.cost < b.cost;
@@ -173,8 +214,11 @@ bool better(const PlanResult& a, const PlanResult& b) {
 
 class SlsqpSolver final : public Solver {
  public:
-  SlsqpSolver(const HookeJeevesParams& hj, bool seed) : hj_(hj), seed_(seed) {}
-  std::string name() const override { return seed_ ? "hj-slsqp" : "slsqp"; }
+  SlsqpSolver(const HookeJeevesParams& hj, bool seed, bool own_sqp) : hj_(hj), seed_(seed), own_sqp_(own_sqp) {}
+  std::string name() const override {
+    if (own_sqp_) return seed_ ? "hj-sqp" : "sqp";
+    return seed_ ? "hj-slsqp" : "slsqp";
+  }
 
   PlanResult solve(const PlanningProblem& problem, const SolverBudget& budget,
                    const std::optional<Eigen::VectorXd>& initial_guess) const override {
@@ -183,7 +227,8 @@ class SlsqpSolver final : public Solver {
     const int total_budget = budget.max_evaluations > 0 ? budget.max_evaluations : kDefaultEvaluations;
     const int per_start = budget.max_iterations > 0 ? budget.max_iterations : kPerStartEvaluations;
     GradientEvaluator ev(problem);
-    int evaluations = 0, calls = 0, starts_used = 0;
+    int evaluations = 0, calls = 0, starts_used = 0, value_only = 0;
+    std::string own_status;
     double callback_ms = 0.0;
     std::vector<VecZ> starts;
     starts.push_back(initial_guess ? problem.zbar_from_xi(*initial_guess) : problem.initial_guess());
@@ -220,10 +265,19 @@ class SlsqpSolver final : public Solver {
       for (int round = 0; round < kScreenRounds; ++round) {
         const int left = total_budget - ev.evaluations;
         if (left <= 0) break;
-        Context ctx{&ev, &rows};
-        rc = run_slsqp(ctx, xcur, std::min(left, per_start));
-        calls += ctx.calls;
-        callback_ms += ctx.callback_ms;
+        if (own_sqp_) {
+          int value_evaluations = 0;
+          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), value_evaluations);
+          value_only += value_evaluations;
+          ev.evaluations += value_evaluations;  // charged to the budget like the gradient ones
+          own_status = st;
+          rc = NLOPT_SUCCESS;
+        } else {
+          Context ctx{&ev, &rows};
+          rc = run_slsqp(ctx, xcur, std::min(left, per_start));
+          calls += ctx.calls;
+          callback_ms += ctx.callback_ms;
+        }
         const Eigen::VectorXd c = problem.constraints(xcur);
         std::vector<char> in_set(c.size(), 0);
         for (int k : rows) in_set[k] = 1;
@@ -236,14 +290,15 @@ class SlsqpSolver final : public Solver {
       VecZ zb = Eigen::Map<const VecZ>(x.data());
       zb = zb.cwiseMax(-1.0).cwiseMin(1.0);
       PlanResult r = finish_result(problem, zb, name());
-      status = "nlopt rc " + std::to_string(static_cast<int>(rc)) + " at start " + std::to_string(starts_used);
+      status = own_sqp_ ? own_status + " at start " + std::to_string(starts_used)
+                        : "nlopt rc " + std::to_string(static_cast<int>(rc)) + " at start " + std::to_string(starts_used);
       r.status = status;
       if (!best || better(r, *best)) best = std::move(r);
       if (best->feasible()) break;
     }
     if (!best) best = finish_result(problem, starts.front(), name());
     best->evaluations = evaluations + ev.evaluations;
-    best->gradient_evaluations = ev.evaluations;
+    best->gradient_evaluations = ev.evaluations - value_only;
     best->iterations = calls;
     best->status += ", " + std::to_string(callback_ms) + " ms in evaluations";
     best->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -254,12 +309,13 @@ class SlsqpSolver final : public Solver {
  private:
   HookeJeevesParams hj_;
   bool seed_;
+  bool own_sqp_;
 };
 
 }  // namespace
 
-std::unique_ptr<Solver> make_slsqp_solver(const HookeJeevesParams& hj, bool seed_with_hooke_jeeves) {
-  return std::make_unique<SlsqpSolver>(hj, seed_with_hooke_jeeves);
+std::unique_ptr<Solver> make_slsqp_solver(const HookeJeevesParams& hj, bool seed_with_hooke_jeeves, bool own_sqp) {
+  return std::make_unique<SlsqpSolver>(hj, seed_with_hooke_jeeves, own_sqp);
 }
 
 }  // namespace cafarm::planner

@@ -1,0 +1,217 @@
+#include "planner/sqp.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cafarm::planner {
+
+namespace {
+
+struct Point {
+  Eigen::VectorXd x, grad, c;
+  RowMatrix jac;
+  double f = 0.0;
+};
+
+double max_violation(const Eigen::VectorXd& c) { return c.size() == 0 ? 0.0 : std::max(0.0, c.maxCoeff()); }
+
+double merit(double f, const Eigen::VectorXd& c, const Eigen::VectorXd& rho) {
+  return f + rho.dot(c.cwiseMax(0.0));
+}
+
+// The QP subproblem in the ">=" form of dense_qp.hpp. Rows: -J d >= c (the
+// linearised c + J d <= 0), then the box lower - x <= d <= upper - x. With
+// elastic, a last variable t >= 0 relaxes every linearised row: c + J d <= t.
+QpResult solve_subproblem(const Point& p, const Eigen::MatrixXd& B, const Eigen::VectorXd& lower,
+                          const Eigen::VectorXd& upper, bool elastic, const SqpOptions& opt, RowMatrix& rows,
+                          Eigen::VectorXd& rhs) {
+  const int n = static_cast<int>(p.x.size());
+  const int m = static_cast<int>(p.c.size());
+  const int nv = elastic ? n + 1 : n;
+  const int nr = m + 2 * n + (elastic ? 1 : 0);
+  rows.setZero(nr, nv);
+  rhs.resize(nr);
+  rows.topLeftCorner(m, n) = -p.jac;
+  rhs.head(m) = p.c;
+  for (int i = 0; i < n; ++i) {
+    rows(m + i, i) = 1.0;
+    rhs[m + i] = lower[i] - p.x[i];
+    rows(m + n + i, i) = -1.0;
+    rhs[m + n + i] = p.x[i] - upper[i];
+  }
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nv, nv);
+  G.topLeftCorner(n, n) = B;
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(nv);
+  a.head(n) = p.grad;
+  if (elastic) {
+    rows.col(n).head(m).setOnes();
+    rows(nr - 1, n) = 1.0;  // t >= 0
+    rhs[nr - 1] = 0.0;
+    G(n, n) = 1.0;
+    a[n] = opt.elastic_weight;
+  }
+  QpOptions qo;
+  qo.lazy_slack = opt.lazy_slack;
+  return solve_dense_qp(G, a, rows, rhs, qo);
+}
+
+}  // namespace
+
+SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                    const Eigen::VectorXd& upper, const SqpOptions& opt) {
+  const int n = static_cast<int>(x0.size());
+  SqpResult out;
+  auto full = [&](Point& p) {
+    fn.value_and_gradient(p.x, p.f, p.grad, p.c, p.jac);
+    ++out.evaluations;
+    ++out.gradient_evaluations;
+  };
+
+  Point cur;
+  cur.x = x0.cwiseMax(lower).cwiseMin(upper);
+  full(cur);
+  const int m = static_cast<int>(cur.c.size());
+
+  // Best point so far: the lowest-cost feasible one, else the least violating.
+  bool has_feasible = false;
+  double best_cost = 0.0, best_violation = max_violation(cur.c);
+  out.x = cur.x;
+  out.cost = cur.f;
+  out.max_violation = best_violation;
+  int stall = 0;
+  auto consider = [&](const Eigen::VectorXd& x, double f, const Eigen::VectorXd& c) {
+    const double v = max_violation(c);
+    if (v <= opt.feasibility_tolerance) {
+      if (!has_feasible || f < best_cost - opt.stall_improvement_rel * std::max(1.0, std::fabs(best_cost)))
+        stall = 0;
+      else
+        ++stall;
+      if (!has_feasible || f < best_cost) {
+        has_feasible = true;
+        best_cost = f;
+        out.x = x;
+        out.cost = f;
+        out.max_violation = v;
+      }
+    } else if (!has_feasible && v < best_violation) {
+      best_violation = v;
+      out.x = x;
+      out.cost = f;
+      out.max_violation = v;
+    }
+  };
+  consider(cur.x, cur.f, cur.c);
+
+  Eigen::MatrixXd B = Eigen::MatrixXd::Identity(n, n);
+  bool b_is_identity = true;
+  Eigen::VectorXd rho = Eigen::VectorXd::Zero(m);
+  bool elastic = false;
+  RowMatrix qp_rows;
+  Eigen::VectorXd qp_rhs, trial_c(m);
+  Point next;
+  out.status = "evaluation budget spent";
+
+  while (out.evaluations < opt.max_evaluations) {
+    QpResult qp;
+    if (!elastic) {
+      qp = solve_subproblem(cur, B, lower, upper, false, opt, qp_rows, qp_rhs);
+      if (qp.infeasible) elastic = true;
+    }
+    if (elastic) qp = solve_subproblem(cur, B, lower, upper, true, opt, qp_rows, qp_rhs);
+    ++out.iterations;
+    if (!qp.solved) {
+      if (b_is_identity) {
+        out.status = "QP subproblem failed";
+        break;
+      }
+      B.setIdentity();  // as SLSQP: restart the quasi-Newton matrix
+      b_is_identity = true;
+      continue;
+    }
+    const Eigen::VectorXd d = qp.x.head(n);
+    const Eigen::VectorXd lambda = qp.multipliers.head(m);
+    if (elastic && qp.x[n] <= opt.feasibility_tolerance) elastic = false;  // consistent again
+
+    for (int k = 0; k < m; ++k) rho[k] = std::max(lambda[k], 0.5 * (rho[k] + lambda[k]));
+    const double phi0 = merit(cur.f, cur.c, rho);
+    const Eigen::VectorXd linear = cur.c + cur.jac * d;
+    const double slope = cur.grad.dot(d) + rho.dot(linear.cwiseMax(0.0) - cur.c.cwiseMax(0.0));
+
+    // Backtracking on the merit function; the first trial carries gradients.
+    double alpha = 1.0;
+    bool accepted = false, have_gradient = false;
+    for (int trial = 0; trial < 10 && out.evaluations < opt.max_evaluations; ++trial) {
+      next.x = (cur.x + alpha * d).cwiseMax(lower).cwiseMin(upper);
+      if (trial == 0) {
+        full(next);
+        have_gradient = true;
+      } else {
+        fn.value(next.x, next.f, next.c);
+        ++out.evaluations;
+        have_gradient = false;
+      }
+      consider(next.x, next.f, next.c);
+      const double phi = merit(next.f, next.c, rho);
+      const bool ok = slope < 0.0 ? phi <= phi0 + 1e-4 * alpha * slope : phi <= phi0;
+      if (ok) {
+        accepted = true;
+        break;
+      }
+      double a2 = 0.1 * alpha;
+      if (slope < 0.0) {
+        const double denom = 2.0 * (phi - phi0 - alpha * slope);
+        if (denom > 0.0) a2 = -slope * alpha * alpha / denom;
+      }
+      alpha = std::clamp(a2, 0.1 * alpha, 0.5 * alpha);
+    }
+    if (!accepted) {
+      if (b_is_identity) {
+        out.status = "line search failed";
+        break;
+      }
+      B.setIdentity();
+      b_is_identity = true;
+      continue;
+    }
+    if (!have_gradient) {
+      if (out.evaluations >= opt.max_evaluations) break;
+      full(next);
+    }
+
+    // Damped BFGS on the Lagrangian gradient (Powell 1978).
+    const Eigen::VectorXd s = next.x - cur.x;
+    Eigen::VectorXd y = next.grad - cur.grad;
+    for (int k = 0; k < m; ++k)
+      if (lambda[k] > 0.0) y += lambda[k] * (next.jac.row(k) - cur.jac.row(k)).transpose();
+    const Eigen::VectorXd Bs = B * s;
+    const double sBs = s.dot(Bs);
+    double sy = s.dot(y);
+    if (sBs > 1e-16) {
+      if (sy < 0.2 * sBs) {
+        const double theta = 0.8 * sBs / (sBs - sy);
+        y = theta * y + (1.0 - theta) * Bs;
+        sy = s.dot(y);
+      }
+      if (sy > 1e-16) {
+        B += y * y.transpose() / sy - Bs * Bs.transpose() / sBs;
+        b_is_identity = false;
+      }
+    }
+
+    const double step = s.cwiseAbs().maxCoeff();
+    const double df = std::fabs(next.f - cur.f);
+    std::swap(cur, next);
+    const bool feasible = max_violation(cur.c) <= opt.feasibility_tolerance;
+    if (feasible && (step <= opt.step_tolerance || df <= opt.cost_tolerance_rel * (1.0 + std::fabs(cur.f)))) {
+      out.status = "converged";
+      break;
+    }
+    if (feasible && stall >= opt.stall_evaluations) {
+      out.status = "stalled (feasible, cost not improving)";
+      break;
+    }
+  }
+  return out;
+}
+
+}  // namespace cafarm::planner

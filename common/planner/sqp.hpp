@@ -1,0 +1,60 @@
+#pragma once
+// A small dense SQP method for the planner's NLP (n = 15 variables in a box,
+// hundreds of smooth inequality rows), in the classical form of SLSQP (Kraft
+// 1988) and Powell (1978):
+//   - QP subproblem min 1/2 d'Bd + grad f'd  s.t.  c + J d <= 0,  box,
+//     solved by the dual active-set method of dense_qp.hpp; if the linearised
+//     rows are inconsistent, the elastic QP with one extra variable t >= 0
+//     (c + J d <= t, cost + M t + 1/2 t^2) gives the least-violating step;
+//   - damped BFGS update of B (Powell 1978) with the QP multipliers;
+//   - line search on the L1 merit function f + sum rho_k max(0, c_k) with
+//     SLSQP's penalty update rho_k = max(lambda_k, (rho_k + lambda_k) / 2).
+// Deterministic: every limit is an evaluation or iteration count.
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+
+#include "planner/dense_qp.hpp"
+
+namespace cafarm::planner {
+
+struct SqpFunctions {
+  // Cost and constraint rows (c <= 0 satisfied) at x.
+  std::function<void(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& c)> value;
+  // The same with the cost gradient and the constraint Jacobian (rows x n).
+  std::function<void(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& grad, Eigen::VectorXd& c, RowMatrix& jac)>
+      value_and_gradient;
+};
+
+struct SqpOptions {
+  int max_evaluations = 120;        // value and value_and_gradient calls together
+  double feasibility_tolerance = 1e-4;  // max_k c_k <= tol counts as feasible
+  double step_tolerance = 1e-7;     // stop when ||x_new - x||_inf <= tol and feasible
+  double cost_tolerance_rel = 1e-6; // stop when |f_new - f| <= tol (1 + |f|) and feasible
+  // Stall stop: once feasible, stop when the best feasible cost has not improved
+  // by stall_improvement_rel (relative) for stall_evaluations evaluations.
+  int stall_evaluations = 5;
+  double stall_improvement_rel = 1e-3;
+  double elastic_weight = 1e3;      // M of the elastic QP
+  // QP rows with c_k below -lazy_slack at the current point are searched lazily
+  // (QpOptions::lazy_slack); the step is the same. On the planner (rows are
+  // fractions of their limits) 0.1 cut the cold maximum time by half
+  // (docs/planner.md).
+  double lazy_slack = 0.1;
+};
+
+struct SqpResult {
+  Eigen::VectorXd x;          // the best point: lowest cost among feasible iterates, else least violation
+  double cost = 0.0;
+  double max_violation = 0.0; // max(0, max_k c_k) at x
+  int evaluations = 0;        // all calls
+  int gradient_evaluations = 0;
+  int iterations = 0;         // QP subproblems solved
+  std::string status;         // why it stopped (informational)
+};
+
+// lower <= x <= upper is kept in every iterate (the QP has the box).
+SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                    const Eigen::VectorXd& upper, const SqpOptions& options = {});
+
+}  // namespace cafarm::planner
