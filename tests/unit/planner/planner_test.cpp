@@ -412,6 +412,12 @@ TEST(PlannerSolve, SlsqpResolvesHeadOnCrossingOvertaking) {
   expect_resolved(overtaking_inputs(), "slsqp", "overtaking");
 }
 
+TEST(PlannerSolve, SqpResolvesHeadOnCrossingOvertaking) {
+  expect_resolved(head_on_inputs(), "sqp", "head-on");
+  expect_resolved(crossing_inputs(), "sqp", "crossing");
+  expect_resolved(overtaking_inputs(), "sqp", "overtaking");
+}
+
 TEST(PlannerSolve, HookeJeevesResolvesHeadOn) { expect_resolved(head_on_inputs(), "hooke-jeeves", "head-on"); }
 
 TEST(PlannerSolve, IpoptResolvesHeadOn) {
@@ -428,9 +434,11 @@ TEST(PlannerSolve, CriticalCaseIsFlagged) {
   EXPECT_TRUE(c.critical);
   EXPECT_NEAR(c.tcpa_s, 120.0 / 190.0, 1e-9);
   const PlanningProblem pb(c.inputs, PlannerParams{});
-  const PlanResult r = make_solver("slsqp")->solve(pb, SolverBudget{}, std::nullopt);
-  EXPECT_NE(r.result_class, ResultClass::feasible);
-  EXPECT_GT(r.constraints.max_obstacle_violation_pct, 0.0);
+  for (const std::string name : {"slsqp", "sqp"}) {
+    const PlanResult r = make_solver(name)->solve(pb, SolverBudget{}, std::nullopt);
+    EXPECT_NE(r.result_class, ResultClass::feasible) << name;
+    EXPECT_GT(r.constraints.max_obstacle_violation_pct, 0.0) << name;
+  }
   // Not critical: the head-on case above.
   PlannerCase h;
   h.inputs = head_on_inputs();
@@ -439,7 +447,8 @@ TEST(PlannerSolve, CriticalCaseIsFlagged) {
 }
 
 TEST(PlannerSolve, RepeatedRunsAreIdentical) {
-  for (const std::string& name : {std::string("slsqp"), std::string("hooke-jeeves"), std::string("ipopt")}) {
+  for (const std::string& name : {std::string("slsqp"), std::string("sqp"), std::string("hooke-jeeves"),
+                                  std::string("ipopt")}) {
     const PlanningProblem pb(crossing_inputs(), PlannerParams{});
     const std::unique_ptr<Solver> s = make_solver(name);
     SolverBudget budget;
@@ -453,8 +462,10 @@ TEST(PlannerSolve, RepeatedRunsAreIdentical) {
 }
 
 TEST(PlannerSolve, WarmReplanFromShiftedPlan) {
+  for (const std::string name : {"slsqp", "sqp"}) {
+  SCOPED_TRACE(name);
   const PlanningProblem pb(head_on_inputs(), PlannerParams{});
-  const std::unique_ptr<Solver> s = make_solver("slsqp");
+  const std::unique_ptr<Solver> s = make_solver(name);
   const PlanResult r = s->solve(pb, SolverBudget{}, std::nullopt);
   ASSERT_TRUE(r.feasible());
   const PlanningProblem next(advance_inputs(r, pb, 0.5), PlannerParams{});
@@ -466,6 +477,7 @@ TEST(PlannerSolve, WarmReplanFromShiftedPlan) {
   const PlanResult w = s->solve(next, SolverBudget{}, guess);
   EXPECT_TRUE(w.feasible());
   EXPECT_LE(w.evaluations, r.evaluations);
+  }
 }
 
 // ---------------------------------------------------------------------------
