@@ -63,6 +63,7 @@ void add_planner_commands(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto cold_only = std::make_shared<bool>(false);
   auto per_case_file = std::make_shared<std::string>();
+  auto budget = std::make_shared<planner::SolverBudget>();
   CLI::App* bench_planner = bench->add_subcommand(
       "planner",
       "Run every solver on a planner case set (cold starts as in thesis §5.5, then warm\n"
@@ -76,7 +77,15 @@ void add_planner_commands(CLI::App& app) {
   bench_planner->add_flag("--cold-only", *cold_only, "Skip the warm re-plans");
   bench_planner->add_option("--per-case", *per_case_file,
                             "Also write one CSV row per case and solver (class, evaluations, times) to FILE");
-  bench_planner->callback([cases_file, solvers, json, cold_only, per_case_file] {
+  bench_planner
+      ->add_option("--max-evaluations", budget->max_evaluations,
+                   "Evaluation budget per solve (default: the solver's own; docs/planner.md)")
+      ->check(CLI::Range(1, 1000000));
+  bench_planner
+      ->add_option("--max-iterations", budget->max_iterations,
+                   "Iteration budget per solve; for slsqp / sqp the evaluations per start (default: the solver's own)")
+      ->check(CLI::Range(1, 1000000));
+  bench_planner->callback([cases_file, solvers, json, cold_only, per_case_file, budget] {
     const auto cases = planner::load_case_set(*cases_file);
     const std::vector<std::string> names = solvers->empty() ? planner::solver_names() : *solvers;
     nlohmann::json out{{"cases_file", *cases_file}, {"solvers", nlohmann::json::array()}};
@@ -88,7 +97,7 @@ void add_planner_commands(CLI::App& app) {
     bool header = true;
     for (const auto& name : names) {
       const auto solver = planner::make_solver(name);
-      const planner::SolverStats stats = planner::run_case_set(cases, *solver, planner::PlannerParams{}, {}, !*cold_only);
+      const planner::SolverStats stats = planner::run_case_set(cases, *solver, planner::PlannerParams{}, *budget, !*cold_only);
       if (per_case.is_open()) {
         std::string csv = stats.per_case_csv();
         if (!header) csv.erase(0, csv.find('\n') + 1);

@@ -46,9 +46,11 @@ bool initially_feasible(const PlanningInputs& in, const PlannerParams& p) {
 
 bool remove_initial_infeasibility(PlanningInputs& in, const PlannerParams& p) {
   if (initially_feasible(in, p)) return false;
-  // Level and wings level at the same speed and track (§5.5.1).
+  // Level and wings level at the same track (§5.5.1), the speed brought into
+  // the planning envelope [V_min, V_max] if it was outside.
   const Vec3& v = in.host.velocity_mps;
-  const Vec3 level = ned_velocity(v.norm(), std::atan2(v.y(), v.x()), 0.0);
+  const double speed = std::clamp(v.norm(), p.speed_min_mps, p.speed_max_mps);
+  const Vec3 level = ned_velocity(speed, std::atan2(v.y(), v.x()), 0.0);
   in.host = steady_host_state(in.host.position_m, level, 0.0);
   return true;
 }
@@ -364,7 +366,7 @@ std::string plan_case_json(const std::string& json_in) {
       if (g.size() != kNumVariables) throw std::invalid_argument("planner: initial_guess needs 15 values (eq. 5.3.19)");
       guess = Eigen::Map<const Eigen::VectorXd>(g.data(), kNumVariables);
     }
-    const std::unique_ptr<Solver> solver = make_solver(j.value("solver", std::string("slsqp")));
+    const std::unique_ptr<Solver> solver = make_solver(j.value("solver", std::string("sqp")));
     const PlanningProblem pb(c.inputs, params);
     const PlanResult r = solver->solve(pb, budget, guess);
     json traj = json::array();
@@ -384,6 +386,14 @@ std::string plan_case_json(const std::string& json_in) {
              {"wall_ms", r.wall_ms},
              {"cpu_ms", r.cpu_ms},
              {"critical", c.critical},
+             {"worst_constraint",
+              {{"row", r.constraints.worst_index},
+               {"name", constraint_row_name(r.constraints.worst_index, params.collocation_points)},
+               {"t_s", r.constraints.worst_index >= 0
+                           ? params.horizon_s * std::min(r.constraints.worst_index / kConstraintsPerPoint,
+                                                         params.collocation_points - 1) /
+                                 (params.collocation_points - 1)
+                           : 0.0}}},
              {"status", r.status},
              {"xi", std::vector<double>(r.xi.data(), r.xi.data() + r.xi.size())},
              {"trajectory", traj}};

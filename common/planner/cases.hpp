@@ -37,8 +37,8 @@ bool is_critical(double tcpa_s, double range_h_ft, double range_v_ft);
 
 // §5.5.1: the planner is tested without initial infeasibility. A host state
 // whose first collocation point violates a limit that no variable can change
-// is made level and wings level at the same speed and track. Returns whether
-// it changed anything.
+// is made level and wings level at the same track, its speed clamped into
+// [V_min, V_max]. Returns whether it changed anything.
 bool initially_feasible(const PlanningInputs& in, const PlannerParams& p);
 bool remove_initial_infeasibility(PlanningInputs& in, const PlannerParams& p);
 
@@ -92,7 +92,7 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
 //   host {position_m[3], velocity_mps[3], acceleration_mps2[3] (optional: from bank_deg,
 //   default 0), airspeed_mps (optional: |velocity|)}, intruder {position_m, velocity_mps},
 //   route {point_m, velocity_mps} (optional: the host's straight continuation),
-//   solver (default "slsqp"), budget {max_evaluations, max_iterations} (optional),
+//   solver (default "sqp"), budget {max_evaluations, max_iterations} (optional),
 //   initial_guess [15] (optional, eq. 5.3.19), params {horizon_s, collocation_points} (optional).
 // Output: solver, class, feasible, violations, cost, counts, wall_ms, critical,
 //   xi[15], trajectory [{t_s, position_m, velocity_mps}].

@@ -280,6 +280,17 @@ ConstraintSummary PlanningProblem::summarize(const Eigen::VectorXd& c) const {
   return s;
 }
 
+std::string constraint_row_name(int row, int collocation_points) {
+  static const char* const kNames[kConstraintsPerPoint] = {
+      "throttle max",      "throttle min",      "bank max",        "bank min",        "load factor max",
+      "load factor min",   "down max",          "down min",        "speed max",       "speed min",
+      "down rate max",     "down rate min",     "speed rate max",  "speed rate min",  "bank rate max",
+      "bank rate min",     "obstacle"};
+  if (row == kConstraintsPerPoint * collocation_points) return "final range rate";
+  if (row < 0 || row > kConstraintsPerPoint * collocation_points) return "none";
+  return std::string(kNames[row % kConstraintsPerPoint]) + " at point " + std::to_string(row / kConstraintsPerPoint);
+}
+
 ResultClass PlanningProblem::classify(const ConstraintSummary& s) const {
   // Table 5.3.
   const double ft = params_.feasible_tolerance_pct, at = params_.acceptable_tolerance_pct;

@@ -82,6 +82,10 @@ struct ConstraintSummary {
   int worst_index = -1;                        // index of the largest element
 };
 
+// Readable name of constraint row k of the 17 N + 1 vector (e.g. "obstacle at
+// point 3", "final range rate"), and the time of its collocation point.
+std::string constraint_row_name(int row, int collocation_points);
+
 // Result classes of Table 5.3 (tolerances in PlannerParams).
 enum class ResultClass { feasible, acceptable, infeasible_obstacle, infeasible_performance, both_infeasible };
 std::string to_string(ResultClass c);

@@ -115,7 +115,7 @@ std::unique_ptr<Solver> make_solver(const std::string& name, const HookeJeevesPa
   throw std::invalid_argument("planner: unknown solver '" + name + "' (hooke-jeeves, slsqp, hj-slsqp, sqp, hj-sqp, ipopt)");
 }
 
-std::vector<std::string> solver_names() { return {"hooke-jeeves", "slsqp", "hj-slsqp", "sqp", "hj-sqp", "ipopt"}; }
+std::vector<std::string> solver_names() { return {"sqp", "hj-sqp", "slsqp", "hj-slsqp", "hooke-jeeves", "ipopt"}; }
 
 Eigen::VectorXd shift_plan(const PlanResult& previous, const PlanningProblem& previous_problem,
                            const PlanningProblem& next_problem, double dt_s) {

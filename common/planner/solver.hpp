@@ -11,7 +11,10 @@
 // Solvers (make_solver names):
 //   "hooke-jeeves"  two-stage Hooke-Jeeves, Algorithms C.1/C.2, Table C.1 (§5.4.4):
 //                   stage 1 min ||c+||^2 (eq. 5.4.20), stage 2 min F + rho ||kappa c+||^2 (eq. 5.4.21)
-//   "slsqp"         NLopt LD_SLSQP with forward-mode AD gradients, deterministic multi-start
+//   "sqp"           the project's own dense SQP (sqp.hpp, dense_qp.hpp) with forward-mode
+//                   AD gradients, deterministic multi-start: the fastest (docs/planner.md)
+//   "hj-sqp"        Hooke-Jeeves stage 1 as the seed of sqp
+//   "slsqp"         NLopt LD_SLSQP with the same gradients and multi-start
 //   "hj-slsqp"      Hooke-Jeeves stage 1 as the seed of SLSQP
 //   "ipopt"         Ipopt 3.11 (TNLP, exact first derivatives, L-BFGS Hessian); a
 //                   process-wide mutex keeps two Ipopt solves from running at once

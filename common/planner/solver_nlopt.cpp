@@ -169,7 +169,7 @@ nlopt_result run_slsqp(Context& ctx, VecZ& x, int max_evaluations) {
 // One run of the project's own SQP (sqp.hpp) on the same rows, scaling and
 // stopping rules as run_slsqp. Returns its status text.
 std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, VecZ& x, int max_evaluations,
-                        int& value_evaluations) {
+                        int& value_evaluations, int& iterations) {
   const PlanningProblem& pb = ev.problem_;
   Eigen::VectorXd c_full(pb.num_constraints());
   const int m = static_cast<int>(rows.size());
@@ -203,6 +203,7 @@ std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, Vec
   const Eigen::VectorXd hi = Eigen::VectorXd::Constant(kNumVariables, 1.0);
   const SqpResult r = solve_sqp(fn, Eigen::VectorXd(x), lo, hi, opt);
   x = r.x;
+  iterations += r.iterations;
   return r.status + " after " + std::to_string(r.iterations) + " QPs";
 }
 
@@ -267,7 +268,7 @@ class SlsqpSolver final : public Solver {
         if (left <= 0) break;
         if (own_sqp_) {
           int value_evaluations = 0;
-          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), value_evaluations);
+          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), value_evaluations, calls);
           value_only += value_evaluations;
           ev.evaluations += value_evaluations;  // charged to the budget like the gradient ones
           own_status = st;
