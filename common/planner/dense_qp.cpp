@@ -19,7 +19,7 @@ struct Factorisation {
 
   // Givens rotation taking (x, y) to (h, 0); returns false if both are zero.
   static bool givens(double x, double y, double& c, double& s) {
-    const double h = std::hypot(x, y);
+    const double h = std::sqrt(x * x + y * y);  // no over/underflow at these scales; hypot is slow
     if (h == 0.0) return false;
     c = x / h;
     s = y / h;

@@ -198,6 +198,7 @@ std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, Vec
   opt.max_evaluations = max_evaluations;
   opt.feasibility_tolerance = kConstraintTolerance;
   opt.stall_evaluations = kStallCalls;
+  opt.stall_feasibility_tolerance = kStallFeasiblePct * 0.01;
   opt.stall_improvement_rel = kStallImprovement;
   const Eigen::VectorXd lo = Eigen::VectorXd::Constant(kNumVariables, -1.0);
   const Eigen::VectorXd hi = Eigen::VectorXd::Constant(kNumVariables, 1.0);

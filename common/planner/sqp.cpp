@@ -78,10 +78,16 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
   out.x = cur.x;
   out.cost = cur.f;
   out.max_violation = best_violation;
-  int stall = 0;
+  int stall = 0, infeasible_stall = 0;
   auto consider = [&](const Eigen::VectorXd& x, double f, const Eigen::VectorXd& c) {
     const double v = max_violation(c);
-    if (v <= opt.feasibility_tolerance) {
+    if (!has_feasible) {
+      if (v < best_violation * (1.0 - opt.infeasible_stall_improvement_rel))
+        infeasible_stall = 0;
+      else
+        ++infeasible_stall;
+    }
+    if (v <= opt.stall_feasibility_tolerance) {
       if (!has_feasible || f < best_cost - opt.stall_improvement_rel * std::max(1.0, std::fabs(best_cost)))
         stall = 0;
       else
@@ -136,6 +142,11 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
     const double phi0 = merit(cur.f, cur.c, rho);
     const Eigen::VectorXd linear = cur.c + cur.jac * d;
     const double slope = cur.grad.dot(d) + rho.dot(linear.cwiseMax(0.0) - cur.c.cwiseMax(0.0));
+    if (std::fabs(slope) <= 1e-10 * (1.0 + std::fabs(phi0))) {
+      out.status = max_violation(cur.c) <= opt.feasibility_tolerance ? "converged (no descent left)"
+                                                                     : "stationary while infeasible";
+      break;
+    }
 
     // Backtracking on the merit function; the first trial carries gradients.
     double alpha = 1.0;
@@ -206,8 +217,12 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
       out.status = "converged";
       break;
     }
-    if (feasible && stall >= opt.stall_evaluations) {
+    if (has_feasible && stall >= opt.stall_evaluations) {
       out.status = "stalled (feasible, cost not improving)";
+      break;
+    }
+    if (!has_feasible && infeasible_stall >= opt.infeasible_stall_evaluations) {
+      out.status = "stalled (infeasible, violation not improving)";
       break;
     }
   }

@@ -31,9 +31,18 @@ struct SqpOptions {
   double feasibility_tolerance = 1e-4;  // max_k c_k <= tol counts as feasible
   double step_tolerance = 1e-7;     // stop when ||x_new - x||_inf <= tol and feasible
   double cost_tolerance_rel = 1e-6; // stop when |f_new - f| <= tol (1 + |f|) and feasible
-  // Stall stop: once feasible, stop when the best feasible cost has not improved
-  // by stall_improvement_rel (relative) for stall_evaluations evaluations.
+  // Stall stop: once a point is within stall_feasibility_tolerance, stop when the
+  // best such cost has not improved by stall_improvement_rel (relative) for
+  // stall_evaluations evaluations. The best point returned is chosen with the
+  // same tolerance.
+  double stall_feasibility_tolerance = 1e-4;
   int stall_evaluations = 5;
+  // Infeasible stall: while no point is within stall_feasibility_tolerance, stop
+  // when the least violation has not improved by infeasible_stall_improvement_rel
+  // (relative) for infeasible_stall_evaluations evaluations (a critical case:
+  // the elastic steps only trade cost against a violation that cannot go).
+  int infeasible_stall_evaluations = 20;
+  double infeasible_stall_improvement_rel = 1e-2;
   double stall_improvement_rel = 1e-3;
   double elastic_weight = 1e3;      // M of the elastic QP
   // QP rows with c_k below -lazy_slack at the current point are searched lazily
@@ -44,7 +53,7 @@ struct SqpOptions {
 };
 
 struct SqpResult {
-  Eigen::VectorXd x;          // the best point: lowest cost among feasible iterates, else least violation
+  Eigen::VectorXd x;          // the best point: lowest cost among iterates within stall_feasibility_tolerance, else least violation
   double cost = 0.0;
   double max_violation = 0.0; // max(0, max_k c_k) at x
   int evaluations = 0;        // all calls
