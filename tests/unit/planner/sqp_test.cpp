@@ -165,6 +165,7 @@ TEST(Sqp, SolvesASmallConstrainedProblem) {
   opt.max_evaluations = 200;
   opt.stall_evaluations = 1000;  // run to convergence
   opt.feasibility_tolerance = 1e-9;
+  opt.stall_feasibility_tolerance = 1e-9;
   const Eigen::Vector2d lo(-5.0, -5.0), hi(5.0, 5.0);
   const SqpResult r = solve_sqp(hs_like(), Eigen::Vector2d(-3.0, 4.0), lo, hi, opt);
   EXPECT_NEAR(r.x[0], 1.0, 1e-5) << r.status;
@@ -182,6 +183,7 @@ TEST(Sqp, ObeysTheBoxAndTheBudget) {
   opt.max_evaluations = 200;
   opt.stall_evaluations = 1000;
   opt.feasibility_tolerance = 1e-9;
+  opt.stall_feasibility_tolerance = 1e-9;
   const SqpResult r = solve_sqp(hs_like(), Eigen::Vector2d(0.0, 3.0), Eigen::Vector2d(-5.0, -5.0),
                                 Eigen::Vector2d(0.5, 5.0), opt);
   EXPECT_NEAR(r.x[0], 0.5, 1e-6);
