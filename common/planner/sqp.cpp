@@ -142,8 +142,8 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
     const double phi0 = merit(cur.f, cur.c, rho);
     const Eigen::VectorXd linear = cur.c + cur.jac * d;
     const double slope = cur.grad.dot(d) + rho.dot(linear.cwiseMax(0.0) - cur.c.cwiseMax(0.0));
-    if (std::fabs(slope) <= 1e-10 * (1.0 + std::fabs(phi0))) {
-      out.status = max_violation(cur.c) <= opt.feasibility_tolerance ? "converged (no descent left)"
+    if (d.cwiseAbs().maxCoeff() <= opt.step_tolerance) {  // a KKT point of the (elastic) subproblem
+      out.status = max_violation(cur.c) <= opt.feasibility_tolerance ? "converged (zero step)"
                                                                      : "stationary while infeasible";
       break;
     }

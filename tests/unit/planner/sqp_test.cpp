@@ -170,7 +170,7 @@ TEST(Sqp, SolvesASmallConstrainedProblem) {
   const SqpResult r = solve_sqp(hs_like(), Eigen::Vector2d(-3.0, 4.0), lo, hi, opt);
   EXPECT_NEAR(r.x[0], 1.0, 1e-5) << r.status;
   EXPECT_NEAR(r.x[1], 1.0, 1e-5) << r.status;
-  EXPECT_LE(r.max_violation, 1e-9);
+  EXPECT_LE(r.max_violation, 1e-9) << r.status << " after " << r.evaluations;
   EXPECT_LE(r.evaluations, opt.max_evaluations);
   EXPECT_GE(r.evaluations, r.gradient_evaluations);
 }
