@@ -17,6 +17,17 @@ DeliberativeLogic::DeliberativeLogic(const DeliberativeParams& params) : params_
   solver_ = planner::make_solver(params_.solver);
 }
 
+void DeliberativeLogic::measure_acceleration(const LogicInput& input) {
+  DeliberativeState& s = state_;
+  const double dt = input.time_s - s.previous_time_s;
+  if (s.has_previous_velocity && dt > 1e-9) {
+    s.host_acceleration_mps2 = (input.host.velocity_mps - s.previous_velocity_mps) / dt;
+  }
+  s.has_previous_velocity = true;
+  s.previous_time_s = input.time_s;
+  s.previous_velocity_mps = input.host.velocity_mps;
+}
+
 void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& machine) {
   DeliberativeState& s = state_;
   // No plan yet: a straight line projected from the navigation state
@@ -26,7 +37,7 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
                                            machine.command.vertical_speed_mps)
                             : input.host.velocity_mps;
   s.plan = straight_line_plan(input.time_s, input.host.position_m, velocity, params_.planner.horizon_s,
-                              params_.trajectory_sample_s);
+                              params_.trajectory_sample_s, s.host_acceleration_mps2);
   s.plan_active = true;
   s.has_pending = false;
   s.tracker = TrackerState{};
@@ -63,6 +74,8 @@ void DeliberativeLogic::update_plan(const LogicInput& input, const IntruderState
 
 void DeliberativeLogic::request_plan(const IntruderState& intruder) {
   DeliberativeState& s = state_;
+  // A straight line kept from an earlier update projects with the latest acceleration.
+  if (s.plan.source == PlanSource::straight_line) s.plan.host_acceleration_mps2 = s.host_acceleration_mps2;
   const ProjectedState projected = projected_state(s.plan, params_.planning_period_s(), intruder);
   s.pending = plan_resolution(*solver_, params_, projected, s.route, &s.plan);
   s.has_pending = true;
@@ -83,6 +96,7 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
   DeliberativeState& s = state_;
   const bool planning_update = s.updates % params_.tracker_steps_per_plan() == 0;
   ++s.updates;
+  measure_acceleration(input);
 
   if (planning_update) {
     const int conflicts_before = s.machine.conflicts_detected;

@@ -58,6 +58,12 @@ struct DeliberativeState {
   ResolutionPlan pending;
   RouteState route;            // the host's nominal route, fixed when the conflict opened
   TrackerState tracker;
+  // Host acceleration from the navigation velocities of consecutive updates
+  // (HostNavigation carries none); zero until two updates have been seen.
+  bool has_previous_velocity = false;
+  double previous_time_s = 0.0;
+  Vec3 previous_velocity_mps = Vec3::Zero();
+  Vec3 host_acceleration_mps2 = Vec3::Zero();
   ManoeuvreCommand last_resolution_command;
   DeliberativeCounters counters;
 };
@@ -73,6 +79,7 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
   const DeliberativeState& state() const { return state_; }
 
  private:
+  void measure_acceleration(const LogicInput& input);
   void open_plan(const LogicInput& input, const LogicOutput& machine);
   void update_plan(const LogicInput& input, const IntruderState& intruder);
   void request_plan(const IntruderState& intruder);

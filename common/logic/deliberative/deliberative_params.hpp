@@ -104,6 +104,13 @@ struct DeliberativeParams {
   // it plans from the state projected one planning period ahead.
   // Samples of a planned trajectory kept for the tracker [s].
   double trajectory_sample_s = 0.1;
+  // Bring the projected host velocity inside the planner's speed and
+  // vertical-speed limits before planning (as §5.5.1 removes the initial
+  // infeasibility of its test cases): an encounter host faster than
+  // planner.speed_max_mps (119 m/s "for CR", Table B.1) would otherwise make
+  // every plan infeasible from its first point. The tracker absorbs the
+  // difference. Open value.
+  bool condition_projected_state = true;
   TrackerParams tracker;
   AssessorWeights weights;
   InitialPlan initial_plan = InitialPlan::straight_line;

@@ -6,8 +6,9 @@
 namespace cafarm {
 
 ResolutionPlan straight_line_plan(double now_s, const Vec3& position_m, const Vec3& velocity_mps,
-                                  double duration_s, double dt_s) {
+                                  double duration_s, double dt_s, const Vec3& host_acceleration_mps2) {
   ResolutionPlan plan;
+  plan.host_acceleration_mps2 = host_acceleration_mps2;
   plan.reference = PlannedTrajectory::straight_line(now_s, position_m, velocity_mps, duration_s, dt_s);
   plan.execution_start_s = now_s;
   plan.source = PlanSource::straight_line;
@@ -23,7 +24,14 @@ ResolutionPlan shift_plan_to(const ResolutionPlan& plan, double now_s) {
 ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const IntruderState& intruder_now) {
   ProjectedState s;
   s.time_s = plan.execution_start_s + period_s;
-  s.host = plan.reference.at(s.time_s);
+  if (plan.source == PlanSource::straight_line) {
+    const TrajectoryPoint now = plan.reference.at(plan.execution_start_s);
+    const Vec3& a = plan.host_acceleration_mps2;
+    s.host = TrajectoryPoint{s.time_s, now.position_m + period_s * now.velocity_mps + 0.5 * period_s * period_s * a,
+                             now.velocity_mps + period_s * a, a};
+  } else {
+    s.host = plan.reference.at(s.time_s);
+  }
   s.intruder.position_m = intruder_now.position_m + period_s * intruder_now.velocity_mps;
   s.intruder.velocity_mps = intruder_now.velocity_mps;
   return s;

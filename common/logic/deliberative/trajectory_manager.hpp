@@ -47,6 +47,12 @@ struct ResolutionPlan {
   PlanSource source = PlanSource::straight_line;
   // Max performance violation of the planner's solve [%] (Remark 5.4); 0 for a straight line.
   double flyability_pct = 0.0;
+  // Straight-line plans: the host's measured acceleration when the line was
+  // made. The projected state is extrapolated with it over the planning
+  // period and hands it to the planner as the initial acceleration (eq.
+  // 5.3.14b): a zero acceleration the aircraft cannot fly (e.g. holding the
+  // speed while descending at idle) makes every plan infeasible from its first point.
+  Vec3 host_acceleration_mps2 = Vec3::Zero();
   // Present for planner plans (shared: plans are copied between updates).
   std::shared_ptr<const PlannerAnswer> answer;
 };
@@ -67,12 +73,15 @@ struct ProjectedState {
 // Figure 6.5, update i-1 "otherwise": a straight line from the host's
 // position at `velocity_mps`, reference = execution trajectory, from now.
 ResolutionPlan straight_line_plan(double now_s, const Vec3& position_m, const Vec3& velocity_mps,
-                                  double duration_s, double dt_s);
+                                  double duration_s, double dt_s,
+                                  const Vec3& host_acceleration_mps2 = Vec3::Zero());
 
 // Plan Generator: the plan shifted so that its execution trajectory starts at now_s.
 ResolutionPlan shift_plan_to(const ResolutionPlan& plan, double now_s);
 
-// The projected state one planning period after the plan's execution start.
+// The projected state one planning period after the plan's execution start:
+// the execution trajectory there (planner plans), or the constant-acceleration
+// extrapolation of the navigation state (straight-line plans).
 ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const IntruderState& intruder_now);
 
 // The four criteria of the Plan Assessor (§6.2.2).

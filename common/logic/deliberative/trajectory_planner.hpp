@@ -26,7 +26,11 @@ struct RouteState {
 
 // The planner's inputs for a projected state: no wind, so the airspeed of the
 // planning model is the inertial speed (as planner::advance_inputs does).
-planner::PlanningInputs planning_inputs(const ProjectedState& projected, const RouteState& route);
+// With `condition`, the host velocity is brought inside the planner's limits:
+// vertical speed clamped to +-vertical_speed_max_mps, then the speed to
+// [speed_min_mps, speed_max_mps] keeping the direction (horizontal part rescaled).
+planner::PlanningInputs planning_inputs(const ProjectedState& projected, const RouteState& route,
+                                        const planner::PlannerParams& params, bool condition);
 
 // Solves and wraps the answer. `warm`: the plan to warm-start from (used only
 // when it is a planner plan planned at most one horizon earlier); nullptr for a cold start.

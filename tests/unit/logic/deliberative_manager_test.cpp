@@ -7,6 +7,7 @@
 
 #include "core/units.hpp"
 #include "logic/deliberative/trajectory_manager.hpp"
+#include "logic/deliberative/trajectory_planner.hpp"
 
 namespace cafarm {
 namespace {
@@ -30,6 +31,32 @@ TEST(DeliberativeManager, ShiftMovesTheExecutionStartAndTheProjectedState) {
   const ResolutionPlan late = shift_plan_to(plan, 39.8);
   EXPECT_NEAR((projected_state(late, 0.5, intruder).host.position_m - (kOrigin + Vec3(3030, 0, 0))).norm(), 0.0,
               1e-9);
+}
+
+TEST(DeliberativeManager, StraightLineProjectsWithTheMeasuredAcceleration) {
+  const Vec3 a(0.4, 0.0, 0.2);
+  const ResolutionPlan plan = straight_line_plan(10.0, kOrigin, Vec3(100, 0, 0), 30.0, 0.1, a);
+  const ProjectedState proj = projected_state(plan, 0.5, IntruderState{});
+  EXPECT_NEAR((proj.host.position_m - (kOrigin + Vec3(50.05, 0, 0.025))).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((proj.host.velocity_mps - Vec3(100.2, 0, 0.1)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((proj.host.acceleration_mps2 - a).norm(), 0.0, 1e-12);
+}
+
+TEST(DeliberativePlanner, ProjectedVelocityIsBroughtInsideThePlannerLimits) {
+  const planner::PlannerParams pp;  // 77..119 m/s, +-1968 ft/min
+  ProjectedState proj;
+  proj.time_s = 12.0;
+  proj.host.position_m = kOrigin;
+  proj.host.velocity_mps = Vec3(0, 122.5, 12.0);  // too fast, descending too fast
+  const RouteState route{kOrigin, Vec3(0, 100, 0), 10.0};
+  const planner::PlanningInputs raw = planning_inputs(proj, route, pp, false);
+  EXPECT_NEAR((raw.host.velocity_mps - proj.host.velocity_mps).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((raw.route.point_m - (kOrigin + Vec3(0, 200, 0))).norm(), 0.0, 1e-9);  // route at 12 s
+  const planner::PlanningInputs in = planning_inputs(proj, route, pp, true);
+  EXPECT_NEAR(in.host.velocity_mps.norm(), pp.speed_max_mps, 1e-9);
+  EXPECT_NEAR(in.host.velocity_mps.z(), pp.vertical_speed_max_mps, 1e-9);
+  EXPECT_NEAR(std::atan2(in.host.velocity_mps.y(), in.host.velocity_mps.x()), std::atan2(1.0, 0.0), 1e-12);
+  EXPECT_DOUBLE_EQ(in.host.airspeed_mps, in.host.velocity_mps.norm());
 }
 
 TEST(DeliberativeManager, AssessorCriteria) {
