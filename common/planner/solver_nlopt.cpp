@@ -302,7 +302,7 @@ class SlsqpSolver final : public Solver {
     best->evaluations = evaluations + ev.evaluations;
     best->gradient_evaluations = ev.evaluations - value_only;
     best->iterations = calls;
-    best->status += ", " + std::to_string(callback_ms) + " ms in evaluations";
+    if (!own_sqp_) best->status += ", " + std::to_string(callback_ms) + " ms in evaluations";
     best->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     best->cpu_ms = thread_cpu_ms() - c0;
     return *best;
