@@ -231,10 +231,10 @@ std::string default_case_set_path() { return std::string(CAFARM_DATA_DIR) + "/pl
 
 std::string SolverStats::per_case_csv() const {
   std::ostringstream os;
-  os << "solver,id,critical,class,evaluations,wall_ms,cpu_ms,warm_class,warm_evaluations,warm_wall_ms,warm_cpu_ms,status\n";
+  os << "solver,id,critical,class,evaluations,stage1_evaluations,wall_ms,cpu_ms,warm_class,warm_evaluations,warm_wall_ms,warm_cpu_ms,status\n";
   for (const CaseRecord& r : per_case) {
     os << solver << ',' << r.id << ',' << (r.critical ? 1 : 0) << ',' << to_string(r.result_class) << ','
-       << r.evaluations << ',' << r.wall_ms << ',' << r.cpu_ms << ',';
+       << r.evaluations << ',' << r.stage1_evaluations << ',' << r.wall_ms << ',' << r.cpu_ms << ',';
     if (r.warm_run)
       os << to_string(r.warm_class) << ',' << r.warm_evaluations << ',' << r.warm_wall_ms << ',' << r.warm_cpu_ms;
     else
@@ -258,6 +258,9 @@ std::string SolverStats::to_json() const {
               {"p95_ms", p95_ms},
               {"max_ms", max_ms},
               {"mean_evaluations", mean_evaluations},
+              {"mean_stage1_evaluations", mean_stage1_evaluations},
+              {"mean_stage2_evaluations", mean_stage2_evaluations},
+              {"mean_ms", mean_ms},
               {"warm_p50_ms", warm_p50_ms},
               {"warm_max_ms", warm_max_ms},
               {"warm_feasible_rate", warm_feasible_rate},
@@ -276,7 +279,7 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
   s.solver = solver.name();
   std::vector<double> ms, warm_ms, cpu, warm_cpu;
   int feasible = 0, feasible_nc = 0, warm_feasible = 0;
-  double evals = 0.0;
+  double evals = 0.0, stage1 = 0.0;
   for (const PlannerCase& c : cases) {
     const PlanningProblem pb(c.inputs, params);
     const PlanResult r = solver.solve(pb, budget, std::nullopt);
@@ -285,6 +288,7 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
     rec.critical = c.critical;
     rec.result_class = r.result_class;
     rec.evaluations = r.evaluations;
+    rec.stage1_evaluations = r.stage1_evaluations;
     rec.wall_ms = r.wall_ms;
     rec.cpu_ms = r.cpu_ms;
     rec.status = r.status;
@@ -293,6 +297,7 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
     ms.push_back(r.wall_ms);
     cpu.push_back(r.cpu_ms);
     evals += r.evaluations;
+    stage1 += r.stage1_evaluations;
     ++s.class_counts[static_cast<int>(r.result_class)];
     if (r.feasible()) {
       ++feasible;
@@ -316,6 +321,11 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
   if (s.cases > 0) {
     s.feasible_rate = static_cast<double>(feasible) / s.cases;
     s.mean_evaluations = evals / s.cases;
+    s.mean_stage1_evaluations = stage1 / s.cases;
+    s.mean_stage2_evaluations = (evals - stage1) / s.cases;
+    double total_ms = 0.0;
+    for (double t : ms) total_ms += t;
+    s.mean_ms = total_ms / s.cases;
   }
   if (s.noncritical_cases > 0) s.feasible_rate_noncritical = static_cast<double>(feasible_nc) / s.noncritical_cases;
   s.p50_ms = percentile(ms, 0.5);
@@ -382,6 +392,7 @@ std::string plan_case_json(const std::string& json_in) {
              {"min_volume_ratio", r.min_volume_ratio},
              {"evaluations", r.evaluations},
              {"gradient_evaluations", r.gradient_evaluations},
+             {"stage1_evaluations", r.stage1_evaluations},
              {"iterations", r.iterations},
              {"wall_ms", r.wall_ms},
              {"cpu_ms", r.cpu_ms},

@@ -58,6 +58,7 @@ struct CaseRecord {
   bool critical = false;
   ResultClass result_class = ResultClass::both_infeasible;
   int evaluations = 0;
+  int stage1_evaluations = 0;  // PlanResult::stage1_evaluations
   double wall_ms = 0.0, cpu_ms = 0.0;
   std::string status;     // the solver's informational status of the cold solve
   bool warm_run = false;  // the warm fields are set
@@ -74,6 +75,10 @@ struct SolverStats {
   double feasible_rate_noncritical = 0.0;  // over non-critical cases (Table 5.1 last column)
   double p50_ms = 0.0, p95_ms = 0.0, max_ms = 0.0;
   double mean_evaluations = 0.0;
+  // Table 5.2: mean evaluations of the constraint satisfaction stage and of the
+  // cost minimisation stage (PlanResult::stage1_evaluations), mean plan time.
+  double mean_stage1_evaluations = 0.0, mean_stage2_evaluations = 0.0;
+  double mean_ms = 0.0;
   // Re-planning 0.5 s later from the previous plan shifted by 0.5 s.
   double warm_p50_ms = 0.0, warm_max_ms = 0.0, warm_feasible_rate = 0.0;
   // The same from the thread CPU time (closer to an unloaded core on a busy machine).

@@ -53,6 +53,7 @@ class HookeJeevesSolver final : public Solver {
     HookeJeevesStages st = hooke_jeeves_two_stage(problem, p_, start, stage1_budget, stage2_budget);
     PlanResult r = finish_result(problem, st.zbar, name());
     r.evaluations = st.evaluations;
+    r.stage1_evaluations = st.stage1_evaluations;
     r.iterations = st.iterations;
     r.status = st.status;
     r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -86,6 +87,7 @@ HookeJeevesStages hooke_jeeves_two_stage(const PlanningProblem& problem, const H
   HookeJeevesStages st;
   st.zbar = r1.x;
   st.evaluations = r1.evaluations;
+  st.stage1_evaluations = r1.evaluations;
   st.iterations = r1.step_sizes_used;
   st.status = "stage1 flag " + std::to_string(static_cast<int>(r1.flag));
   if (stage2_budget <= 0) return st;

@@ -45,6 +45,11 @@ struct PlanResult {
   double min_volume_ratio = 0.0;        // min_t sqrt(E(t)) on a 0.1 s grid (> 1: outside)
   int evaluations = 0;                  // problem evaluations (incl. those with gradients)
   int gradient_evaluations = 0;         // evaluations that also produced derivatives
+  // Table 5.2's "constraint satisfaction" stage: Hooke-Jeeves stage 1 (also as the
+  // seed of hj-sqp / hj-slsqp); for a gradient solver alone, the evaluations up to
+  // the first point within the feasible tolerance (all of them when none). The
+  // rest (evaluations - stage1_evaluations) is the cost minimisation stage.
+  int stage1_evaluations = 0;
   int iterations = 0;                   // solver iterations (Hooke-Jeeves: step sizes used)
   double wall_ms = 0.0;                 // measured, never used for stopping
   double cpu_ms = 0.0;                  // this thread's CPU time for the solve (less load-sensitive)

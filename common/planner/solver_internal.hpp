@@ -13,6 +13,7 @@ namespace cafarm::planner {
 struct HookeJeevesStages {
   VecZ zbar = VecZ::Zero();
   int evaluations = 0;
+  int stage1_evaluations = 0;
   int iterations = 0;
   std::string status;
 };
@@ -69,7 +70,16 @@ class GradientEvaluator {
     std::copy(zbar, zbar + kNumVariables, last_.data());
     valid_ = true;
     ++evaluations;
+    note_feasibility(c.maxCoeff());
   }
+
+  // Counts an evaluation made without derivatives elsewhere (c in percent).
+  void count_value_evaluation(const Eigen::VectorXd& c_pct) {
+    ++value_evaluations;
+    note_feasibility(c_pct.maxCoeff());
+  }
+
+  int total_evaluations() const { return evaluations + value_evaluations; }
 
   const PlanningProblem& problem_;
   int m_;
@@ -79,9 +89,19 @@ class GradientEvaluator {
   double cost = 0.0;
   double smooth_cost = 0.0;  // cost without the piecewise-constant L3 share
   VecZ grad = VecZ::Zero();
-  int evaluations = 0;
+  int evaluations = 0;        // with derivatives
+  int value_evaluations = 0;  // counted through count_value_evaluation
+  // 1-based index (over all evaluations) of the first point within the Table 5.3
+  // feasible tolerance; -1 while none: the end of the "constraint satisfaction"
+  // stage of Table 5.2.
+  int first_feasible_evaluation = -1;
 
  private:
+  void note_feasibility(double max_c_pct) {
+    if (first_feasible_evaluation < 0 && max_c_pct <= problem_.params().feasible_tolerance_pct)
+      first_feasible_evaluation = total_evaluations();
+  }
+
   VecZ last_ = VecZ::Zero();
   bool valid_ = false;
 };

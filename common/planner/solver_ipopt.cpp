@@ -106,6 +106,7 @@ class PlannerTnlp final : public Ipopt::TNLP {
   const VecZ& x() const { return x_; }
   int status() const { return status_; }
   int evaluations() const { return ev_.evaluations; }
+  int first_feasible_evaluation() const { return ev_.first_feasible_evaluation; }
 
  private:
   const PlanningProblem& problem_;
@@ -153,6 +154,7 @@ class IpoptSolver final : public Solver {
     PlanResult r = finish_result(problem, nlp->status() >= -1 ? nlp->x() : start, name());
     r.evaluations = nlp->evaluations();
     r.gradient_evaluations = nlp->evaluations();
+    r.stage1_evaluations = nlp->first_feasible_evaluation() > 0 ? nlp->first_feasible_evaluation() : r.evaluations;
     r.iterations = iterations;
     r.status = "ipopt rc " + std::to_string(status);
     r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -169,7 +169,7 @@ nlopt_result run_slsqp(Context& ctx, VecZ& x, int max_evaluations) {
 // One run of the project's own SQP (sqp.hpp) on the same rows, scaling and
 // stopping rules as run_slsqp. Returns its status text.
 std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, VecZ& x, int max_evaluations,
-                        int& value_evaluations, int& iterations) {
+                        int& iterations) {
   const PlanningProblem& pb = ev.problem_;
   Eigen::VectorXd c_full(pb.num_constraints());
   const int m = static_cast<int>(rows.size());
@@ -180,7 +180,7 @@ std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, Vec
     f -= invisibility_share(pb, terms[kCostInvisibility]);
     c.resize(m);
     for (int k = 0; k < m; ++k) c[k] = c_full[rows[k]] * 0.01;
-    ++value_evaluations;
+    ev.count_value_evaluation(c_full);
   };
   fn.value_and_gradient = [&](const Eigen::VectorXd& z, double& f, Eigen::VectorXd& g, Eigen::VectorXd& c,
                               RowMatrix& jac) {
@@ -229,7 +229,7 @@ class SlsqpSolver final : public Solver {
     const int total_budget = budget.max_evaluations > 0 ? budget.max_evaluations : kDefaultEvaluations;
     const int per_start = budget.max_iterations > 0 ? budget.max_iterations : kPerStartEvaluations;
     GradientEvaluator ev(problem);
-    int evaluations = 0, calls = 0, starts_used = 0, value_only = 0;
+    int evaluations = 0, calls = 0, starts_used = 0;
     std::string own_status;
     double callback_ms = 0.0;
     std::vector<VecZ> starts;
@@ -253,7 +253,7 @@ class SlsqpSolver final : public Solver {
     std::string status;
     for (const VecZ& start : starts) {
       if (best && initially_infeasible) break;
-      const int remaining = total_budget - ev.evaluations;  // the seed's evaluations are not charged
+      const int remaining = total_budget - ev.total_evaluations();  // the seed's evaluations are not charged
       if (remaining <= 0) break;
       ++starts_used;
       // Row selection: SLSQP gets every row except the first point's constant
@@ -265,13 +265,10 @@ class SlsqpSolver final : public Solver {
       std::vector<int> rows = screen_rows(problem, problem.constraints(xcur), {});
       nlopt_result rc = NLOPT_FAILURE;
       for (int round = 0; round < kScreenRounds; ++round) {
-        const int left = total_budget - ev.evaluations;
+        const int left = total_budget - ev.total_evaluations();
         if (left <= 0) break;
         if (own_sqp_) {
-          int value_evaluations = 0;
-          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), value_evaluations, calls);
-          value_only += value_evaluations;
-          ev.evaluations += value_evaluations;  // charged to the budget like the gradient ones
+          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), calls);
           own_status = st;
           rc = NLOPT_SUCCESS;
         } else {
@@ -299,8 +296,12 @@ class SlsqpSolver final : public Solver {
       if (best->feasible()) break;
     }
     if (!best) best = finish_result(problem, starts.front(), name());
-    best->evaluations = evaluations + ev.evaluations;
-    best->gradient_evaluations = ev.evaluations - value_only;
+    best->evaluations = evaluations + ev.total_evaluations();
+    best->gradient_evaluations = ev.evaluations;
+    // Table 5.2's stages: the Hooke-Jeeves seed is the constraint satisfaction
+    // stage; without it, the evaluations up to the first feasible point.
+    best->stage1_evaluations =
+        seed_ ? evaluations : (ev.first_feasible_evaluation > 0 ? ev.first_feasible_evaluation : ev.total_evaluations());
     best->iterations = calls;
     if (!own_sqp_) best->status += ", " + std::to_string(callback_ms) + " ms in evaluations";
     best->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

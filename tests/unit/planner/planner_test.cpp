@@ -446,6 +446,24 @@ TEST(PlannerSolve, CriticalCaseIsFlagged) {
   EXPECT_FALSE(h.critical);
 }
 
+TEST(PlannerSolve, StageEvaluationsOfTable52) {
+  const PlanningProblem pb(crossing_inputs(), PlannerParams{});
+  const HookeJeevesParams hj;
+  const PlanResult h = make_solver("hooke-jeeves")->solve(pb, SolverBudget{}, std::nullopt);
+  EXPECT_GT(h.stage1_evaluations, 0);
+  EXPECT_LE(h.stage1_evaluations, hj.stage1_max_evaluations + 2 * (2 * kNumVariables + 1));
+  EXPECT_LE(h.stage1_evaluations, h.evaluations);
+  for (const std::string name : {"sqp", "slsqp"}) {
+    const PlanResult r = make_solver(name)->solve(pb, SolverBudget{}, std::nullopt);
+    ASSERT_TRUE(r.feasible()) << name;
+    // The initial guess of eq. 5.4.10 is infeasible here, so the first feasible
+    // point comes after at least one step, and before the end.
+    EXPECT_GT(pb.constraints(pb.initial_guess()).maxCoeff(), pb.params().feasible_tolerance_pct);
+    EXPECT_GT(r.stage1_evaluations, 1) << name;
+    EXPECT_LE(r.stage1_evaluations, r.evaluations) << name;
+  }
+}
+
 TEST(PlannerSolve, RepeatedRunsAreIdentical) {
   for (const std::string& name : {std::string("slsqp"), std::string("sqp"), std::string("hooke-jeeves"),
                                   std::string("ipopt")}) {
