@@ -406,6 +406,8 @@ std::string plan_case_json(const std::string& json_in) {
                                  (params.collocation_points - 1)
                            : 0.0}}},
              {"status", r.status},
+             {"constraint_vector_pct",
+              std::vector<double>(r.constraint_vector.data(), r.constraint_vector.data() + r.constraint_vector.size())},
              {"xi", std::vector<double>(r.xi.data(), r.xi.data() + r.xi.size())},
              {"trajectory", traj}};
     return out.dump();

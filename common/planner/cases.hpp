@@ -100,6 +100,7 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
 //   solver (default "sqp"), budget {max_evaluations, max_iterations} (optional),
 //   initial_guess [15] (optional, eq. 5.3.19), params {horizon_s, collocation_points} (optional).
 // Output: solver, class, feasible, violations, cost, counts, wall_ms, critical,
+//   worst_constraint {row, name, t_s}, status, constraint_vector_pct[17 N + 1],
 //   xi[15], trajectory [{t_s, position_m, velocity_mps}].
 // Throws std::invalid_argument with a readable message on bad input.
 std::string plan_case_json(const std::string& json_in);

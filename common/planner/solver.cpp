@@ -21,8 +21,8 @@ PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::
   PlanResult r;
   r.solver = std::move(solver_name);
   r.zbar = zbar;
-  const Eigen::VectorXd c = problem.constraints(zbar);
-  r.constraints = problem.summarize(c);
+  r.constraint_vector = problem.constraints(zbar);
+  r.constraints = problem.summarize(r.constraint_vector);
   r.result_class = problem.classify(r.constraints);
   r.cost = problem.cost(zbar);
   r.xi = problem.xi_from_z(problem.unscale(zbar));

@@ -41,6 +41,7 @@ struct PlanResult {
   std::vector<TrajectorySample> trajectory;  // sampled every sample_dt_s, absolute NED
   ResultClass result_class = ResultClass::both_infeasible;
   ConstraintSummary constraints;
+  Eigen::VectorXd constraint_vector;    // the 17 N + 1 rows at zbar (eq. 5.3.23, percent), re-computed
   double cost = 0.0;                    // scaled cost F-bar (eq. 5.4.14)
   double min_volume_ratio = 0.0;        // min_t sqrt(E(t)) on a 0.1 s grid (> 1: outside)
   int evaluations = 0;                  // problem evaluations (incl. those with gradients)

@@ -396,6 +396,7 @@ void expect_resolved(const PlanningInputs& in, const std::string& solver_name, c
   // Re-check with the problem's own constraint vector.
   const Eigen::VectorXd c = pb.constraints(r.zbar);
   EXPECT_LE(c.maxCoeff(), pb.params().feasible_tolerance_pct) << what;
+  EXPECT_EQ(r.constraint_vector, c) << what;  // the result carries the re-computed vector
   EXPECT_EQ(r.xi.size(), kNumVariables);
   EXPECT_EQ(r.trajectory.front().position_m, in.host.position_m);
   // The unresolved straight flight would have violated the volume.
@@ -535,6 +536,9 @@ TEST(PlannerCases, PlanCaseJson) {
   EXPECT_EQ(out.at("class"), "feasible");
   EXPECT_EQ(out.at("xi").size(), 15u);
   EXPECT_EQ(out.at("trajectory").size(), 61u);  // 0.5 s samples over 30 s
+  EXPECT_EQ(out.at("constraint_vector_pct").size(), 17u * 31u + 1u);
+  EXPECT_EQ(out.at("solver"), "sqp");  // the default
+  EXPECT_GE(out.at("worst_constraint").at("row").get<int>(), 0);
   EXPECT_FALSE(out.at("critical").get<bool>());
   EXPECT_THROW(plan_case_json("{\"host\": 1}"), std::invalid_argument);
   EXPECT_THROW(plan_case_json("not json"), std::invalid_argument);
