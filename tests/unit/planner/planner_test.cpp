@@ -537,7 +537,10 @@ TEST(PlannerCases, PlanCaseJson) {
   EXPECT_EQ(out.at("xi").size(), 15u);
   EXPECT_EQ(out.at("trajectory").size(), 61u);  // 0.5 s samples over 30 s
   EXPECT_EQ(out.at("constraint_vector_pct").size(), 17u * 31u + 1u);
-  EXPECT_EQ(out.at("solver"), "sqp");  // the default
+  EXPECT_EQ(out.at("solver"), "slsqp");  // as asked
+  nlohmann::json no_solver = j;
+  no_solver.erase("solver");
+  EXPECT_EQ(nlohmann::json::parse(plan_case_json(no_solver.dump())).at("solver"), "sqp");  // the default
   EXPECT_GE(out.at("worst_constraint").at("row").get<int>(), 0);
   EXPECT_FALSE(out.at("critical").get<bool>());
   EXPECT_THROW(plan_case_json("{\"host\": 1}"), std::invalid_argument);
