@@ -13,6 +13,7 @@ function(cafarm_test_suite name label)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE cafarm_sim GTest::gtest GTest::gtest_main ${ARGN})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE CAFARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
