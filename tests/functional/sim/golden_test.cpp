@@ -1,9 +1,11 @@
 // Golden-encounter regression suite: pinned jobs (encounter, condition, logic)
 // whose full results are stored in tests/data/golden/jobs.json. Every result
-// must come out exactly as stored (doubles included: the runs are
-// deterministic and the file keeps 17 significant digits), so any change in
-// behaviour anywhere in the simulation stack shows here, job by job, with the
-// field that moved.
+// must come out as stored: flags, counts and outcomes exactly, real numbers to
+// a relative 1e-9 (the file keeps 17 digits; on one machine the runs are
+// bit-identical, which the digest tests check, but this file is compared on
+// other machines too, whose libm may round a last bit differently). Any change
+// in behaviour anywhere in the simulation stack shows here, job by job, with
+// the field that moved.
 //
 // When a change is MEANT to alter results, regenerate the file and say so in
 // the commit:
@@ -11,6 +13,8 @@
 //     --gtest_filter=Golden.WriteWhenAsked   (one command line)
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -108,7 +112,14 @@ TEST(Golden, EveryPinnedJobGivesItsStoredResult) {
                               ", " + spec.logic;
     for (auto it = expected.begin(); it != expected.end(); ++it) {
       ASSERT_TRUE(actual.contains(it.key())) << where << ": no field " << it.key();
-      EXPECT_EQ(actual.at(it.key()), it.value()) << where << ": field " << it.key();
+      const nlohmann::json& a = actual.at(it.key());
+      if (it.value().is_number_float() && a.is_number()) {
+        const double want = it.value().get<double>(), got = a.get<double>();
+        EXPECT_LE(std::fabs(got - want), 1e-9 * std::max(1.0, std::fabs(want)))
+            << where << ": field " << it.key() << " = " << got << ", stored " << want;
+      } else {
+        EXPECT_EQ(a, it.value()) << where << ": field " << it.key();
+      }
     }
     EXPECT_EQ(actual.size(), expected.size()) << where << ": the result has new fields: regenerate";
     ++checked;
