@@ -1,6 +1,8 @@
 // Unit tests of sweep files: parsing, validation messages, job expansion.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "sweep/sweep.hpp"
 
 namespace cafarm {
@@ -112,6 +114,23 @@ TEST(Sweep, RejectsWrongTypesBadLogicsAndDuplicates) {
   dup.replace(dup.find("non-cooperative-0"), 17, "cooperative-1");
   EXPECT_NE(error_of(dup).find("used twice"), std::string::npos) << error_of(dup);
   EXPECT_NE(error_of("name = ").find("not valid TOML"), std::string::npos);
+}
+
+TEST(Sweep, EveryShippedSweepLoads) {
+  // examples/*.toml and examples/thesis/*.toml: a typo in a shipped file (a key,
+  // a range, a logic name) is refused here rather than by a user's first run.
+  int loaded = 0;
+  for (const char* dir : {"/examples", "/examples/thesis"}) {
+    for (const auto& entry : std::filesystem::directory_iterator(std::string(CAFARM_SOURCE_DIR) + dir)) {
+      if (entry.path().extension() != ".toml") continue;
+      EXPECT_NO_THROW({
+        const Sweep s = load_sweep(entry.path().string());
+        EXPECT_GT(s.job_count(), 0u) << entry.path();
+      }) << entry.path();
+      ++loaded;
+    }
+  }
+  EXPECT_GE(loaded, 7);
 }
 
 TEST(Sweep, LoadReportsAMissingFile) {
