@@ -169,7 +169,7 @@ nlopt_result run_slsqp(Context& ctx, VecZ& x, int max_evaluations) {
 // One run of the project's own SQP (sqp.hpp) on the same rows, scaling and
 // stopping rules as run_slsqp. Returns its status text.
 std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, VecZ& x, int max_evaluations,
-                        int& iterations) {
+                        bool warm, int& iterations) {
   const PlanningProblem& pb = ev.problem_;
   Eigen::VectorXd c_full(pb.num_constraints());
   const int m = static_cast<int>(rows.size());
@@ -199,6 +199,7 @@ std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, Vec
   opt.feasibility_tolerance = kConstraintTolerance;
   opt.stall_evaluations = kStallCalls;
   opt.stall_feasibility_tolerance = kStallFeasiblePct * 0.01;
+  opt.scale_initial_hessian = warm;
   opt.stall_improvement_rel = kStallImprovement;
   const Eigen::VectorXd lo = Eigen::VectorXd::Constant(kNumVariables, -1.0);
   const Eigen::VectorXd hi = Eigen::VectorXd::Constant(kNumVariables, 1.0);
@@ -268,7 +269,7 @@ class SlsqpSolver final : public Solver {
         const int left = total_budget - ev.total_evaluations();
         if (left <= 0) break;
         if (own_sqp_) {
-          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), calls);
+          const std::string st = run_own_sqp(ev, rows, xcur, std::min(left, per_start), initial_guess && starts_used == 1, calls);
           own_status = st;
           rc = NLOPT_SUCCESS;
         } else {

@@ -194,6 +194,10 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
     Eigen::VectorXd y = next.grad - cur.grad;
     for (int k = 0; k < m; ++k)
       if (lambda[k] > 0.0) y += lambda[k] * (next.jac.row(k) - cur.jac.row(k)).transpose();
+    if (b_is_identity && opt.scale_initial_hessian) {  // Shanno-Phua: B = (y'y / s'y) I
+      const double sy0 = s.dot(y);
+      if (sy0 > 1e-16) B *= y.squaredNorm() / sy0;
+    }
     const Eigen::VectorXd Bs = B * s;
     const double sBs = s.dot(Bs);
     double sy = s.dot(y);

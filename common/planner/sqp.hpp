@@ -45,6 +45,11 @@ struct SqpOptions {
   double infeasible_stall_improvement_rel = 1e-2;
   double stall_improvement_rel = 1e-3;
   double elastic_weight = 1e3;      // M of the elastic QP
+  // Scale B = I by y'y / s'y before the first BFGS update (Shanno and Phua
+  // 1978). Measured on the planner: warm re-plans (started near their answer)
+  // gain, cold starts lose (docs/planner.md), so the planner sets it for a
+  // start from a given initial guess only.
+  bool scale_initial_hessian = false;
   // QP rows with c_k below -lazy_slack at the current point are searched lazily
   // (QpOptions::lazy_slack); the step is the same. On the planner (rows are
   // fractions of their limits) 0.1 cut the cold maximum time by half
