@@ -47,8 +47,8 @@ struct ResolutionPlan {
   PlanSource source = PlanSource::straight_line;
   // Max performance violation of the planner's solve [%] (Remark 5.4); 0 for a straight line.
   double flyability_pct = 0.0;
-  // Straight-line plans: the host's measured acceleration when the line was
-  // made. The projected state is extrapolated with it over the planning
+  // Straight-line plans: the host's latest measured acceleration (set when
+  // the line is made and before each planner request). The projected state is extrapolated with it over the planning
   // period and hands it to the planner as the initial acceleration (eq.
   // 5.3.14b): a zero acceleration the aircraft cannot fly (e.g. holding the
   // speed while descending at idle) makes every plan infeasible from its first point.

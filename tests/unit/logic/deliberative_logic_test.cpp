@@ -106,6 +106,9 @@ struct RunResult {
   double min_range_m = 1e300;
   double min_horizontal_m = 1e300;
   std::vector<double> commands;  // every command component, for the repeatability check
+  bool cleared = false;          // ConflictClearance was visited
+  bool nominal_after_clear = true;  // back in ConflictDetection after a clearance: the nominal command
+  int updates_after_clear = 0;
   DeliberativeCounters counters;
 };
 
@@ -135,6 +138,12 @@ RunResult run(const Geometry& g, const std::string& logic_name) {
       const LogicOutput out = logic->update(in);
       cmd = out.command;
       res.alerted = res.alerted || out.alert;
+      if (out.mode == LogicMode::conflict_clearance) res.cleared = true;
+      if (res.cleared && out.mode == LogicMode::conflict_detection) {
+        ++res.updates_after_clear;
+        res.nominal_after_clear = res.nominal_after_clear && out.command.track_rad == nominal.track_rad &&
+                                  out.command.ground_speed_mps == nominal.ground_speed_mps && out.all_cleared;
+      }
       res.commands.insert(res.commands.end(), {cmd.ground_speed_mps, cmd.track_rad, cmd.vertical_speed_mps});
     }
     const Vec3 r = p_i - p_h;
@@ -172,6 +181,9 @@ TEST(DeliberativeClosedLoop, ResolvesHeadOnAndCrossingConflicts) {
     EXPECT_GT(r.counters.planner_calls, 10) << g.name;
     EXPECT_GT(r.counters.planner_feasible, 0) << g.name;
     EXPECT_GT(r.counters.fresh_selected, 0) << g.name;
+    EXPECT_TRUE(r.cleared) << g.name;
+    EXPECT_TRUE(r.nominal_after_clear) << g.name;
+    EXPECT_GT(r.updates_after_clear, 0) << g.name;  // Clear of Conflict within the 50 s
   }
 }
 
