@@ -1,5 +1,8 @@
 #include "logic/deliberative/deliberative_params.hpp"
 
+#include "planner/solver.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <regex>
 #include <sstream>
@@ -48,8 +51,12 @@ std::vector<std::string> DeliberativeParams::validate() const {
   std::vector<std::string> errors;
   for (const std::string& e : baseline.validate()) errors.push_back("baseline." + e);
   for (const std::string& e : planner.validate()) errors.push_back("planner." + e);
-  check(errors, solver == "slsqp" || solver == "hj-slsqp" || solver == "hooke-jeeves" || solver == "ipopt",
-        "solver = \"" + solver + "\": allowed slsqp, hj-slsqp, hooke-jeeves, ipopt");
+  const std::vector<std::string> solvers = planner::solver_names();
+  if (std::find(solvers.begin(), solvers.end(), solver) == solvers.end()) {
+    std::string allowed;
+    for (const std::string& n : solvers) allowed += (allowed.empty() ? "" : ", ") + n;
+    errors.push_back("solver = \"" + solver + "\": allowed " + allowed);
+  }
   check(errors, planner_max_evaluations >= 1 && planner_max_evaluations <= 1000000,
         "planner_max_evaluations = " + std::to_string(planner_max_evaluations) + ": allowed [1, 1000000]");
   check(errors, finite_positive(trajectory_sample_s) && trajectory_sample_s <= 1.0,
