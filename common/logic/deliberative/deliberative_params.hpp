@@ -96,9 +96,12 @@ struct DeliberativeParams {
   }();
   // Trajectory Planner (§6.2.1, Chapter 5).
   planner::PlannerParams planner;
-  std::string solver = "slsqp";  // never "ipopt" by default: not safe concurrently
+  // The planner's default solver (docs/planner.md: the fastest, 100 % of the
+  // shipped set's non-critical cases); never "ipopt" by default: not safe
+  // concurrently.
+  std::string solver = "sqp";
   // Planner budget in problem evaluations (deterministic, never wall time);
-  // the slsqp default total (docs/planner.md).
+  // the sqp / slsqp default total (docs/planner.md).
   int planner_max_evaluations = 600;
   // The planner answers one planning period later (§6.2.1 response time 0.5 s):
   // it plans from the state projected one planning period ahead.

@@ -34,7 +34,7 @@ TEST(DeliberativeParams, DefaultsAndNames) {
   EXPECT_TRUE(p.validate().empty());
   EXPECT_DOUBLE_EQ(p.planning_period_s(), 0.5);
   EXPECT_EQ(p.tracker_steps_per_plan(), 5);
-  EXPECT_EQ(p.solver, "slsqp");
+  EXPECT_EQ(p.solver, "sqp");
   EXPECT_EQ(p.name(), "CAS-30-500-TP");
 
   const DeliberativeParams q = DeliberativeParams::from_name("CAS-15-820-TP@5Hz");
