@@ -72,6 +72,16 @@ std::vector<JobSpec> golden_specs() {
       s.logic = "CAS-30-500";
       specs.push_back(s);
     }
+  // The deliberative logic (Chapter 6, planner solver sqp): the first 8
+  // encounters in the ideal condition and 4 under the non-cooperative one.
+  for (std::uint64_t e = 0; e < 12; ++e) {
+    JobSpec s;
+    s.campaign_seed = 1;
+    s.encounter_index = e;
+    s.condition = e < 8 ? conditions[0] : conditions[2];
+    s.logic = "CAS-30-500-TP";
+    specs.push_back(s);
+  }
   return specs;
 }
 
@@ -124,7 +134,7 @@ TEST(Golden, EveryPinnedJobGivesItsStoredResult) {
     EXPECT_EQ(actual.size(), expected.size()) << where << ": the result has new fields: regenerate";
     ++checked;
   }
-  EXPECT_EQ(checked, 16 * 3 * 3 + 20);
+  EXPECT_EQ(checked, 16 * 3 * 3 + 20 + 12);
 }
 
 TEST(Golden, FileCoversTheOutcomes) {
