@@ -10,6 +10,19 @@
 
 namespace cafarm {
 
+// Shortest decimal text of a value for a message: 30 -> "30", 2.5 -> "2.5".
+inline std::string number_text(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+// Appends `message` (naming the field and its allowed range) unless ok.
+inline void check(std::vector<std::string>& errors, bool ok, const std::string& message) {
+  if (!ok) errors.push_back(message);
+}
+
 inline void require_valid(const std::vector<std::string>& errors, std::string_view what) {
   if (errors.empty()) return;
   std::ostringstream out;

@@ -1,5 +1,7 @@
 #include "logic/baseline/baseline_params.hpp"
 
+#include "core/validation.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <regex>
@@ -14,17 +16,6 @@ constexpr const char* kNameForm =
     "expected \"CAS-<time threshold s>-<distance threshold ft>\" with an optional "
     "\"@<update rate>Hz\", numbers > 0 (e.g. CAS-30-500, CAS-15-6560, CAS-30-500@2Hz)";
 
-// Shortest decimal text of a value: 30 -> "30", 2.5 -> "2.5".
-std::string number_text(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
-void check(std::vector<std::string>& errors, bool ok, const std::string& message) {
-  if (!ok) errors.push_back(message);
-}
 
 }  // namespace
 

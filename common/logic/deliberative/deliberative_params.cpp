@@ -1,5 +1,7 @@
 #include "logic/deliberative/deliberative_params.hpp"
 
+#include "core/validation.hpp"
+
 #include "planner/solver.hpp"
 
 #include <algorithm>
@@ -16,16 +18,6 @@ constexpr const char* kNameForm =
     "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" with an optional "
     "\"@<planning rate>Hz\", numbers > 0 (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz)";
 
-std::string number_text(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
-void check(std::vector<std::string>& errors, bool ok, const std::string& message) {
-  if (!ok) errors.push_back(message);
-}
 
 bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
 bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
