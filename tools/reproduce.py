@@ -27,6 +27,13 @@ TABLE_4_5 = {  # thesis Table 4.5, CAS-30-500 at noise level 1
 }
 
 
+TABLE_6_3 = {"CAS-30-500-TP": (27, 0.017), "CAS-30-500@2Hz": (54, 0.034), "CAS-30-500": (73, 0.045),
+             "none": (1605, 1.0)}  # thesis Table 6.3: NM, RR
+TABLE_7_2 = {  # thesis Table 7.2: RR (baseline 2 Hz, deliberative 2 Hz)
+    "cooperative-1": (0.026, 0.015), "non-cooperative-1": (0.064, 0.062), "non-cooperative-1 without MD": (0.035, 0.033),
+}
+
+
 def wilson(k, n, z=1.959963984540054):
     if n == 0:
         return (0.0, 0.0)
@@ -134,14 +141,61 @@ def noise(cafarm, threads):
     print()
 
 
+def table_6_3(cafarm, threads):
+    d = run(cafarm, ["--sweep", "examples/thesis/table-6-3.toml", "--threads", str(threads)])
+    print("### Table 6.3: ideal condition (3800 encounters, seed 1, noise 0, no FOR)\n")
+    print("| logic | NM ours | NM thesis | Pr(NM) ours | RR ours | RR thesis | Pr(CoC) | Pr(SC) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in d["results"]:
+        nm, rr = TABLE_6_3.get(r["logic"], ("-", "-"))
+        print(f"| {r['logic']} | {r['nmac']} | {nm} | {r['pr_nmac']:.2e} {fmt_ci(*r['pr_nmac_ci95'])} | "
+              f"{r['rr']:.3f} {fmt_ci(*r['rr_ci95'], 3)} | {rr} | {r['pr_coc']:.3f} | {r['pr_sc']:.4f} |")
+    print()
+
+
+def table_7_2(cafarm, threads):
+    d = run(cafarm, ["--sweep", "examples/thesis/table-7-2.toml", "--threads", str(threads)])
+    by = {(r["condition"], r["logic"]): r for r in d["results"]}
+    print("### Table 7.2: risk ratio at noise level 1 (3800 encounters, seed 1)\n")
+    print("| condition | baseline 2 Hz ours | thesis | deliberative 2 Hz ours | thesis |")
+    print("|---|---|---|---|---|")
+    for c in ("cooperative-1", "non-cooperative-1"):
+        b, t = by[(c, "CAS-30-500@2Hz")], by[(c, "CAS-30-500-TP")]
+        tb, tt = TABLE_7_2[c]
+        print(f"| {c} | {b['rr']:.4f} {fmt_ci(*b['rr_ci95'])} | {tb} | {t['rr']:.4f} {fmt_ci(*t['rr_ci95'])} | {tt} |")
+    c = "non-cooperative-1"
+    b, t = by[(c, "CAS-30-500@2Hz")], by[(c, "CAS-30-500-TP")]
+    tb, tt = TABLE_7_2[c + " without MD"]
+    cells = []
+    for r in (b, t):
+        k, n = r["nm_res"], r["necessary_alerts"]
+        cells.append(f"{k / n:.4f} {fmt_ci(*wilson(k, n))}")
+    print(f"| {c} without MD (NM_res / NA) | {cells[0]} | {tb} | {cells[1]} | {tt} |")
+    print()
+
+
+def sensitivity(cafarm, threads):
+    d = run(cafarm, ["--sweep", "examples/thesis/deliberative-sensitivity.toml", "--threads", str(threads)])
+    print("### Figures 6.10-6.12: RR, Pr(UA) and NM_res against the noise level, with and without the FOR "
+          "(mean ± SD over 4 random subsets of 950)\n")
+    print("| condition | logic | RR | Pr(UA) | NM | NM_res | MD | E(lambda_ava) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in d["results"]:
+        s = r["subset_sd"]
+        print(f"| {r['condition']} | {r['logic']} | {r['rr']:.4f} ± {s['rr']:.4f} | {r['pr_ua']:.3f} ± {s['pr_ua']:.3f} | "
+              f"{r['nmac']} | {r['nm_res']} | {r['md']} | {r['e_ava']:.3f} |")
+    print()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--cafarm", default=str(ROOT / "build/bin/cafarm"))
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--only", choices=["4.2", "4.5", "soc", "noise"], action="append")
+    parser.add_argument("--only", choices=["4.2", "4.5", "soc", "noise", "6.3", "7.2", "sensitivity"], action="append")
     a = parser.parse_args()
-    parts = {"4.2": table_4_2, "4.5": table_4_5, "soc": soc, "noise": noise}
-    for name in a.only or ["4.2", "4.5", "soc", "noise"]:
+    parts = {"4.2": table_4_2, "4.5": table_4_5, "soc": soc, "noise": noise, "6.3": table_6_3, "7.2": table_7_2,
+             "sensitivity": sensitivity}
+    for name in a.only or ["4.2", "4.5", "soc", "noise", "6.3", "7.2", "sensitivity"]:
         parts[name](a.cafarm, a.threads)
         sys.stdout.flush()
 
