@@ -169,7 +169,12 @@ RunSummary run_encounter(const Encounter& encounter, const RunModels& models, Co
           summary.intruder_at_first_alert = truth;
         }
       }
-      host_command = decision.command;
+      // While the logic only detects, the host flies the live nominal command
+      // (the logic overrides nothing), whatever the logic's update rate: a run
+      // without alert then flies exactly the unequipped trajectory, as the
+      // outcome classification of Table 4.1 assumes (job.hpp). Held between
+      // updates is only what the logic commands.
+      host_command = decision.mode == LogicMode::conflict_detection ? host_nominal_command : decision.command;
       // Feedback features over the steps where a conflict is being resolved (§4.3.1).
       if (decision.resolving) {
         if (!was_resolving) windows.emplace_back();
