@@ -23,6 +23,13 @@ inline void check(std::vector<std::string>& errors, bool ok, const std::string& 
   if (!ok) errors.push_back(message);
 }
 
+// The messages joined with "; " (one line, e.g. after a logic name).
+inline std::string joined_messages(const std::vector<std::string>& errors) {
+  std::string out;
+  for (std::size_t i = 0; i < errors.size(); ++i) out += (i ? "; " : "") + errors[i];
+  return out;
+}
+
 inline void require_valid(const std::vector<std::string>& errors, std::string_view what) {
   if (errors.empty()) return;
   std::ostringstream out;

@@ -104,11 +104,7 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
   p.baseline = BaselineParams::cas(std::stod(m[1].str()), std::stod(m[2].str()), base.baseline);
   if (m[3].matched) p.baseline.update_rate_hz = std::stod(m[3].str());
   const std::vector<std::string> errors = p.validate();
-  if (!errors.empty()) {
-    std::string message = "logic name \"" + name + "\": ";
-    for (std::size_t i = 0; i < errors.size(); ++i) message += (i ? "; " : "") + errors[i];
-    throw std::invalid_argument(message);
-  }
+  if (!errors.empty()) throw std::invalid_argument("logic name \"" + name + "\": " + joined_messages(errors));
   return p;
 }
 
