@@ -401,9 +401,8 @@ std::string plan_case_json(const std::string& json_in) {
               {{"row", r.constraints.worst_index},
                {"name", constraint_row_name(r.constraints.worst_index, params.collocation_points)},
                {"t_s", r.constraints.worst_index >= 0
-                           ? params.horizon_s * std::min(r.constraints.worst_index / kConstraintsPerPoint,
-                                                         params.collocation_points - 1) /
-                                 (params.collocation_points - 1)
+                           ? pb.collocation_time_s(std::min(r.constraints.worst_index / kConstraintsPerPoint,
+                                                            pb.num_points() - 1))
                            : 0.0}}},
              {"status", r.status},
              {"constraint_vector_pct",

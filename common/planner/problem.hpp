@@ -121,6 +121,8 @@ class PlanningProblem {
   const VecZ& lower() const { return lo_; }  // bounds on z (physical)
   const VecZ& upper() const { return hi_; }
   double initial_track() const { return chi0_; }
+  // Time of collocation point i [s] from the planning instant (eq. 5.3.22).
+  double collocation_time_s(int i) const { return t_[static_cast<std::size_t>(i)]; }
 
   // Scaling eq. 5.4.11 and its inverse.
   VecZ scale(const VecZ& z) const;

@@ -7,6 +7,9 @@ namespace cafarm::planner {
 
 namespace {
 
+// Powell's (1978) damping: keep s'y >= kPowellDamping s'Bs so B stays positive definite.
+constexpr double kPowellDamping = 0.2;
+
 struct Point {
   Eigen::VectorXd x, grad, c;
   RowMatrix jac;
@@ -151,7 +154,7 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
     // Backtracking on the merit function; the first trial carries gradients.
     double alpha = 1.0;
     bool accepted = false, have_gradient = false;
-    for (int trial = 0; trial < 10 && out.evaluations < opt.max_evaluations; ++trial) {
+    for (int trial = 0; trial < opt.line_search_trials && out.evaluations < opt.max_evaluations; ++trial) {
       next.x = (cur.x + alpha * d).cwiseMax(lower).cwiseMin(upper);
       if (trial == 0) {
         full(next);
@@ -163,17 +166,17 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
       }
       consider(next.x, next.f, next.c);
       const double phi = merit(next.f, next.c, rho);
-      const bool ok = slope < 0.0 ? phi <= phi0 + 1e-4 * alpha * slope : phi <= phi0;
+      const bool ok = slope < 0.0 ? phi <= phi0 + opt.armijo * alpha * slope : phi <= phi0;
       if (ok) {
         accepted = true;
         break;
       }
-      double a2 = 0.1 * alpha;
+      double a2 = opt.step_ratio_min * alpha;
       if (slope < 0.0) {
         const double denom = 2.0 * (phi - phi0 - alpha * slope);
         if (denom > 0.0) a2 = -slope * alpha * alpha / denom;
       }
-      alpha = std::clamp(a2, 0.1 * alpha, 0.5 * alpha);
+      alpha = std::clamp(a2, opt.step_ratio_min * alpha, opt.step_ratio_max * alpha);
     }
     if (!accepted) {
       if (b_is_identity) {
@@ -202,8 +205,8 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
     const double sBs = s.dot(Bs);
     double sy = s.dot(y);
     if (sBs > 1e-16) {
-      if (sy < 0.2 * sBs) {
-        const double theta = 0.8 * sBs / (sBs - sy);
+      if (sy < kPowellDamping * sBs) {
+        const double theta = (1.0 - kPowellDamping) * sBs / (sBs - sy);
         y = theta * y + (1.0 - theta) * Bs;
         sy = s.dot(y);
       }

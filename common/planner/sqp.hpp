@@ -45,6 +45,11 @@ struct SqpOptions {
   double infeasible_stall_improvement_rel = 1e-2;
   double stall_improvement_rel = 1e-3;
   double elastic_weight = 1e3;      // M of the elastic QP
+  // Backtracking on the merit function: Armijo constant, trials per step, and
+  // the clamp of the quadratic-interpolation step ratio (SLSQP's choices).
+  double armijo = 1e-4;
+  int line_search_trials = 10;
+  double step_ratio_min = 0.1, step_ratio_max = 0.5;
   // Scale B = I by y'y / s'y before the first BFGS update (Shanno and Phua
   // 1978). Measured on the planner: warm re-plans (started near their answer)
   // gain, cold starts lose (docs/planner.md), so the planner sets it for a

@@ -1,6 +1,7 @@
-// NLopt LD_SLSQP on the transcribed planning NLP (../shared/spec/solver-notes.md:
-// dense SQP is cheap for n = 15; one nlopt_opt per solve, never shared).
-// Deterministic multi-start: the starts below are tried in a fixed order until the
+// The gradient solvers' deterministic multi-start on the transcribed planning
+// NLP, with one of two engines per start: NLopt LD_SLSQP
+// (../shared/spec/solver-notes.md: dense SQP is cheap for n = 15; one nlopt_opt per
+// solve, never shared) or the project's own SQP (sqp.hpp). Multi-start: the starts below are tried in a fixed order until the
 // problem's own constraint check says feasible or the evaluation budget is spent.
 #include <nlopt.h>
 
