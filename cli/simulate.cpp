@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -28,6 +29,7 @@ struct SimulateOptions {
   int threads = 1;
   bool json = false;
   bool digest = false;
+  std::string results_file;  // --results: one JSON line per job (spec and result or error)
 };
 
 // Manoeuvring counts of the original trajectories (thesis Table 4.2).
@@ -72,6 +74,23 @@ void print_progress(std::uint64_t done, std::uint64_t total) {
   if (done == total) std::fprintf(stderr, "\n");
 }
 
+// --results: one line per job in job order, {"job", "spec", "result"} or {"job", "spec", "error"},
+// for analyses the metric table does not give (miss-distance quantiles, first-alert geometry).
+void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("--results: cannot open " + path + " for writing");
+  for (std::uint64_t job = 0; job < outcomes.size(); ++job) {
+    nlohmann::json line = {{"job", job}, {"spec", sweep.job(job)}};
+    if (outcomes[job].error.empty()) {
+      line["result"] = outcomes[job].result;
+    } else {
+      line["error"] = outcomes[job].error;
+    }
+    out << line.dump() << "\n";
+  }
+  if (!out.flush()) throw std::runtime_error("--results: writing " + path + " failed");
+}
+
 int run(const SimulateOptions& o, bool sweep_mode) {
   const Sweep sweep = sweep_mode ? load_sweep(o.sweep_file) : sweep_from_flags(o);
   InProcessOptions run_options;
@@ -84,6 +103,7 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   for (std::uint64_t job = 0; job < outcomes.size() && failed > 0; ++job)
     if (!outcomes[job].error.empty()) std::cerr << "cafarm: job " << job << " failed: " << outcomes[job].error << "\n";
 
+  if (!o.results_file.empty()) write_job_lines(sweep, outcomes, o.results_file);
   if (o.digest) {
     std::cout << digest_outcomes(outcomes) << "\n";
     return failed == 0 ? 0 : 2;
@@ -174,6 +194,8 @@ void add_simulate_command(CLI::App& app) {
   sim->add_option("--threads", options->threads, "Worker threads, 1..256 (default 1)")->check(CLI::Range(1, 256));
   sim->add_flag("--json", options->json, "Print one JSON object");
   sim->add_flag("--digest", options->digest, "Print only the SHA-256 digest of the results");
+  sim->add_option("--results", options->results_file,
+                  "Also write every job's spec and result (or error) to FILE, one JSON object per line, in job order");
   sim->callback([options, sim] {
     const bool sweep_mode = !options->sweep_file.empty();
     if (sweep_mode && (sim->count("--encounters") || sim->count("--seed") || sim->count("--logic") ||

@@ -48,7 +48,7 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
   s.route.time_s = input.time_s;
 }
 
-void DeliberativeLogic::update_plan(const LogicInput& input, const IntruderState& intruder) {
+void DeliberativeLogic::update_plan(const LogicInput& input, const EstimatedIntruder& intruder) {
   DeliberativeState& s = state_;
   // Plan Generator: both candidates shifted to now.
   const ResolutionPlan previous = shift_plan_to(s.plan, input.time_s);
@@ -72,7 +72,7 @@ void DeliberativeLogic::update_plan(const LogicInput& input, const IntruderState
   }
 }
 
-void DeliberativeLogic::request_plan(const IntruderState& intruder) {
+void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
   DeliberativeState& s = state_;
   // A straight line kept from an earlier update projects with the latest acceleration.
   if (s.plan.source == PlanSource::straight_line) s.plan.host_acceleration_mps2 = s.host_acceleration_mps2;
@@ -105,7 +105,7 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
     s.machine_output = step.output;
     const LogicOutput& m = s.machine_output;
     if (resolving_mode(m.mode) && m.has_intruder_estimate) {
-      const IntruderState intruder{m.intruder_position_m, m.intruder_velocity_mps};
+      const EstimatedIntruder intruder{m.intruder_position_m, m.intruder_velocity_mps};
       if (!s.plan_active || m.conflicts_detected != conflicts_before) {
         open_plan(input, m);
       } else {

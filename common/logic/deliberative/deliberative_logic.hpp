@@ -81,8 +81,8 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
  private:
   void measure_acceleration(const LogicInput& input);
   void open_plan(const LogicInput& input, const LogicOutput& machine);
-  void update_plan(const LogicInput& input, const IntruderState& intruder);
-  void request_plan(const IntruderState& intruder);
+  void update_plan(const LogicInput& input, const EstimatedIntruder& intruder);
+  void request_plan(const EstimatedIntruder& intruder);
   ManoeuvreCommand track(const LogicInput& input);
 
   DeliberativeParams params_;

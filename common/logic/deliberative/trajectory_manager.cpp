@@ -21,7 +21,7 @@ ResolutionPlan shift_plan_to(const ResolutionPlan& plan, double now_s) {
   return shifted;
 }
 
-ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const IntruderState& intruder_now) {
+ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const EstimatedIntruder& intruder_now) {
   ProjectedState s;
   s.time_s = plan.execution_start_s + period_s;
   if (plan.source == PlanSource::straight_line) {
@@ -38,7 +38,7 @@ ProjectedState projected_state(const ResolutionPlan& plan, double period_s, cons
 }
 
 PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3& host_position_m,
-                           const IntruderState& intruder, const ConflictDetectionParams& detection,
+                           const EstimatedIntruder& intruder, const ConflictDetectionParams& detection,
                            const planner::PlannerParams& planner_params, const AssessorWeights& weights,
                            double assess_dt_s) {
   PlanAssessment a;

@@ -58,7 +58,7 @@ struct ResolutionPlan {
 };
 
 // The intruder as the logic knows it at one instant (the conflict picture's estimate).
-struct IntruderState {
+struct EstimatedIntruder {
   Vec3 position_m = Vec3::Zero();
   Vec3 velocity_mps = Vec3::Zero();
 };
@@ -67,7 +67,7 @@ struct IntruderState {
 struct ProjectedState {
   double time_s = 0.0;
   TrajectoryPoint host;       // from the execution trajectory
-  IntruderState intruder;     // linear projection
+  EstimatedIntruder intruder;     // linear projection
 };
 
 // Figure 6.5, update i-1 "otherwise": a straight line from the host's
@@ -82,7 +82,7 @@ ResolutionPlan shift_plan_to(const ResolutionPlan& plan, double now_s);
 // The projected state one planning period after the plan's execution start:
 // the execution trajectory there (planner plans), or the constant-acceleration
 // extrapolation of the navigation state (straight-line plans).
-ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const IntruderState& intruder_now);
+ProjectedState projected_state(const ResolutionPlan& plan, double period_s, const EstimatedIntruder& intruder_now);
 
 // The four criteria of the Plan Assessor (§6.2.2).
 struct PlanAssessment {
@@ -97,7 +97,7 @@ struct PlanAssessment {
 // constraint is evaluated every `assess_dt_s` over one planning horizon from
 // now with the growing protected volume of eq. 5.2.9-5.2.11 (time from now).
 PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3& host_position_m,
-                           const IntruderState& intruder, const ConflictDetectionParams& detection,
+                           const EstimatedIntruder& intruder, const ConflictDetectionParams& detection,
                            const planner::PlannerParams& planner_params, const AssessorWeights& weights,
                            double assess_dt_s = 0.5);
 

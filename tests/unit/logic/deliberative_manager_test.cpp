@@ -21,7 +21,7 @@ TEST(DeliberativeManager, ShiftMovesTheExecutionStartAndTheProjectedState) {
   const ResolutionPlan shifted = shift_plan_to(plan, 10.5);
   EXPECT_DOUBLE_EQ(shifted.execution_start_s, 10.5);
   EXPECT_DOUBLE_EQ(shifted.reference.start_s(), 10.0);  // the reference keeps its time origin
-  const IntruderState intruder{Vec3(5000, 0, -3000), Vec3(-100, 0, 0)};
+  const EstimatedIntruder intruder{Vec3(5000, 0, -3000), Vec3(-100, 0, 0)};
   const ProjectedState proj = projected_state(shifted, 0.5, intruder);
   EXPECT_DOUBLE_EQ(proj.time_s, 11.0);
   EXPECT_NEAR((proj.host.position_m - (kOrigin + Vec3(100, 0, 0))).norm(), 0.0, 1e-9);  // 1 s after 10 s
@@ -36,7 +36,7 @@ TEST(DeliberativeManager, ShiftMovesTheExecutionStartAndTheProjectedState) {
 TEST(DeliberativeManager, StraightLineProjectsWithTheMeasuredAcceleration) {
   const Vec3 a(0.4, 0.0, 0.2);
   const ResolutionPlan plan = straight_line_plan(10.0, kOrigin, Vec3(100, 0, 0), 30.0, 0.1, a);
-  const ProjectedState proj = projected_state(plan, 0.5, IntruderState{});
+  const ProjectedState proj = projected_state(plan, 0.5, EstimatedIntruder{});
   EXPECT_NEAR((proj.host.position_m - (kOrigin + Vec3(50.05, 0, 0.025))).norm(), 0.0, 1e-9);
   EXPECT_NEAR((proj.host.velocity_mps - Vec3(100.2, 0, 0.1)).norm(), 0.0, 1e-12);
   EXPECT_NEAR((proj.host.acceleration_mps2 - a).norm(), 0.0, 1e-12);
@@ -63,7 +63,7 @@ TEST(DeliberativeManager, AssessorCriteria) {
   const ConflictDetectionParams detection;  // 30 s, 500 ft
   const planner::PlannerParams pp;
   const AssessorWeights w;
-  const IntruderState head_on{Vec3(2000, 0, -3000), Vec3(-100, 0, 0)};  // CPA in 10 s at the host's position
+  const EstimatedIntruder head_on{Vec3(2000, 0, -3000), Vec3(-100, 0, 0)};  // CPA in 10 s at the host's position
   // Straight at the intruder: direct collision, and the path goes through its centre (E = 0 -> 100 %).
   const ResolutionPlan at_it = straight_line_plan(0.0, kOrigin, Vec3(100, 0, 0), 30.0, 0.1);
   const PlanAssessment a = assess_plan(at_it, 0.0, kOrigin, head_on, detection, pp, w);
@@ -75,7 +75,7 @@ TEST(DeliberativeManager, AssessorCriteria) {
   // Flying away east: no alert, never inside the protected volume; the host
   // 30 m off the plan's start.
   const ResolutionPlan away = straight_line_plan(0.0, kOrigin, Vec3(0, 100, 0), 30.0, 0.1);
-  const PlanAssessment b = assess_plan(away, 0.0, kOrigin + Vec3(0, 30, 0), IntruderState{Vec3(-2000, 0, -3000), Vec3(-100, 0, 0)},
+  const PlanAssessment b = assess_plan(away, 0.0, kOrigin + Vec3(0, 30, 0), EstimatedIntruder{Vec3(-2000, 0, -3000), Vec3(-100, 0, 0)},
                                        detection, pp, w);
   EXPECT_FALSE(b.direct_collision);
   EXPECT_DOUBLE_EQ(b.trajectory_collision_pct, 0.0);
@@ -109,7 +109,7 @@ TEST(DeliberativeManager, SelectionMetricAndChoice) {
 TEST(DeliberativeManager, SelectorPrefersTheCandidateThatMissesTheIntruder) {
   // Previous plan: straight at a head-on intruder; fresh plan: already offset
   // 600 m to the right and flying parallel. Both start at the host.
-  const IntruderState intruder{Vec3(3000, 0, -3000), Vec3(-100, 0, 0)};
+  const EstimatedIntruder intruder{Vec3(3000, 0, -3000), Vec3(-100, 0, 0)};
   const ResolutionPlan previous = straight_line_plan(0.0, kOrigin, Vec3(100, 0, 0), 30.0, 0.1);
   std::vector<TrajectoryPoint> pts;
   for (int k = 0; k <= 300; ++k) {

@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Per-(seed, condition, logic) safety statistics of `cafarm simulate --results FILE`
+job lines, for docs/deliberative.md (issue 9 measurements):
+
+    cafarm simulate --sweep examples/deliberative/compare.toml --threads 2 --results r.jsonl
+    tools/deliberative/stats.py r.jsonl [more.jsonl ...] > table.md
+
+Columns: NMACs; RR = NM / NA with its Wilson 95% interval (as `cafarm report`);
+alerts; Pr(UA) = (FA + IN) / alerts; NM_res = UN + IN (eq. 6.3.4: NMACs of alerted
+runs: late alerts LA and induced IN); the NMACs split by the linear time to CPA at the
+first alert (t_lin < 9 s, 9-15 s, >= 15 s); and, over the alerted runs with
+t_lin >= 15 s ("timely" alerts), the 5th percentile and median of the horizontal and
+vertical separation at the closest approach [ft].
+"""
+import json
+import sys
+from collections import defaultdict
+
+FT = 0.3048
+
+
+def wilson(k, n, z=1.959963984540054):
+    if n == 0:
+        return None
+    p = k / n
+    z2n = z * z / n
+    centre = (p + z2n / 2) / (1 + z2n)
+    half = z * ((p * (1 - p) / n + z2n / (4 * n)) ** 0.5) / (1 + z2n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def quantile(xs, q):
+    if not xs:
+        return None
+    xs = sorted(xs)
+    pos = q * (len(xs) - 1)
+    lo = int(pos)
+    hi = min(lo + 1, len(xs) - 1)
+    return xs[lo] + (pos - lo) * (xs[hi] - xs[lo])
+
+
+def fmt(x, digits=0):
+    return "NULL" if x is None else f"{x:.{digits}f}"
+
+
+def main(paths):
+    groups = defaultdict(list)
+    order = []
+    failed = 0
+    for path in paths:
+        with open(path) as f:
+            for line in f:
+                d = json.loads(line)
+                if "error" in d:
+                    failed += 1
+                    continue
+                s = d["spec"]
+                key = (s["campaign_seed"], s["condition"]["name"], s["logic"])
+                if key not in groups:
+                    order.append(key)
+                groups[key].append(d["result"])
+    print("| seed | condition | logic | NM | RR [95% CI] | alerts | Pr(UA) | NM_res | NM t_lin<9 s | 9-15 s | >=15 s "
+          "| timely: h-miss p5 / p50 [ft] | v-miss p5 / p50 [ft] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for key in order:
+        rs = groups[key]
+        na = sum(r["nmac_unequipped"] for r in rs)
+        nm = sum(r["nmac"] for r in rs)
+        alerts = sum(r["alert"] for r in rs)
+        ua = sum(r["outcome"] in ("FA", "IN") for r in rs)
+        nm_res = sum(r["outcome"] in ("LA", "IN") for r in rs)
+        alerted_nm = [r for r in rs if r["alert"] and r["nmac"]]
+        early = sum(r["first_alert_tcpa_s"] < 9 for r in alerted_nm)
+        mid = sum(9 <= r["first_alert_tcpa_s"] < 15 for r in alerted_nm)
+        late = sum(r["first_alert_tcpa_s"] >= 15 for r in alerted_nm)
+        timely = [r for r in rs if r["alert"] and r["first_alert_tcpa_s"] >= 15]
+        h = [r["min_horizontal_m"] / FT for r in timely]
+        v = [r["min_vertical_m"] / FT for r in timely]
+        ci = wilson(nm, na)
+        rr = f"{nm / na:.4f} [{ci[0]:.4f}, {ci[1]:.4f}]" if na else "NULL"
+        pr_ua = f"{ua / alerts:.3f}" if alerts else "NULL"
+        print(f"| {key[0]} | {key[1]} | {key[2]} | {nm} | {rr} | {alerts} | {pr_ua} | {nm_res} | {early} | {mid} | {late} "
+              f"| {fmt(quantile(h, 0.05))} / {fmt(quantile(h, 0.5))} | {fmt(quantile(v, 0.05))} / {fmt(quantile(v, 0.5))} |")
+    if failed:
+        print(f"\n{failed} failed jobs left out", file=sys.stderr)
+        return 3
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2:
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(sys.argv[1:]))
