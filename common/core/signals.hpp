@@ -47,6 +47,12 @@ struct Track {
   bool in_field_of_regard = false;   // delta_FOR of the current step (eq. 3.5.12); for lambda_ava
   Vec3 position_m = Vec3::Zero();    // estimated intruder position [m] @frame N
   Vec3 velocity_mps = Vec3::Zero();  // estimated intruder velocity [m/s] @frame N
+  // The accuracy the tracker reports with its estimate, as a real sensor does
+  // (ADS-B NACp / NACv, a radar track's covariance): the 1-sigma error per
+  // N, E, D axis of the position [m] and velocity [m/s]; zero when the
+  // estimate is exact (no measurement noise). Not part of the thesis's model.
+  Vec3 position_sigma_m = Vec3::Zero();
+  Vec3 velocity_sigma_mps = Vec3::Zero();
 };
 
 }  // namespace cafarm

@@ -70,6 +70,13 @@ struct PlannerParams {
   double volume_scale = 1.0;                           // lambda
   double growth_factor = 2.0;                          // g
   double growth_time_constant_s = 30.0;                // tau
+  // Error-budget terms of the improved deliberative logic (CAS-<t>-<d>-TPX,
+  // docs/deliberative.md); all zero in the thesis's volume (then the axes are
+  // eq. 5.2.9-5.2.11 exactly, bit for bit). See protected_volume_axes().
+  double volume_margin_horizontal_m = 0.0;  // added to R (estimation and execution error)
+  double volume_margin_vertical_m = 0.0;    // added to H
+  double volume_margin_rate_mps = 0.0;      // added to R and H per second of prediction (velocity error)
+  double volume_growth_offset_s = 0.0;      // time already elapsed in the conflict: growth g^((t + offset)/tau)
 
   // --- field of regard for L3 (eq. 5.2.28; Table 3.8) ---
   double for_range_m = 5.0 * units::nm;
@@ -102,6 +109,17 @@ struct PlannerParams {
   // Readable errors naming the field and the allowed range; empty when valid.
   std::vector<std::string> validate() const;
 };
+
+// Semi-axes of the protected volume around the linearly projected intruder
+// t_s seconds after the planning instant (eq. 5.2.9-5.2.11):
+//   a(t) = lambda sqrt(2) (R + m_h + m_r t) g^((t + t_0)/tau),
+//   b(t) = lambda sqrt(2) (H + m_v + m_r t) g^((t + t_0)/tau),
+// with the margins m and the offset t_0 of the error budget (zero in the thesis).
+struct VolumeAxes {
+  double horizontal_m = 0.0;  // a
+  double vertical_m = 0.0;    // b
+};
+VolumeAxes protected_volume_axes(const PlannerParams& p, double t_s);
 
 // Hooke-Jeeves parameters (Algorithms C.1/C.2, Table C.1).
 struct HookeJeevesParams {

@@ -21,6 +21,15 @@ void check_range(std::vector<std::string>& errors, const char* field, T value, T
 
 }  // namespace
 
+VolumeAxes protected_volume_axes(const PlannerParams& p, double t_s) {
+  // Written so that zero margins and offset give eq. 5.2.9-5.2.11 bit for bit:
+  // a = (lambda sqrt(2) R) g^(t/tau).
+  const double growth = std::pow(p.growth_factor, (t_s + p.volume_growth_offset_s) / p.growth_time_constant_s);
+  const double r = p.separation_horizontal_m + p.volume_margin_horizontal_m + p.volume_margin_rate_mps * t_s;
+  const double h = p.separation_vertical_m + p.volume_margin_vertical_m + p.volume_margin_rate_mps * t_s;
+  return VolumeAxes{p.volume_scale * std::sqrt(2.0) * r * growth, p.volume_scale * std::sqrt(2.0) * h * growth};
+}
+
 std::vector<std::string> PlannerParams::validate() const {
   std::vector<std::string> e;
   check_range(e, "horizon_s", horizon_s, 1.0, 300.0);
@@ -49,6 +58,10 @@ std::vector<std::string> PlannerParams::validate() const {
   check_range(e, "volume_scale", volume_scale, 0.01, 100.0);
   check_range(e, "growth_factor", growth_factor, 1.0, 100.0);
   check_range(e, "growth_time_constant_s", growth_time_constant_s, 0.1, 1e4);
+  check_range(e, "volume_margin_horizontal_m", volume_margin_horizontal_m, 0.0, 1e5);
+  check_range(e, "volume_margin_vertical_m", volume_margin_vertical_m, 0.0, 1e5);
+  check_range(e, "volume_margin_rate_mps", volume_margin_rate_mps, 0.0, 1e3);
+  check_range(e, "volume_growth_offset_s", volume_growth_offset_s, 0.0, 1e4);
   check_range(e, "final_azimuth_max_rad", final_azimuth_max_rad, 0.01, 3.14159);
   check_range(e, "jerk_max_mps3", jerk_max_mps3, 1e-3, 1e4);
   check_range(e, "track_change_max_rad", track_change_max_rad, 0.01, 3.14159);
@@ -154,8 +167,6 @@ PlanningProblem::PlanningProblem(const PlanningInputs& inputs, const PlannerPara
     chi_route_ = chi0_;
     gamma_route_ = 0.0;
   }
-  a0_axis_ = P.volume_scale * std::sqrt(2.0) * P.separation_horizontal_m;  // eq. 5.2.9
-  b0_axis_ = P.volume_scale * std::sqrt(2.0) * P.separation_vertical_m;
   down_max_ = h0 - P.altitude_min_m;  // p3 <= h0 - h_min
   down_min_ = h0 - P.altitude_max_m;  // p3 >= h0 - h_max
 
@@ -165,9 +176,9 @@ PlanningProblem::PlanningProblem(const PlanningInputs& inputs, const PlannerPara
   inv_b2_.resize(n);
   for (int i = 0; i < n; ++i) {
     t_[i] = P.horizon_s * i / (n - 1);  // eq. 5.3.22
-    const double growth = std::pow(P.growth_factor, t_[i] / P.growth_time_constant_s);  // eq. 5.2.11
-    inv_a2_[i] = 1.0 / std::pow(a0_axis_ * growth, 2);
-    inv_b2_[i] = 1.0 / std::pow(b0_axis_ * growth, 2);
+    const VolumeAxes axes = protected_volume_axes(P, t_[i]);
+    inv_a2_[i] = 1.0 / std::pow(axes.horizontal_m, 2);
+    inv_b2_[i] = 1.0 / std::pow(axes.vertical_m, 2);
   }
 
   // Reduced solution space (eq. 5.4.1-5.4.9).
@@ -341,8 +352,8 @@ double PlanningProblem::min_volume_ratio(const VecZ& zbar, double dt_s) const {
   double best = 1e300;
   for (const TrajectorySample& s : sample(zbar, dt_s)) {
     const Vec3 d = inputs_.intruder.position_m + inputs_.intruder.velocity_mps * s.t_s - s.position_m;
-    const double g = std::pow(params_.growth_factor, s.t_s / params_.growth_time_constant_s);
-    const double a = a0_axis_ * g, b = b0_axis_ * g;
+    const VolumeAxes axes = protected_volume_axes(params_, s.t_s);
+    const double a = axes.horizontal_m, b = axes.vertical_m;
     const double e = (d.x() * d.x() + d.y() * d.y()) / (a * a) + d.z() * d.z() / (b * b);
     best = std::min(best, std::sqrt(e));
   }

@@ -170,7 +170,6 @@ class PlanningProblem {
   Vec3 vel0_ = Vec3::Zero(), acc0_ = Vec3::Zero();
   Vec3 intr_p0_ = Vec3::Zero(), intr_v_ = Vec3::Zero();    // relative to the host origin
   Vec3 route_p0_ = Vec3::Zero(), route_v_ = Vec3::Zero();  // relative to the host origin
-  double a0_axis_ = 0.0, b0_axis_ = 0.0;
   // limits in the resolution frame
   double down_min_ = 0.0, down_max_ = 0.0;
   VecZ lo_, hi_;

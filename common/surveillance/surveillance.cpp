@@ -90,8 +90,26 @@ Vec6 scaled_measurement_error(const SurveillanceParams& p, double uncertainty_le
   return (p.noise_level * uncertainty_level) * sigma.cwiseProduct(unit_normals);
 }
 
+double filter_noise_ratio(double alpha, double beta, double gamma) {
+  // dt = 1 without loss of generality: the position error variance does not depend on it.
+  Eigen::Matrix3d f;
+  f << 1.0, 1.0, 0.5, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0;
+  const Eigen::Vector3d k(alpha, beta, gamma);
+  const Eigen::RowVector3d h(1.0, 0.0, 0.0);
+  const Eigen::Matrix3d a = (Eigen::Matrix3d::Identity() - k * h) * f;
+  Eigen::Matrix3d p = k * k.transpose();  // unit measurement variance
+  for (int i = 0; i < 5000; ++i) {
+    const Eigen::Matrix3d next = a * p * a.transpose() + k * k.transpose();
+    const bool settled = (next - p).cwiseAbs().maxCoeff() < 1e-14;
+    p = next;
+    if (settled) break;
+  }
+  return std::sqrt(p(0, 0));
+}
+
 SurveillanceModel::SurveillanceModel(SurveillanceParams params) : params_(params) {
   require_valid(params_.validate(), "surveillance parameters");
+  filter_noise_ratio_ = filter_noise_ratio(params_.alpha, params_.beta, params_.gamma);
 }
 
 Vec3 SurveillanceModel::sensor_frame_position(const HostNavigation& host, const Vec3& intruder_position_m) const {
@@ -252,6 +270,11 @@ Track SurveillanceModel::estimate(State& s, const IntruderTruth& intruder, bool 
   const Vec6 z = tau > 0.0 ? Vec6(s.z + s.z_rate * tau + (0.5 * tau * tau) * s.z_accel) : s.z;
   out.position_m = z.head<3>();
   out.velocity_mps = z.tail<3>();
+  // The reported accuracy: the filter's steady-state error at this status's
+  // measurement error (a coasting track's prediction error is not modelled).
+  const Vec6 sigma = filter_noise_ratio_ * scaled_measurement_error(p, uncertainty_level(s.status), Vec6::Ones());
+  out.position_sigma_m = sigma.head<3>().cwiseAbs();
+  out.velocity_sigma_mps = sigma.tail<3>().cwiseAbs();
   return out;
 }
 

@@ -119,6 +119,12 @@ struct SurveillanceParams {
 // (N, E, D position [m], then N, E, D velocity [m/s]).
 Vec6 scaled_measurement_error(const SurveillanceParams& params, double uncertainty_level, const Vec6& unit_normals);
 
+// Steady-state ratio of the alpha-beta-gamma filter's output error to its
+// white measurement error (standard deviations), from the error recursion
+// e+ = (I - K H) F e + K v with F the constant-acceleration transition and
+// K = [alpha, beta / dt, gamma / dt^2] (independent of dt). 1 for alpha = 1.
+double filter_noise_ratio(double alpha, double beta, double gamma);
+
 class SurveillanceModel {
  public:
   // Throws std::invalid_argument listing validate()'s messages.
@@ -171,6 +177,7 @@ class SurveillanceModel {
                  const Vec6& unit_normals, double time_s) const;
 
   SurveillanceParams params_;
+  double filter_noise_ratio_ = 1.0;  // filter_noise_ratio(alpha, beta, gamma)
 };
 
 }  // namespace cafarm

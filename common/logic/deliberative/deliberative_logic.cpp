@@ -2,6 +2,9 @@
 
 #include "core/validation.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace cafarm {
 
 namespace {
@@ -14,7 +17,27 @@ bool resolving_mode(LogicMode m) {
 
 DeliberativeLogic::DeliberativeLogic(const DeliberativeParams& params) : params_(params) {
   require_valid(params_.validate(), "deliberative logic parameters");
+  params_.tracker.envelope_aware_integration = params_.improvements.host_envelope;
   solver_ = planner::make_solver(params_.solver);
+}
+
+planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const {
+  planner::PlannerParams p = params_.planner;
+  if (!params_.improvements.error_budget_volume) return p;
+  // The error budget (ErrorBudget): the track's reported accuracy, the
+  // intruder's unpredicted vertical acceleration over the host's vertical
+  // response lag, and the growth counted from the conflict's opening.
+  const ErrorBudget& b = params_.error_budget;
+  const DeliberativeState& s = state_;
+  const double k = b.sigma_multiplier;
+  const Vec3& sp = s.track_position_sigma_m;
+  const Vec3& sv = s.track_velocity_sigma_mps;
+  p.volume_margin_horizontal_m = k * std::max(sp.x(), sp.y());
+  p.volume_margin_vertical_m =
+      k * sp.z() + 0.5 * b.intruder_vertical_accel_mps2 * b.host_vertical_lag_s * b.host_vertical_lag_s;
+  p.volume_margin_rate_mps = k * sv.maxCoeff();
+  p.volume_growth_offset_s = std::clamp(now_s - s.conflict_opened_s, 0.0, b.growth_offset_max_s);
+  return p;
 }
 
 void DeliberativeLogic::measure_acceleration(const LogicInput& input) {
@@ -41,6 +64,10 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
   s.plan_active = true;
   s.has_pending = false;
   s.tracker = TrackerState{};
+  s.conflict_opened_s = input.time_s;
+  s.sense = 0;
+  // Improved logic: the baseline's resolution is flown until a plan is judged better.
+  s.flying_reactive = params_.improvements.reactive_candidate;
   // The route the planner returns to (L1): the nominal command from here.
   s.route.point_m = input.host.position_m;
   s.route.velocity_mps =
@@ -48,7 +75,12 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
   s.route.time_s = input.time_s;
 }
 
-void DeliberativeLogic::update_plan(const LogicInput& input, const EstimatedIntruder& intruder) {
+void DeliberativeLogic::update_plan(const LogicInput& input, const LogicOutput& machine,
+                                    const EstimatedIntruder& intruder) {
+  if (params_.improvements.reactive_candidate || params_.improvements.sense_hysteresis) {
+    update_plan_improved(input, machine, intruder);
+    return;
+  }
   DeliberativeState& s = state_;
   // Plan Generator: both candidates shifted to now.
   const ResolutionPlan previous = shift_plan_to(s.plan, input.time_s);
@@ -59,10 +91,11 @@ void DeliberativeLogic::update_plan(const LogicInput& input, const EstimatedIntr
   const ResolutionPlan fresh = shift_plan_to(s.pending, input.time_s);
   s.has_pending = false;
   // Plan Assessor and Plan Selector.
+  const planner::PlannerParams volume = planner_params_now(input.time_s);
   const PlanAssessment a_prev = assess_plan(previous, input.time_s, input.host.position_m, intruder,
-                                            params_.baseline.detection, params_.planner, params_.weights);
+                                            params_.baseline.detection, volume, params_.weights, assess_dt_s());
   const PlanAssessment a_fresh = assess_plan(fresh, input.time_s, input.host.position_m, intruder,
-                                             params_.baseline.detection, params_.planner, params_.weights);
+                                             params_.baseline.detection, volume, params_.weights, assess_dt_s());
   if (select_plan(a_prev, a_fresh) == PlanChoice::fresh) {
     s.plan = fresh;
     ++s.counters.fresh_selected;
@@ -72,16 +105,93 @@ void DeliberativeLogic::update_plan(const LogicInput& input, const EstimatedIntr
   }
 }
 
+void DeliberativeLogic::update_plan_improved(const LogicInput& input, const LogicOutput& machine,
+                                             const EstimatedIntruder& intruder) {
+  DeliberativeState& s = state_;
+  const double now = input.time_s;
+  // Plan Generator: the new resolution trajectory, the previous plan (unless
+  // the baseline's resolution was being flown) and the baseline's resolution.
+  std::vector<ResolutionPlan> plans;
+  std::vector<PlanSource> kinds;
+  if (s.has_pending) {
+    plans.push_back(shift_plan_to(s.pending, now));
+    kinds.push_back(PlanSource::planner);
+  }
+  if (!s.flying_reactive) {
+    plans.push_back(shift_plan_to(s.plan, now));
+    kinds.push_back(s.plan.source);
+  }
+  if (params_.improvements.reactive_candidate) {
+    ResolutionPlan reactive = straight_line_plan(
+        now, input.host.position_m,
+        ned_velocity(machine.command.ground_speed_mps, machine.command.track_rad, machine.command.vertical_speed_mps),
+        params_.planner.horizon_s, params_.trajectory_sample_s);
+    reactive.source = PlanSource::reactive;
+    plans.push_back(std::move(reactive));
+    kinds.push_back(PlanSource::reactive);
+  }
+  const bool had_pending = s.has_pending;
+  s.has_pending = false;
+  // Plan Assessor (the thesis's four criteria plus the route deviation and the sense).
+  const planner::PlannerParams volume = planner_params_now(now);
+  std::vector<PlanAssessment> assessed;
+  for (const ResolutionPlan& plan : plans) {
+    assessed.push_back(assess_plan(plan, now, input.host.position_m, intruder, params_.baseline.detection, volume,
+                                   params_.weights, assess_dt_s(), &s.route));
+  }
+  const std::size_t chosen = select_improved_plan(assessed, params_.weights, params_.error_budget.tracking_tolerance_m,
+                                                  params_.improvements.sense_hysteresis, s.sense);
+  s.sense = assessed[chosen].sense;
+  if (kinds[chosen] == PlanSource::reactive) {
+    ++s.counters.reactive_selected;
+    s.flying_reactive = true;
+    // What the next plan is projected from: the navigation state.
+    s.plan = straight_line_plan(now, input.host.position_m, input.host.velocity_mps, params_.planner.horizon_s,
+                                params_.trajectory_sample_s, s.host_acceleration_mps2);
+    return;
+  }
+  if (had_pending && chosen == 0) {
+    ++s.counters.fresh_selected;
+  } else {
+    ++s.counters.previous_selected;
+  }
+  if (s.flying_reactive) s.tracker = TrackerState{};  // a new trajectory to track from here
+  s.flying_reactive = false;
+  s.plan = std::move(plans[chosen]);
+}
+
 void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
   DeliberativeState& s = state_;
   // A straight line kept from an earlier update projects with the latest acceleration.
   if (s.plan.source == PlanSource::straight_line) s.plan.host_acceleration_mps2 = s.host_acceleration_mps2;
   const ProjectedState projected = projected_state(s.plan, params_.planning_period_s(), intruder);
-  s.pending = plan_resolution(*solver_, params_, projected, s.route, &s.plan);
+  s.pending = plan_resolution(*solver_, params_, planner_params_now(projected.time_s), projected, s.route, &s.plan);
   s.has_pending = true;
   ++s.counters.planner_calls;
   if (s.pending.answer->result.feasible()) ++s.counters.planner_feasible;
   s.counters.planner_evaluations += s.pending.answer->result.evaluations;
+}
+
+ManoeuvreCommand DeliberativeLogic::resolution_command(const LogicInput& input) {
+  DeliberativeState& s = state_;
+  if (!s.flying_reactive) return track(input);
+  // The baseline's geometric resolution (§3.6.2) at every tracker update, on
+  // the track when valid, else on the conflict picture's extrapolation.
+  const BaselineState& m = s.machine;
+  Vec3 p_b, v_b;
+  if (track_valid(input.track, params_.baseline)) {
+    p_b = input.track.position_m;
+    v_b = input.track.velocity_mps;
+  } else if (m.has_last_valid_track) {
+    p_b = m.last_valid_position_m + (input.time_s - m.last_valid_time_s) * m.last_valid_velocity_mps;
+    v_b = m.last_valid_velocity_mps;
+  } else {
+    return s.last_resolution_command;
+  }
+  const Vec3& v_a = input.host.velocity_mps;
+  const ResolutionResult r = resolve(p_b - input.host.position_m, v_a, v_b, params_.baseline);
+  s.last_resolution_command = command_from_velocity(r.velocity_mps, std::atan2(v_a.y(), v_a.x()));
+  return s.last_resolution_command;
 }
 
 ManoeuvreCommand DeliberativeLogic::track(const LogicInput& input) {
@@ -97,6 +207,10 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
   const bool planning_update = s.updates % params_.tracker_steps_per_plan() == 0;
   ++s.updates;
   measure_acceleration(input);
+  if (track_valid(input.track, params_.baseline)) {
+    s.track_position_sigma_m = input.track.position_sigma_m;
+    s.track_velocity_sigma_mps = input.track.velocity_sigma_mps;
+  }
 
   if (planning_update) {
     const int conflicts_before = s.machine.conflicts_detected;
@@ -109,10 +223,10 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
       if (!s.plan_active || m.conflicts_detected != conflicts_before) {
         open_plan(input, m);
       } else {
-        update_plan(input, intruder);
+        update_plan(input, m, intruder);
       }
       LogicOutput out = m;
-      out.command = track(input);
+      out.command = resolution_command(input);
       request_plan(intruder);  // usable at the next planning update
       return out;
     }
@@ -126,7 +240,7 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
     case LogicMode::conflict_clearance: out.command = s.last_resolution_command; break;
     case LogicMode::conflict_resolution:
     case LogicMode::estimated_conflict_resolution:
-      out.command = s.plan_active ? track(input) : s.last_resolution_command;
+      out.command = s.plan_active ? resolution_command(input) : s.last_resolution_command;
       break;
   }
   return out;

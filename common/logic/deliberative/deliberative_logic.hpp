@@ -46,6 +46,7 @@ struct DeliberativeCounters {
   long planner_evaluations = 0;
   int fresh_selected = 0;      // the new resolution trajectory won the selection
   int previous_selected = 0;   // the shifted previous plan won
+  int reactive_selected = 0;   // the baseline's resolution won (improved logic)
 };
 
 struct DeliberativeState {
@@ -65,6 +66,12 @@ struct DeliberativeState {
   Vec3 previous_velocity_mps = Vec3::Zero();
   Vec3 host_acceleration_mps2 = Vec3::Zero();
   ManoeuvreCommand last_resolution_command;
+  // Improved logic (Improvements):
+  bool flying_reactive = false;  // the baseline's resolution is flown (reactive candidate selected)
+  double conflict_opened_s = 0.0;  // planning update that opened the plan (volume growth offset)
+  int sense = 0;                 // PlanAssessment::sense of the selected plan (hysteresis)
+  Vec3 track_position_sigma_m = Vec3::Zero();    // the latest valid track's reported accuracy
+  Vec3 track_velocity_sigma_mps = Vec3::Zero();
   DeliberativeCounters counters;
 };
 
@@ -81,9 +88,15 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
  private:
   void measure_acceleration(const LogicInput& input);
   void open_plan(const LogicInput& input, const LogicOutput& machine);
-  void update_plan(const LogicInput& input, const EstimatedIntruder& intruder);
+  void update_plan(const LogicInput& input, const LogicOutput& machine, const EstimatedIntruder& intruder);
+  void update_plan_improved(const LogicInput& input, const LogicOutput& machine, const EstimatedIntruder& intruder);
   void request_plan(const EstimatedIntruder& intruder);
   ManoeuvreCommand track(const LogicInput& input);
+  // The command of the current update: the tracker's, or the baseline's resolution when it is flown.
+  ManoeuvreCommand resolution_command(const LogicInput& input);
+  // The planner parameters of this update: the error-budget volume when on.
+  planner::PlannerParams planner_params_now(double now_s) const;
+  double assess_dt_s() const { return params_.improvements.dense_check ? 0.1 : 0.5; }
 
   DeliberativeParams params_;
   std::unique_ptr<planner::Solver> solver_;

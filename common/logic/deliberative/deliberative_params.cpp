@@ -15,8 +15,15 @@ namespace cafarm {
 namespace {
 
 constexpr const char* kNameForm =
-    "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" with an optional "
-    "\"@<planning rate>Hz\", numbers > 0 (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz)";
+    "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" (the thesis's logic) or \"...-TPX\" (the "
+    "improved logic), optionally \"-TP+<ingredient>...\" or \"-TPX~<ingredient>...\" with ingredients of "
+    "volume, reactive, hysteresis, dense, envelope, then an optional \"@<planning rate>Hz\", numbers > 0 "
+    "(e.g. CAS-30-500-TP, CAS-30-500-TPX@2Hz, CAS-30-500-TP+volume, CAS-30-500-TPX~reactive)";
+
+// The ingredient flags in ingredient_names() order.
+std::vector<bool*> ingredient_flags(Improvements& i) {
+  return {&i.error_budget_volume, &i.reactive_candidate, &i.sense_hysteresis, &i.dense_check, &i.host_envelope};
+}
 
 
 bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
@@ -68,6 +75,20 @@ std::vector<std::string> DeliberativeParams::validate() const {
   check_pid(errors, tracker.vertical, "tracker.vertical");
   check(errors, finite_nonnegative(tracker.back_calculation_gain),
         "tracker.back_calculation_gain = " + number_text(tracker.back_calculation_gain) + ": allowed >= 0");
+  check(errors, finite_positive(tracker.vertical_speed_limit_mps),
+        "tracker.vertical_speed_limit_mps = " + number_text(tracker.vertical_speed_limit_mps) + ": allowed > 0");
+  const ErrorBudget& b = error_budget;
+  check(errors, finite_nonnegative(b.sigma_multiplier) && b.sigma_multiplier <= 10.0,
+        "error_budget.sigma_multiplier = " + number_text(b.sigma_multiplier) + ": allowed [0, 10]");
+  check(errors, finite_nonnegative(b.intruder_vertical_accel_mps2) && b.intruder_vertical_accel_mps2 <= 50.0,
+        "error_budget.intruder_vertical_accel_mps2 = " + number_text(b.intruder_vertical_accel_mps2) +
+            " m/s^2: allowed [0, 50]");
+  check(errors, finite_nonnegative(b.host_vertical_lag_s) && b.host_vertical_lag_s <= 60.0,
+        "error_budget.host_vertical_lag_s = " + number_text(b.host_vertical_lag_s) + " s: allowed [0, 60]");
+  check(errors, finite_nonnegative(b.growth_offset_max_s) && b.growth_offset_max_s <= 600.0,
+        "error_budget.growth_offset_max_s = " + number_text(b.growth_offset_max_s) + " s: allowed [0, 600]");
+  check(errors, finite_positive(b.tracking_tolerance_m),
+        "error_budget.tracking_tolerance_m = " + number_text(b.tracking_tolerance_m) + " m: allowed > 0");
   const AssessorWeights& w = weights;
   check(errors, finite_nonnegative(w.direct_collision),
         "weights.direct_collision = " + number_text(w.direct_collision) + ": allowed >= 0");
@@ -95,22 +116,68 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name) {
 
 DeliberativeParams DeliberativeParams::from_name(const std::string& name, const DeliberativeParams& base) {
   static const std::regex pattern(
-      R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)-TP(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
+      R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)-TP(X?)((?:[+~][a-z]+)*)(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
   std::smatch m;
   if (!std::regex_match(name, m, pattern)) {
     throw std::invalid_argument("logic name \"" + name + "\": " + kNameForm);
   }
   DeliberativeParams p = base;
   p.baseline = BaselineParams::cas(std::stod(m[1].str()), std::stod(m[2].str()), base.baseline);
-  if (m[3].matched) p.baseline.update_rate_hz = std::stod(m[3].str());
+  if (m[5].matched) p.baseline.update_rate_hz = std::stod(m[5].str());
+  // TP starts from the thesis's logic and adds (+), TPX from the improved one and removes (~).
+  const bool improved = m[3].length() > 0;
+  p.improvements = improved ? all_improvements() : Improvements{};
+  const std::string list = m[4].str();
+  const std::vector<bool*> flags = ingredient_flags(p.improvements);
+  std::vector<bool> named(flags.size(), false);
+  for (std::size_t at = 0; at < list.size();) {
+    const char op = list[at];
+    const std::size_t end = list.find_first_of("+~", at + 1);
+    const std::string ingredient = list.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
+    at = end == std::string::npos ? list.size() : end;
+    if ((op == '+') == improved) {
+      throw std::invalid_argument("logic name \"" + name + "\": " + (improved ? "-TPX removes ingredients with ~"
+                                                                              : "-TP adds ingredients with +"));
+    }
+    const auto& names = ingredient_names();
+    const auto it = std::find(names.begin(), names.end(), ingredient);
+    if (it == names.end()) {
+      throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient +
+                                  "\": allowed volume, reactive, hysteresis, dense, envelope");
+    }
+    const auto k = static_cast<std::size_t>(it - names.begin());
+    if (named[k]) throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\" named twice");
+    named[k] = true;
+    *flags[k] = !improved;
+  }
   const std::vector<std::string> errors = p.validate();
   if (!errors.empty()) throw std::invalid_argument("logic name \"" + name + "\": " + joined_messages(errors));
   return p;
 }
 
+Improvements DeliberativeParams::all_improvements() {
+  Improvements i;
+  for (bool* flag : ingredient_flags(i)) *flag = true;
+  return i;
+}
+
+const std::vector<std::string>& DeliberativeParams::ingredient_names() {
+  static const std::vector<std::string> names = {"volume", "reactive", "hysteresis", "dense", "envelope"};
+  return names;
+}
+
 std::string DeliberativeParams::name() const {
   std::string s = "CAS-" + number_text(baseline.detection.time_threshold_s) + "-" +
                   number_text(baseline.detection.distance_threshold_m / units::ft) + "-TP";
+  // The shorter of "TP+on..." and "TPX~off..." (ties: TP+).
+  Improvements copy = improvements;
+  const std::vector<bool*> flags = ingredient_flags(copy);
+  std::string added, removed;
+  for (std::size_t k = 0; k < flags.size(); ++k) {
+    (*flags[k] ? added : removed) += (*flags[k] ? "+" : "~") + ingredient_names()[k];
+  }
+  const auto on = static_cast<std::size_t>(std::count_if(flags.begin(), flags.end(), [](bool* f) { return *f; }));
+  s += on * 2 <= flags.size() ? added : "X" + removed;
   if (std::abs(baseline.update_rate_hz - 2.0) > 1e-12) s += "@" + number_text(baseline.update_rate_hz) + "Hz";
   return s;
 }

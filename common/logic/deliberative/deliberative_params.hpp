@@ -55,6 +55,14 @@ struct TrackerParams {
   PidGains vertical{.kp = 1.0, .ki = 1.0, .kd = 15.0, .upper = 10.0, .lower = -10.0};
   AntiWindup anti_windup = AntiWindup::clamping;
   double back_calculation_gain = 1.0;  // K_b [1/s], only with back_calculation
+  // The host's vertical-speed envelope (Table 3.7 envelope protection,
+  // HostParams::protect_vertical_speed_*): the command is limited to it, as
+  // the host would limit it anyway (so the thesis's results do not move).
+  double vertical_speed_limit_mps = 2000.0 * units::ft_per_min;
+  // Improved logic ("envelope"): also hold the vertical integral while the
+  // total command sits at that limit and the error pushes further (the
+  // thesis's anti-windup sees only the feedback's own saturation).
+  bool envelope_aware_integration = false;
 
   double period_s() const { return 1.0 / rate_hz; }
 };
@@ -83,6 +91,56 @@ struct AssessorWeights {
 enum class InitialPlan : std::uint8_t {
   straight_line = 0,        // the host's current velocity (Figure 6.5)
   baseline_resolution = 1,  // a straight line at the baseline's resolution velocity (§3.6.2)
+};
+
+// The ingredients of the improved deliberative logic (issue 9,
+// docs/deliberative.md "The improved logic"), each switchable. All off is the
+// thesis's logic as printed ("CAS-<t>-<d>-TP"); all on is "CAS-<t>-<d>-TPX".
+// Names: "TP+volume+reactive" adds ingredients to the thesis's logic,
+// "TPX~reactive" removes one from the improved logic.
+struct Improvements {
+  // "volume": the protected volume sized for the error budget of §5.2.2
+  // (ErrorBudget), growing from the conflict's opening instead of from each re-plan.
+  bool error_budget_volume = false;
+  // "reactive": the baseline's geometric resolution (§3.6.2) as one more
+  // candidate of the Plan Generator, flown as the baseline flies it (at the
+  // tracker rate) when the Selector picks it; the improved Selector
+  // (select_improved_plan) prefers safe candidates by route deviation.
+  bool reactive_candidate = false;
+  // "hysteresis": keep the side the selected plan passes the intruder on
+  // unless no candidate on that side is safe.
+  bool sense_hysteresis = false;
+  // "dense": the Plan Assessor checks the volume every 0.1 s (not 0.5 s), so
+  // a plan that passes through it between two collocation points is refused.
+  bool dense_check = false;
+  // "envelope": the tracker's vertical integral respects the host's envelope
+  // (TrackerParams::envelope_aware_integration).
+  bool host_envelope = false;
+
+  bool operator==(const Improvements&) const = default;
+};
+
+// The error budget of the improved logic's protected volume (§5.2.2 names
+// estimation uncertainty, sensor accuracy and imperfect execution), turned
+// into the margins of planner::protected_volume_axes at each planning update:
+//   horizontal margin = k sigma_p,h;   vertical margin = k sigma_p,v + a_V T^2 / 2;
+//   rate margin = k sigma_v (the linear prediction's error per second ahead);
+//   growth offset = min(time since the conflict opened, growth_offset_max_s).
+// sigma_p, sigma_v: the track's reported 1-sigma errors (Track, surveillance).
+struct ErrorBudget {
+  double sigma_multiplier = 2.0;             // k (two sigma: ~95 % per axis)
+  // Unpredicted intruder vertical acceleration the plan must absorb [m/s^2]
+  // (the linear projection of eq. 5.2.10 ignores it; 82.7 % of the standard
+  // set's intruders accelerate vertically, Table 4.2).
+  double intruder_vertical_accel_mps2 = 1.0;
+  // The host's vertical response lag [s]: the time its autopilot needs to
+  // change the vertical path (tau_gamma = 2 s plus the 0.582 deg/s
+  // flight-path-rate limit, Table 3.7), over which the intruder's
+  // acceleration goes uncorrected.
+  double host_vertical_lag_s = 4.0;
+  double growth_offset_max_s = 30.0;         // cap of the growth offset [s]
+  // A candidate is safe only while the host is this close to it [m] (100 ft).
+  double tracking_tolerance_m = 100.0 * units::ft;
 };
 
 struct DeliberativeParams {
@@ -117,6 +175,9 @@ struct DeliberativeParams {
   TrackerParams tracker;
   AssessorWeights weights;
   InitialPlan initial_plan = InitialPlan::straight_line;
+  // The improved logic's ingredients (all off: the thesis's logic) and its error budget.
+  Improvements improvements;
+  ErrorBudget error_budget;
 
   double planning_period_s() const { return baseline.update_period_s(); }
   // Tracker updates per planning update (planning period / tracker period).
@@ -126,13 +187,20 @@ struct DeliberativeParams {
   std::vector<std::string> validate() const;
 
   // Parses "CAS-<t s>-<d ft>-TP" or "CAS-<t s>-<d ft>-TP@<rate>Hz" (numbers:
-  // digits with an optional decimal part, > 0); other fields from `base`.
+  // digits with an optional decimal part, > 0), the improved "-TPX" and the
+  // ingredient forms "-TP+<ingredient>..." / "-TPX~<ingredient>..."
+  // (ingredient_names()); other fields from `base`.
   // Throws std::invalid_argument naming the form for a malformed name and
   // the field with its range for a value out of range.
   static DeliberativeParams from_name(const std::string& name);
   static DeliberativeParams from_name(const std::string& name, const DeliberativeParams& base);
-  // Canonical name, e.g. "CAS-30-500-TP" (rate suffix only when not 2 Hz).
+  // Canonical name, e.g. "CAS-30-500-TP", "CAS-30-500-TPX~reactive" (rate
+  // suffix only when not 2 Hz; the shorter of the + and ~ forms).
   std::string name() const;
+  // The improved logic: every ingredient on.
+  static Improvements all_improvements();
+  // Ingredient names in name order: volume, reactive, hysteresis, dense, envelope.
+  static const std::vector<std::string>& ingredient_names();
 };
 
 // True when `name` starts like a deliberative name ("CAS-" and "-TP"),

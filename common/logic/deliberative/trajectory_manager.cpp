@@ -40,7 +40,7 @@ ProjectedState projected_state(const ResolutionPlan& plan, double period_s, cons
 PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3& host_position_m,
                            const EstimatedIntruder& intruder, const ConflictDetectionParams& detection,
                            const planner::PlannerParams& planner_params, const AssessorWeights& weights,
-                           double assess_dt_s) {
+                           double assess_dt_s, const RouteState* route) {
   PlanAssessment a;
   const TrajectoryPoint start = plan.reference.at(now_s);
   // Direct collision risk: eq. 3.6.10 on the plan's initial state.
@@ -49,20 +49,36 @@ PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3&
                       detection);
   // Trajectory collision risk: max of the obstacle rows 1 - E (eq. 5.2.8) in
   // percent (eq. 5.4.13 with the limit 1), protected volume growing from now
-  // (eq. 5.2.9-5.2.11).
-  const double a0 = planner_params.volume_scale * std::sqrt(2.0) * planner_params.separation_horizontal_m;
-  const double b0 = planner_params.volume_scale * std::sqrt(2.0) * planner_params.separation_vertical_m;
+  // (eq. 5.2.9-5.2.11; planner::protected_volume_axes).
   const int n = static_cast<int>(std::floor(planner_params.horizon_s / assess_dt_s + 1e-9));
   double worst = 0.0;
+  double smallest_e = 1e300;
+  double route_sum = 0.0;
   for (int k = 0; k <= n; ++k) {
     const double tau = k * assess_dt_s;
-    const Vec3 d = intruder.position_m + tau * intruder.velocity_mps - plan.reference.at(now_s + tau).position_m;
-    const double g = std::pow(planner_params.growth_factor, tau / planner_params.growth_time_constant_s);
-    const double ai = a0 * g, bi = b0 * g;
-    const double e = (d.x() * d.x() + d.y() * d.y()) / (ai * ai) + d.z() * d.z() / (bi * bi);
+    const TrajectoryPoint p = plan.reference.at(now_s + tau);
+    const Vec3 d = intruder.position_m + tau * intruder.velocity_mps - p.position_m;
+    const planner::VolumeAxes axes = planner::protected_volume_axes(planner_params, tau);
+    const double ai = axes.horizontal_m, bi = axes.vertical_m;
+    const double e_h = (d.x() * d.x() + d.y() * d.y()) / (ai * ai);
+    const double e_v = d.z() * d.z() / (bi * bi);
+    const double e = e_h + e_v;
     worst = std::max(worst, (1.0 - e) * 100.0);
+    if (route != nullptr) route_sum += (p.position_m - route->at(now_s + tau)).norm();
+    // The sense where the plan comes closest, while it still converges.
+    const Vec3 v_rel = intruder.velocity_mps - p.velocity_mps;
+    if (e < smallest_e && d.dot(v_rel) < 0.0) {
+      smallest_e = e;
+      if (e_v >= e_h) {
+        a.sense = d.z() > 0.0 ? 1 : -1;  // intruder below (d down > 0): the host passes above
+      } else {
+        const double turn = d.x() * v_rel.y() - d.y() * v_rel.x();  // z of d x v_rel (NED: clockwise seen from above)
+        a.sense = turn >= 0.0 ? 2 : -2;
+      }
+    }
   }
   a.trajectory_collision_pct = worst;
+  if (route != nullptr) a.route_deviation_m = route_sum / (n + 1);
   // Flyability risk: the max performance violation of the solve (the part
   // already flown included: conservative, and the same number for every shift).
   a.flyability_pct = plan.flyability_pct;
@@ -82,6 +98,32 @@ double selection_metric(const PlanAssessment& a, const AssessorWeights& w) {
 
 PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fresh) {
   return fresh.metric <= previous.metric ? PlanChoice::fresh : PlanChoice::previous;
+}
+
+}  // namespace cafarm
+
+namespace cafarm {
+
+std::size_t select_improved_plan(const std::vector<PlanAssessment>& candidates, const AssessorWeights& weights,
+                                 double tracking_tolerance_m, bool keep_sense, int current_sense) {
+  auto safe = [&](const PlanAssessment& a) {
+    return !a.direct_collision && a.trajectory_collision_pct <= weights.violation_dead_zone_pct &&
+           a.flyability_pct <= weights.violation_dead_zone_pct && a.deviation_m <= tracking_tolerance_m;
+  };
+  auto same_sense = [&](const PlanAssessment& a) { return a.sense == 0 || current_sense == 0 || a.sense == current_sense; };
+  for (int pass = keep_sense ? 0 : 1; pass < 2; ++pass) {
+    std::size_t best = candidates.size();
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const PlanAssessment& c = candidates[i];
+      if (!safe(c) || (pass == 0 && !same_sense(c))) continue;
+      if (best == candidates.size() || c.route_deviation_m < candidates[best].route_deviation_m) best = i;
+    }
+    if (best != candidates.size()) return best;
+  }
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < candidates.size(); ++i)
+    if (candidates[i].metric < candidates[best].metric) best = i;
+  return best;
 }
 
 }  // namespace cafarm

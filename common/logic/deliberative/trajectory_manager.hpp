@@ -20,6 +20,7 @@
 //
 // All positions and velocities @frame N, times absolute simulation time [s].
 #include <memory>
+#include <vector>
 
 #include "core/frames.hpp"
 #include "core/signals.hpp"
@@ -31,7 +32,11 @@
 
 namespace cafarm {
 
-enum class PlanSource : std::uint8_t { straight_line = 0, planner = 1 };
+enum class PlanSource : std::uint8_t {
+  straight_line = 0,  // the navigation state projected (Figure 6.5, no plan yet)
+  planner = 1,        // a Trajectory Planner answer
+  reactive = 2,       // the baseline's geometric resolution (§3.6.2) as a straight line (improved logic only)
+};
 
 // What a planner answer carries besides its trajectory: the flyability of
 // its solve and what a warm start of the next solve needs (shift_plan).
@@ -63,6 +68,14 @@ struct EstimatedIntruder {
   Vec3 velocity_mps = Vec3::Zero();
 };
 
+// The host's route (L1 of eq. 5.2.21): straight, at a constant velocity.
+struct RouteState {
+  Vec3 point_m = Vec3::Zero();       // route position at time_s @frame N
+  Vec3 velocity_mps = Vec3::Zero();  // constant @frame N
+  double time_s = 0.0;
+  Vec3 at(double t_s) const { return point_m + (t_s - time_s) * velocity_mps; }
+};
+
 // The Trajectory Planner's input (Figure 6.2): host and intruder at time_s.
 struct ProjectedState {
   double time_s = 0.0;
@@ -91,15 +104,23 @@ struct PlanAssessment {
   double flyability_pct = 0.0;       // max performance violation over the plan [%]
   double deviation_m = 0.0;          // |p_H - p(plan start)|
   double metric = 0.0;               // the Selector's weighted normalised sum
+  // For the improved selector (select_improved_plan), not part of the thesis's metric:
+  double route_deviation_m = 0.0;    // mean |p_plan - p_route| over the assessed horizon
+  // Which way the plan passes the intruder where it comes closest to the
+  // volume (smallest E): +1 above, -1 below (the vertical term of E dominates),
+  // +2 / -2 with the line of sight turning clockwise / anticlockwise seen
+  // from above (the horizontal term dominates); 0 when the plan never converges.
+  int sense = 0;
 };
 
 // Scores `plan` at now_s against the intruder estimate: the obstacle
 // constraint is evaluated every `assess_dt_s` over one planning horizon from
 // now with the growing protected volume of eq. 5.2.9-5.2.11 (time from now).
+// With `route`, also the route deviation (the improved selector's preference).
 PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3& host_position_m,
                            const EstimatedIntruder& intruder, const ConflictDetectionParams& detection,
                            const planner::PlannerParams& planner_params, const AssessorWeights& weights,
-                           double assess_dt_s = 0.5);
+                           double assess_dt_s = 0.5, const RouteState* route = nullptr);
 
 // The Selector's metric: sum of w_k criterion_k / scale_k, violations inside
 // the dead zone counting zero.
@@ -108,5 +129,17 @@ double selection_metric(const PlanAssessment& a, const AssessorWeights& weights)
 enum class PlanChoice : std::uint8_t { previous = 0, fresh = 1 };
 // Smaller metric wins; ties go to the fresh resolution trajectory.
 PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fresh);
+
+// The improved logic's Plan Selector (CAS-<t>-<d>-TPX): a candidate is safe
+// when it has no direct collision risk, its trajectory collision and
+// flyability risks are inside the dead zone and the host is within
+// tracking_tolerance_m of it. Among the safe candidates the smallest route
+// deviation wins; with `keep_sense` (hysteresis) candidates that pass the
+// intruder the other way than `current_sense` are considered only when no
+// candidate of the current sense (or of none) is safe. Without a safe
+// candidate the smallest thesis metric wins. Ties go to the earlier
+// candidate. Returns the index into `candidates` (not empty).
+std::size_t select_improved_plan(const std::vector<PlanAssessment>& candidates, const AssessorWeights& weights,
+                                 double tracking_tolerance_m, bool keep_sense, int current_sense);
 
 }  // namespace cafarm

@@ -36,18 +36,18 @@ planner::PlanningInputs planning_inputs(const ProjectedState& projected, const R
 }
 
 ResolutionPlan plan_resolution(const planner::Solver& solver, const DeliberativeParams& params,
-                               const ProjectedState& projected, const RouteState& route,
-                               const ResolutionPlan* warm) {
+                               const planner::PlannerParams& planner_params, const ProjectedState& projected,
+                               const RouteState& route, const ResolutionPlan* warm) {
   auto answer = std::make_shared<PlannerAnswer>(PlannerAnswer{
-      planner::PlanningProblem(
-          planning_inputs(projected, route, params.planner, params.condition_projected_state), params.planner), planner::PlanResult{},
-      projected.time_s});
+      planner::PlanningProblem(planning_inputs(projected, route, planner_params, params.condition_projected_state),
+                               planner_params),
+      planner::PlanResult{}, projected.time_s});
   // Warm start (§6.2.2 "shifting the previous Resolution Plan"): the previous
   // planner answer shifted to the new origin.
   std::optional<Eigen::VectorXd> guess;
   if (warm != nullptr && warm->answer != nullptr) {
     const double dt = projected.time_s - warm->answer->planned_at_s;
-    if (dt > 0.0 && dt < params.planner.horizon_s) {
+    if (dt > 0.0 && dt < planner_params.horizon_s) {
       guess = planner::shift_plan(warm->answer->result, warm->answer->problem, answer->problem, dt);
     }
   }

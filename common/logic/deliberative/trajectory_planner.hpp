@@ -16,14 +16,6 @@
 
 namespace cafarm {
 
-// The host's route (L1 of eq. 5.2.21): straight, at a constant velocity.
-struct RouteState {
-  Vec3 point_m = Vec3::Zero();       // route position at time_s @frame N
-  Vec3 velocity_mps = Vec3::Zero();  // constant @frame N
-  double time_s = 0.0;
-  Vec3 at(double t_s) const { return point_m + (t_s - time_s) * velocity_mps; }
-};
-
 // The planner's inputs for a projected state: no wind, so the airspeed of the
 // planning model is the inertial speed (as planner::advance_inputs does).
 // With `condition`, the host velocity is brought inside the planner's limits:
@@ -34,8 +26,10 @@ planner::PlanningInputs planning_inputs(const ProjectedState& projected, const R
 
 // Solves and wraps the answer. `warm`: the plan to warm-start from (used only
 // when it is a planner plan planned at most one horizon earlier); nullptr for a cold start.
+// `planner_params`: the planner parameters of this request (params.planner, or
+// the improved logic's error-budget volume); the rest comes from `params`.
 ResolutionPlan plan_resolution(const planner::Solver& solver, const DeliberativeParams& params,
-                               const ProjectedState& projected, const RouteState& route,
-                               const ResolutionPlan* warm);
+                               const planner::PlannerParams& planner_params, const ProjectedState& projected,
+                               const RouteState& route, const ResolutionPlan* warm);
 
 }  // namespace cafarm

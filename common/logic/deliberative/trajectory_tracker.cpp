@@ -94,8 +94,18 @@ TrackerStep tracker_step(const TrackerParams& params, const TrackerState& state,
                               e.error_m.x(), e.error_rate_mps.x(), dt);
   const PidStep uy = pid_step(params.cross, params.anti_windup, params.back_calculation_gain, state.cross,
                               e.error_m.y(), e.error_rate_mps.y(), dt);
-  const PidStep uz = pid_step(params.vertical, params.anti_windup, params.back_calculation_gain, state.vertical,
-                              e.error_m.z(), e.error_rate_mps.z(), dt);
+  PidStep uz = pid_step(params.vertical, params.anti_windup, params.back_calculation_gain, state.vertical,
+                        e.error_m.z(), e.error_rate_mps.z(), dt);
+  // The host's vertical-speed envelope. V_V = V_V,d - u_z, so a command at the
+  // upper limit with e_z < 0 (host below the plan: u_z < 0 growing) is winding up.
+  const double vv_unlimited = d.vertical_speed_mps - uz.output;
+  const double vv_limit = params.vertical_speed_limit_mps;
+  const double vv = std::clamp(vv_unlimited, -vv_limit, vv_limit);
+  if (params.envelope_aware_integration && vv != vv_unlimited) {
+    const double integrand = params.vertical.ki * e.error_m.z();
+    const bool winding_up = (vv_unlimited > vv_limit && integrand < 0.0) || (vv_unlimited < -vv_limit && integrand > 0.0);
+    if (winding_up) uz.state = state.vertical;  // hold the integral
+  }
   step.state.along = ux.state;
   step.state.cross = uy.state;
   step.state.vertical = uz.state;
@@ -104,7 +114,7 @@ TrackerStep tracker_step(const TrackerParams& params, const TrackerState& state,
   out.feedforward = ManoeuvreCommand{d.horizontal_speed_mps, d.track_rad, d.vertical_speed_mps};
   out.command.ground_speed_mps = std::max(0.0, d.horizontal_speed_mps + ux.output);
   out.command.track_rad = wrap_pi(d.track_rad + uy.output);
-  out.command.vertical_speed_mps = d.vertical_speed_mps - uz.output;  // e_z is down, V_V up
+  out.command.vertical_speed_mps = vv;  // e_z is down, V_V up
   return step;
 }
 

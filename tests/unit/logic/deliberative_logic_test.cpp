@@ -51,8 +51,47 @@ TEST(DeliberativeParams, DefaultsAndNames) {
   EXPECT_NO_THROW(validate_logic_name("CAS-30-500-TP@10Hz"));
 }
 
+TEST(DeliberativeParams, ImprovedNamesSetTheIngredients) {
+  const DeliberativeParams thesis = DeliberativeParams::from_name("CAS-30-500-TP");
+  EXPECT_EQ(thesis.improvements, Improvements{});
+  const DeliberativeParams x = DeliberativeParams::from_name("CAS-30-500-TPX");
+  EXPECT_EQ(x.improvements, DeliberativeParams::all_improvements());
+  EXPECT_TRUE(x.improvements.error_budget_volume && x.improvements.reactive_candidate &&
+              x.improvements.sense_hysteresis && x.improvements.dense_check && x.improvements.host_envelope);
+  EXPECT_EQ(x.name(), "CAS-30-500-TPX");
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX@5Hz").name(), "CAS-30-500-TPX@5Hz");
+
+  const DeliberativeParams one = DeliberativeParams::from_name("CAS-30-500-TP+volume");
+  EXPECT_TRUE(one.improvements.error_budget_volume);
+  EXPECT_FALSE(one.improvements.reactive_candidate || one.improvements.sense_hysteresis ||
+               one.improvements.dense_check || one.improvements.host_envelope);
+  EXPECT_EQ(one.name(), "CAS-30-500-TP+volume");
+
+  const DeliberativeParams less = DeliberativeParams::from_name("CAS-30-500-TPX~reactive@2Hz");
+  EXPECT_FALSE(less.improvements.reactive_candidate);
+  EXPECT_TRUE(less.improvements.error_budget_volume && less.improvements.host_envelope);
+  EXPECT_EQ(less.name(), "CAS-30-500-TPX~reactive");
+  // Three of five on: the ~ form is the shorter; two on: the + form.
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TP+volume+reactive+dense").name(),
+            "CAS-30-500-TPX~hysteresis~envelope");
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX~volume~reactive~dense").name(),
+            "CAS-30-500-TP+hysteresis+envelope");
+  // Every canonical name parses back to the same parameters.
+  for (const char* n : {"CAS-30-500-TP+reactive", "CAS-30-500-TPX~dense~envelope", "CAS-20-600-TPX@10Hz"}) {
+    EXPECT_EQ(DeliberativeParams::from_name(DeliberativeParams::from_name(n).name()).improvements,
+              DeliberativeParams::from_name(n).improvements)
+        << n;
+  }
+  EXPECT_NO_THROW(validate_logic_name("CAS-30-500-TPX"));
+  EXPECT_NE(error_of("CAS-30-500-TP+speed").find("ingredient \"speed\": allowed volume"), std::string::npos);
+  EXPECT_NE(error_of("CAS-30-500-TP~volume").find("-TP adds ingredients with +"), std::string::npos);
+  EXPECT_NE(error_of("CAS-30-500-TPX+volume").find("-TPX removes ingredients with ~"), std::string::npos);
+  EXPECT_NE(error_of("CAS-30-500-TP+dense+dense").find("named twice"), std::string::npos);
+}
+
 TEST(DeliberativeParams, MalformedNamesAreRefusedNamingTheFormOrField) {
-  for (const char* bad : {"CAS-30-TP", "CAS-30-500-TP@2", "CAS-30-500-TP@Hz", "CAS-30-500-TPX",
+  for (const char* bad : {"CAS-30-TP", "CAS-30-500-TP@2", "CAS-30-500-TP@Hz", "CAS-30-500-TPY",
+                          "CAS-30-500-TP+", "CAS-30-500-TPX~",
                           "CAS-30-500-TP ", "CAS-30-500@2Hz-TP", "CAS-x-500-TP", "CAS-30-500-TP@2Hz@2Hz"}) {
     const std::string e = error_of(bad);
     EXPECT_NE(e.find("CAS-<time threshold s>-<distance threshold ft>-TP"), std::string::npos) << bad << ": " << e;
