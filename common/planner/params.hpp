@@ -77,6 +77,8 @@ struct PlannerParams {
   double volume_margin_vertical_m = 0.0;    // added to H
   double volume_margin_rate_mps = 0.0;      // added to R and H per second of prediction (velocity error)
   double volume_growth_offset_s = 0.0;      // time already elapsed in the conflict: growth g^((t + offset)/tau)
+  double volume_margin_vertical_accel_mps2 = 0.0;  // a_V: H grows by a_V min(t, t_a)^2 / 2 (unpredicted climb or descent)
+  double volume_margin_accel_time_max_s = 0.0;     // t_a: the prediction time over which a_V acts at most
 
   // --- field of regard for L3 (eq. 5.2.28; Table 3.8) ---
   double for_range_m = 5.0 * units::nm;
@@ -113,7 +115,7 @@ struct PlannerParams {
 // Semi-axes of the protected volume around the linearly projected intruder
 // t_s seconds after the planning instant (eq. 5.2.9-5.2.11):
 //   a(t) = lambda sqrt(2) (R + m_h + m_r t) g^((t + t_0)/tau),
-//   b(t) = lambda sqrt(2) (H + m_v + m_r t) g^((t + t_0)/tau),
+//   b(t) = lambda sqrt(2) (H + m_v + m_r t + a_V min(t, t_a)^2 / 2) g^((t + t_0)/tau),
 // with the margins m and the offset t_0 of the error budget (zero in the thesis).
 struct VolumeAxes {
   double horizontal_m = 0.0;  // a

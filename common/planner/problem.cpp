@@ -26,7 +26,9 @@ VolumeAxes protected_volume_axes(const PlannerParams& p, double t_s) {
   // a = (lambda sqrt(2) R) g^(t/tau).
   const double growth = std::pow(p.growth_factor, (t_s + p.volume_growth_offset_s) / p.growth_time_constant_s);
   const double r = p.separation_horizontal_m + p.volume_margin_horizontal_m + p.volume_margin_rate_mps * t_s;
-  const double h = p.separation_vertical_m + p.volume_margin_vertical_m + p.volume_margin_rate_mps * t_s;
+  const double t_a = std::min(t_s, p.volume_margin_accel_time_max_s);
+  const double h = p.separation_vertical_m + p.volume_margin_vertical_m + p.volume_margin_rate_mps * t_s +
+                   0.5 * p.volume_margin_vertical_accel_mps2 * t_a * t_a;
   return VolumeAxes{p.volume_scale * std::sqrt(2.0) * r * growth, p.volume_scale * std::sqrt(2.0) * h * growth};
 }
 
@@ -62,6 +64,8 @@ std::vector<std::string> PlannerParams::validate() const {
   check_range(e, "volume_margin_vertical_m", volume_margin_vertical_m, 0.0, 1e5);
   check_range(e, "volume_margin_rate_mps", volume_margin_rate_mps, 0.0, 1e3);
   check_range(e, "volume_growth_offset_s", volume_growth_offset_s, 0.0, 1e4);
+  check_range(e, "volume_margin_vertical_accel_mps2", volume_margin_vertical_accel_mps2, 0.0, 100.0);
+  check_range(e, "volume_margin_accel_time_max_s", volume_margin_accel_time_max_s, 0.0, 1e4);
   check_range(e, "final_azimuth_max_rad", final_azimuth_max_rad, 0.01, 3.14159);
   check_range(e, "jerk_max_mps3", jerk_max_mps3, 1e-3, 1e4);
   check_range(e, "track_change_max_rad", track_change_max_rad, 0.01, 3.14159);

@@ -37,6 +37,8 @@ planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const
       k * sp.z() + 0.5 * b.intruder_vertical_accel_mps2 * b.host_vertical_lag_s * b.host_vertical_lag_s;
   p.volume_margin_rate_mps = k * sv.maxCoeff();
   p.volume_growth_offset_s = std::clamp(now_s - s.conflict_opened_s, 0.0, b.growth_offset_max_s);
+  p.volume_margin_vertical_accel_mps2 = b.intruder_vertical_accel_mps2;
+  p.volume_margin_accel_time_max_s = b.accel_time_max_s;
   return p;
 }
 
@@ -65,6 +67,7 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
   s.has_pending = false;
   s.tracker = TrackerState{};
   s.conflict_opened_s = input.time_s;
+  s.last_planner_plan = ResolutionPlan{};
   s.sense = 0;
   // Improved logic: the baseline's resolution is flown until a plan is judged better.
   s.flying_reactive = params_.improvements.reactive_candidate;
@@ -165,7 +168,10 @@ void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
   // A straight line kept from an earlier update projects with the latest acceleration.
   if (s.plan.source == PlanSource::straight_line) s.plan.host_acceleration_mps2 = s.host_acceleration_mps2;
   const ProjectedState projected = projected_state(s.plan, params_.planning_period_s(), intruder);
-  s.pending = plan_resolution(*solver_, params_, planner_params_now(projected.time_s), projected, s.route, &s.plan);
+  // While the baseline's resolution is flown there is no planner plan in memory: warm-start from the latest answer.
+  const ResolutionPlan* warm = s.flying_reactive && s.last_planner_plan.answer != nullptr ? &s.last_planner_plan : &s.plan;
+  s.pending = plan_resolution(*solver_, params_, planner_params_now(projected.time_s), projected, s.route, warm);
+  if (params_.improvements.reactive_candidate) s.last_planner_plan = s.pending;
   s.has_pending = true;
   ++s.counters.planner_calls;
   if (s.pending.answer->result.feasible()) ++s.counters.planner_feasible;

@@ -68,6 +68,7 @@ struct DeliberativeState {
   ManoeuvreCommand last_resolution_command;
   // Improved logic (Improvements):
   bool flying_reactive = false;  // the baseline's resolution is flown (reactive candidate selected)
+  ResolutionPlan last_planner_plan;  // the latest planner answer: the warm start while the resolution is flown
   double conflict_opened_s = 0.0;  // planning update that opened the plan (volume growth offset)
   int sense = 0;                 // PlanAssessment::sense of the selected plan (hysteresis)
   Vec3 track_position_sigma_m = Vec3::Zero();    // the latest valid track's reported accuracy

@@ -87,6 +87,8 @@ std::vector<std::string> DeliberativeParams::validate() const {
         "error_budget.host_vertical_lag_s = " + number_text(b.host_vertical_lag_s) + " s: allowed [0, 60]");
   check(errors, finite_nonnegative(b.growth_offset_max_s) && b.growth_offset_max_s <= 600.0,
         "error_budget.growth_offset_max_s = " + number_text(b.growth_offset_max_s) + " s: allowed [0, 600]");
+  check(errors, finite_nonnegative(b.accel_time_max_s) && b.accel_time_max_s <= 60.0,
+        "error_budget.accel_time_max_s = " + number_text(b.accel_time_max_s) + " s: allowed [0, 60]");
   check(errors, finite_positive(b.tracking_tolerance_m),
         "error_budget.tracking_tolerance_m = " + number_text(b.tracking_tolerance_m) + " m: allowed > 0");
   const AssessorWeights& w = weights;

@@ -139,6 +139,9 @@ struct ErrorBudget {
   // acceleration goes uncorrected.
   double host_vertical_lag_s = 4.0;
   double growth_offset_max_s = 30.0;         // cap of the growth offset [s]
+  // The same acceleration acting over the prediction itself: the vertical
+  // semi-axis grows by a_V min(t, accel_time_max_s)^2 / 2 (0 s: off).
+  double accel_time_max_s = 10.0;
   // A candidate is safe only while the host is this close to it [m] (100 ft).
   double tracking_tolerance_m = 100.0 * units::ft;
 };
