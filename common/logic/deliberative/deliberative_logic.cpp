@@ -21,6 +21,26 @@ DeliberativeLogic::DeliberativeLogic(const DeliberativeParams& params) : params_
   solver_ = planner::make_solver(params_.solver);
 }
 
+EstimatedIntruder DeliberativeLogic::intruder_estimate(const LogicOutput& machine) const {
+  EstimatedIntruder e{machine.intruder_position_m, machine.intruder_velocity_mps};
+  const DeliberativeState& s = state_;
+  const ErrorBudget& b = params_.error_budget;
+  if (!params_.improvements.intruder_acceleration || s.track_velocities.size() < 2) return e;
+  const auto& [t0, v0] = s.track_velocities.front();
+  const auto& [t1, v1] = s.track_velocities.back();
+  const double span = t1 - t0;
+  if (span < b.accel_window_s - 1e-9) return e;
+  const Vec3 raw = (v1 - v0) / span;
+  // Soft threshold at the noise of a difference of two velocity estimates.
+  for (int k = 0; k < 3; ++k) {
+    const double noise = b.sigma_multiplier * std::sqrt(2.0) * s.track_velocity_sigma_mps[k] / span;
+    const double magnitude = std::max(0.0, std::fabs(raw[k]) - noise);
+    e.acceleration_mps2[k] = std::copysign(magnitude, raw[k]);
+  }
+  e.accel_time_max_s = b.accel_projection_max_s;
+  return e;
+}
+
 planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const {
   planner::PlannerParams p = params_.planner;
   if (!params_.improvements.error_budget_volume) return p;
@@ -71,6 +91,7 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
   s.sense = 0;
   // Improved logic: the baseline's resolution is flown until a plan is judged better.
   s.flying_reactive = params_.improvements.reactive_candidate;
+  s.holding_command = false;
   // The route the planner returns to (L1): the nominal command from here.
   s.route.point_m = input.host.position_m;
   s.route.velocity_mps =
@@ -80,7 +101,7 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
 
 void DeliberativeLogic::update_plan(const LogicInput& input, const LogicOutput& machine,
                                     const EstimatedIntruder& intruder) {
-  if (params_.improvements.reactive_candidate || params_.improvements.sense_hysteresis) {
+  if (improved_selection()) {
     update_plan_improved(input, machine, intruder);
     return;
   }
@@ -125,10 +146,12 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
     kinds.push_back(s.plan.source);
   }
   if (params_.improvements.reactive_candidate) {
-    ResolutionPlan reactive = straight_line_plan(
-        now, input.host.position_m,
-        ned_velocity(machine.command.ground_speed_mps, machine.command.track_rad, machine.command.vertical_speed_mps),
-        params_.planner.horizon_s, params_.trajectory_sample_s);
+    // Judged on the host's predicted response to the command, not on the
+    // commanded velocity (which the host reaches only seconds later).
+    ResolutionPlan reactive;
+    reactive.reference = predict_host_response(now, input.host, machine.command, params_.fallback.response,
+                                               params_.planner.horizon_s, params_.trajectory_sample_s);
+    reactive.execution_start_s = now;
     reactive.source = PlanSource::reactive;
     plans.push_back(std::move(reactive));
     kinds.push_back(PlanSource::reactive);
@@ -142,15 +165,18 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
     assessed.push_back(assess_plan(plan, now, input.host.position_m, intruder, params_.baseline.detection, volume,
                                    params_.weights, assess_dt_s(), &s.route));
   }
+  bool any_safe = true;
   const std::size_t chosen = select_improved_plan(assessed, params_.weights, params_.error_budget.tracking_tolerance_m,
-                                                  params_.improvements.sense_hysteresis, s.sense);
+                                                  params_.improvements.sense_hysteresis, s.sense, &any_safe);
+  if (!any_safe && params_.improvements.fallback) {
+    ++s.counters.fallback_selected;
+    fallback_select(input, machine, intruder);
+    return;
+  }
   s.sense = assessed[chosen].sense;
   if (kinds[chosen] == PlanSource::reactive) {
     ++s.counters.reactive_selected;
-    s.flying_reactive = true;
-    // What the next plan is projected from: the navigation state.
-    s.plan = straight_line_plan(now, input.host.position_m, input.host.velocity_mps, params_.planner.horizon_s,
-                                params_.trajectory_sample_s, s.host_acceleration_mps2);
+    fly_command(input, true, machine.command);
     return;
   }
   if (had_pending && chosen == 0) {
@@ -158,9 +184,53 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
   } else {
     ++s.counters.previous_selected;
   }
+  fly_plan(std::move(plans[chosen]));
+}
+
+void DeliberativeLogic::fly_plan(ResolutionPlan plan) {
+  DeliberativeState& s = state_;
   if (s.flying_reactive) s.tracker = TrackerState{};  // a new trajectory to track from here
   s.flying_reactive = false;
-  s.plan = std::move(plans[chosen]);
+  s.holding_command = false;
+  s.plan = std::move(plan);
+}
+
+void DeliberativeLogic::fly_command(const LogicInput& input, bool reactive, const ManoeuvreCommand& command) {
+  DeliberativeState& s = state_;
+  s.flying_reactive = true;
+  s.holding_command = !reactive;
+  s.held_command = command;
+  // What the next plan is projected from: the navigation state.
+  s.plan = straight_line_plan(input.time_s, input.host.position_m, input.host.velocity_mps,
+                              params_.planner.horizon_s, params_.trajectory_sample_s, s.host_acceleration_mps2);
+}
+
+void DeliberativeLogic::fallback_select(const LogicInput& input, const LogicOutput& machine,
+                                        const EstimatedIntruder& intruder) {
+  DeliberativeState& s = state_;
+  const FallbackParams& f = params_.fallback;
+  const double now = input.time_s;
+  // The NMAC cylinder widened by the track's reported error.
+  const double k = params_.error_budget.sigma_multiplier;
+  const Vec3& sp = s.track_position_sigma_m;
+  const double radius = 500.0 * units::ft + k * std::max(sp.x(), sp.y());
+  const double height = 100.0 * units::ft + k * sp.z();
+  std::vector<ManoeuvreCommand> commands = fallback_commands(input.host, intruder, machine.command, f);
+  // The command being held competes too, and keeps its place unless another
+  // is better by the switch margin (no flip-flopping on a noisy estimate).
+  const bool holding = s.holding_command;
+  if (holding) commands.push_back(s.held_command);
+  std::vector<double> scores;
+  for (const ManoeuvreCommand& command : commands) {
+    const PlannedTrajectory response = predict_host_response(now, input.host, command, f.response, f.horizon_s, f.dt_s);
+    scores.push_back(nmac_normalised_miss(response, now, intruder, radius, height, f.horizon_s, f.dt_s));
+  }
+  std::size_t best_command = 0;
+  for (std::size_t i = 1; i < scores.size(); ++i)
+    if (scores[i] > scores[best_command]) best_command = i;
+  if (holding && scores.back() >= scores[best_command] - f.switch_margin) best_command = scores.size() - 1;
+  s.sense = 0;  // an escape: no side to keep
+  fly_command(input, best_command == 0, commands[best_command]);
 }
 
 void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
@@ -181,6 +251,10 @@ void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
 ManoeuvreCommand DeliberativeLogic::resolution_command(const LogicInput& input) {
   DeliberativeState& s = state_;
   if (!s.flying_reactive) return track(input);
+  if (s.holding_command) {
+    s.last_resolution_command = s.held_command;
+    return s.held_command;
+  }
   // The baseline's geometric resolution (§3.6.2) at every tracker update, on
   // the track when valid, else on the conflict picture's extrapolation.
   const BaselineState& m = s.machine;
@@ -216,6 +290,16 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
   if (track_valid(input.track, params_.baseline)) {
     s.track_position_sigma_m = input.track.position_sigma_m;
     s.track_velocity_sigma_mps = input.track.velocity_sigma_mps;
+    if (params_.improvements.intruder_acceleration) {
+      s.track_velocities.emplace_back(input.time_s, input.track.velocity_mps);
+      // Keep one sample at least the window old.
+      while (s.track_velocities.size() > 2 &&
+             input.time_s - s.track_velocities[1].first >= params_.error_budget.accel_window_s - 1e-9) {
+        s.track_velocities.pop_front();
+      }
+    }
+  } else {
+    s.track_velocities.clear();
   }
 
   if (planning_update) {
@@ -225,9 +309,11 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
     s.machine_output = step.output;
     const LogicOutput& m = s.machine_output;
     if (resolving_mode(m.mode) && m.has_intruder_estimate) {
-      const EstimatedIntruder intruder{m.intruder_position_m, m.intruder_velocity_mps};
+      const EstimatedIntruder intruder = intruder_estimate(m);
       if (!s.plan_active || m.conflicts_detected != conflicts_before) {
         open_plan(input, m);
+        // The improved Selector (and its fallback) judges the first update too.
+        if (improved_selection()) update_plan_improved(input, m, intruder);
       } else {
         update_plan(input, m, intruder);
       }

@@ -28,10 +28,13 @@
 // initialised with a straight line (Figure 6.5; InitialPlan), flown until
 // the first resolution trajectory is usable. An infeasible planner answer is
 // assessed like any other (§6.4.1: no separate emergency strategy).
+#include <deque>
 #include <memory>
+#include <utility>
 
 #include "logic/baseline/baseline_logic.hpp"
 #include "logic/deliberative/deliberative_params.hpp"
+#include "logic/deliberative/fallback.hpp"
 #include "logic/deliberative/trajectory_manager.hpp"
 #include "logic/deliberative/trajectory_planner.hpp"
 #include "logic/deliberative/trajectory_tracker.hpp"
@@ -47,6 +50,7 @@ struct DeliberativeCounters {
   int fresh_selected = 0;      // the new resolution trajectory won the selection
   int previous_selected = 0;   // the shifted previous plan won
   int reactive_selected = 0;   // the baseline's resolution won (improved logic)
+  int fallback_selected = 0;   // no candidate was safe: the fallback chose (improved logic)
 };
 
 struct DeliberativeState {
@@ -68,9 +72,13 @@ struct DeliberativeState {
   ManoeuvreCommand last_resolution_command;
   // Improved logic (Improvements):
   bool flying_reactive = false;  // the baseline's resolution is flown (reactive candidate selected)
+  bool holding_command = false;    // a fallback manoeuvre command is flown (held until the next planning update)
+  ManoeuvreCommand held_command;
   ResolutionPlan last_planner_plan;  // the latest planner answer: the warm start while the resolution is flown
   double conflict_opened_s = 0.0;  // planning update that opened the plan (volume growth offset)
   int sense = 0;                 // PlanAssessment::sense of the selected plan (hysteresis)
+  // Track velocities of the last accel_window_s (time, velocity), for the acceleration estimate.
+  std::deque<std::pair<double, Vec3>> track_velocities;
   Vec3 track_position_sigma_m = Vec3::Zero();    // the latest valid track's reported accuracy
   Vec3 track_velocity_sigma_mps = Vec3::Zero();
   DeliberativeCounters counters;
@@ -91,12 +99,23 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
   void open_plan(const LogicInput& input, const LogicOutput& machine);
   void update_plan(const LogicInput& input, const LogicOutput& machine, const EstimatedIntruder& intruder);
   void update_plan_improved(const LogicInput& input, const LogicOutput& machine, const EstimatedIntruder& intruder);
+  // Improvements::fallback (no candidate was safe): the manoeuvre command of
+  // the largest predicted NMAC-normalised miss is flown (fallback.hpp).
+  void fallback_select(const LogicInput& input, const LogicOutput& machine, const EstimatedIntruder& intruder);
+  void fly_plan(ResolutionPlan plan);
+  void fly_command(const LogicInput& input, bool reactive, const ManoeuvreCommand& command);
   void request_plan(const EstimatedIntruder& intruder);
   ManoeuvreCommand track(const LogicInput& input);
   // The command of the current update: the tracker's, or the baseline's resolution when it is flown.
   ManoeuvreCommand resolution_command(const LogicInput& input);
   // The planner parameters of this update: the error-budget volume when on.
   planner::PlannerParams planner_params_now(double now_s) const;
+  // The intruder estimate of the machine's output, with the acceleration estimate when on.
+  EstimatedIntruder intruder_estimate(const LogicOutput& machine) const;
+  bool improved_selection() const {
+    const Improvements& i = params_.improvements;
+    return i.reactive_candidate || i.sense_hysteresis || i.fallback;
+  }
   double assess_dt_s() const { return params_.improvements.dense_check ? 0.1 : 0.5; }
 
   DeliberativeParams params_;

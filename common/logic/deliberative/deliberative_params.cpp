@@ -17,12 +17,14 @@ namespace {
 constexpr const char* kNameForm =
     "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" (the thesis's logic) or \"...-TPX\" (the "
     "improved logic), optionally \"-TP+<ingredient>...\" or \"-TPX~<ingredient>...\" with ingredients of "
-    "volume, reactive, hysteresis, dense, envelope, then an optional \"@<planning rate>Hz\", numbers > 0 "
+    "volume, reactive, hysteresis, dense, envelope, fallback, accel, then an optional \"@<planning rate>Hz\", numbers > 0 "
     "(e.g. CAS-30-500-TP, CAS-30-500-TPX@2Hz, CAS-30-500-TP+volume, CAS-30-500-TPX~reactive)";
 
 // The ingredient flags in ingredient_names() order.
 std::vector<bool*> ingredient_flags(Improvements& i) {
-  return {&i.error_budget_volume, &i.reactive_candidate, &i.sense_hysteresis, &i.dense_check, &i.host_envelope};
+  return {&i.error_budget_volume, &i.reactive_candidate, &i.sense_hysteresis,
+          &i.dense_check,         &i.host_envelope,      &i.fallback,
+          &i.intruder_acceleration};
 }
 
 
@@ -87,8 +89,30 @@ std::vector<std::string> DeliberativeParams::validate() const {
         "error_budget.host_vertical_lag_s = " + number_text(b.host_vertical_lag_s) + " s: allowed [0, 60]");
   check(errors, finite_nonnegative(b.growth_offset_max_s) && b.growth_offset_max_s <= 600.0,
         "error_budget.growth_offset_max_s = " + number_text(b.growth_offset_max_s) + " s: allowed [0, 600]");
+  const ResponseModel& r = fallback.response;
+  for (const auto& [value, field] : {std::pair{r.tau_track_s, "tau_track_s"}, {r.tau_flight_path_s, "tau_flight_path_s"},
+                                     {r.tau_speed_s, "tau_speed_s"}, {r.turn_rate_max_rad_s, "turn_rate_max_rad_s"},
+                                     {r.bank_max_rad, "bank_max_rad"}, {r.bank_rate_max_rad_s, "bank_rate_max_rad_s"},
+                                     {r.flight_path_rate_max_rad_s, "flight_path_rate_max_rad_s"},
+                                     {r.speed_rate_max_mps2, "speed_rate_max_mps2"},
+                                     {r.vertical_speed_max_mps, "vertical_speed_max_mps"}}) {
+    check(errors, finite_positive(value),
+          std::string("fallback.response.") + field + " = " + number_text(value) + ": allowed > 0");
+  }
+  check(errors, finite_positive(fallback.turn_rad) && fallback.turn_rad <= 3.14159266,
+        "fallback.turn_rad = " + number_text(fallback.turn_rad) + ": allowed (0, pi]");
+  check(errors, finite_nonnegative(fallback.switch_margin) && fallback.switch_margin <= 10.0,
+        "fallback.switch_margin = " + number_text(fallback.switch_margin) + ": allowed [0, 10]");
+  check(errors, finite_positive(fallback.horizon_s) && fallback.horizon_s <= 120.0,
+        "fallback.horizon_s = " + number_text(fallback.horizon_s) + " s: allowed (0, 120]");
+  check(errors, finite_positive(fallback.dt_s) && fallback.dt_s <= fallback.horizon_s,
+        "fallback.dt_s = " + number_text(fallback.dt_s) + " s: allowed (0, fallback.horizon_s]");
   check(errors, finite_nonnegative(b.accel_time_max_s) && b.accel_time_max_s <= 60.0,
         "error_budget.accel_time_max_s = " + number_text(b.accel_time_max_s) + " s: allowed [0, 60]");
+  check(errors, finite_positive(b.accel_window_s) && b.accel_window_s <= 30.0,
+        "error_budget.accel_window_s = " + number_text(b.accel_window_s) + " s: allowed (0, 30]");
+  check(errors, finite_nonnegative(b.accel_projection_max_s) && b.accel_projection_max_s <= 60.0,
+        "error_budget.accel_projection_max_s = " + number_text(b.accel_projection_max_s) + " s: allowed [0, 60]");
   check(errors, finite_positive(b.tracking_tolerance_m),
         "error_budget.tracking_tolerance_m = " + number_text(b.tracking_tolerance_m) + " m: allowed > 0");
   const AssessorWeights& w = weights;
@@ -145,7 +169,7 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
     const auto it = std::find(names.begin(), names.end(), ingredient);
     if (it == names.end()) {
       throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient +
-                                  "\": allowed volume, reactive, hysteresis, dense, envelope");
+                                  "\": allowed volume, reactive, hysteresis, dense, envelope, fallback, accel");
     }
     const auto k = static_cast<std::size_t>(it - names.begin());
     if (named[k]) throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\" named twice");
@@ -164,7 +188,7 @@ Improvements DeliberativeParams::all_improvements() {
 }
 
 const std::vector<std::string>& DeliberativeParams::ingredient_names() {
-  static const std::vector<std::string> names = {"volume", "reactive", "hysteresis", "dense", "envelope"};
+  static const std::vector<std::string> names = {"volume", "reactive", "hysteresis", "dense", "envelope", "fallback", "accel"};
   return names;
 }
 

@@ -116,6 +116,14 @@ struct Improvements {
   // "envelope": the tracker's vertical integral respects the host's envelope
   // (TrackerParams::envelope_aware_integration).
   bool host_envelope = false;
+  // "fallback": when no candidate is safe, manoeuvre commands judged on the
+  // host's predicted response (FallbackParams, fallback.hpp) instead of the
+  // smallest thesis metric.
+  bool fallback = false;
+  // "accel": the intruder's acceleration, estimated from the track's
+  // velocities, in the Plan Assessor's and the fallback's predictions (the
+  // planner keeps the linear projection of eq. 5.2.10).
+  bool intruder_acceleration = false;
 
   bool operator==(const Improvements&) const = default;
 };
@@ -142,8 +150,40 @@ struct ErrorBudget {
   // The same acceleration acting over the prediction itself: the vertical
   // semi-axis grows by a_V min(t, accel_time_max_s)^2 / 2 (0 s: off).
   double accel_time_max_s = 10.0;
+  // Intruder acceleration estimate ("accel"): the track velocity's change over
+  // this window [s], each component soft-thresholded at k sqrt(2) sigma_v / window
+  // (so that noise alone gives zero), applied for at most accel_projection_max_s.
+  double accel_window_s = 2.0;
+  double accel_projection_max_s = 10.0;
   // A candidate is safe only while the host is this close to it [m] (100 ft).
   double tracking_tolerance_m = 100.0 * units::ft;
+};
+
+// The logic's own model of the host's response to a manoeuvre command (the
+// §3.4.3 autopilot's desired dynamics and flight-control limits, Table 3.7),
+// for the fallback's predictions; the logic does not read the host model.
+struct ResponseModel {
+  double tau_track_s = 2.0;                                     // tau_heading (eq. 3.4.23)
+  double tau_flight_path_s = 2.0;                               // tau_gamma
+  double tau_speed_s = 5.0;                                     // tau_airspeed
+  double turn_rate_max_rad_s = 9.0 * units::deg;                // |chi-dot| (Table 3.7)
+  // A coordinated turn's rate is also bounded by the bank limit, chi-dot <=
+  // g tan(mu_max) / V (4.7 deg/s at 120 m/s), and reached no faster than the
+  // bank-rate limit allows: |chi-ddot| <= g mu-dot_max / V (Table B.1).
+  double bank_max_rad = 45.0 * units::deg;
+  double bank_rate_max_rad_s = 15.0 * units::deg;
+  double flight_path_rate_max_rad_s = 0.582 * units::deg;       // |gamma-dot| (Table 3.7 note b)
+  double speed_rate_max_mps2 = 2.0 * units::ft_per_s2;          // |V-dot| (Table 3.7)
+  double vertical_speed_max_mps = 2000.0 * units::ft_per_min;   // envelope protection (Table 3.7)
+};
+
+struct FallbackParams {
+  ResponseModel response;
+  double turn_rad = 90.0 * units::deg;  // the hard turns' track change from the current track
+  double horizon_s = 30.0;              // predicted over [now, now + horizon]
+  double dt_s = 0.5;                    // prediction and scoring step
+  // The held command is kept unless another's normalised miss is larger by this.
+  double switch_margin = 0.1;
 };
 
 struct DeliberativeParams {
@@ -181,6 +221,7 @@ struct DeliberativeParams {
   // The improved logic's ingredients (all off: the thesis's logic) and its error budget.
   Improvements improvements;
   ErrorBudget error_budget;
+  FallbackParams fallback;
 
   double planning_period_s() const { return baseline.update_period_s(); }
   // Tracker updates per planning update (planning period / tracker period).
@@ -202,7 +243,7 @@ struct DeliberativeParams {
   std::string name() const;
   // The improved logic: every ingredient on.
   static Improvements all_improvements();
-  // Ingredient names in name order: volume, reactive, hysteresis, dense, envelope.
+  // Ingredient names in name order: volume, reactive, hysteresis, dense, envelope, fallback, accel.
   static const std::vector<std::string>& ingredient_names();
 };
 

@@ -57,7 +57,7 @@ PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3&
   for (int k = 0; k <= n; ++k) {
     const double tau = k * assess_dt_s;
     const TrajectoryPoint p = plan.reference.at(now_s + tau);
-    const Vec3 d = intruder.position_m + tau * intruder.velocity_mps - p.position_m;
+    const Vec3 d = intruder.position_at(tau) - p.position_m;
     const planner::VolumeAxes axes = planner::protected_volume_axes(planner_params, tau);
     const double ai = axes.horizontal_m, bi = axes.vertical_m;
     const double e_h = (d.x() * d.x() + d.y() * d.y()) / (ai * ai);
@@ -66,7 +66,7 @@ PlanAssessment assess_plan(const ResolutionPlan& plan, double now_s, const Vec3&
     worst = std::max(worst, (1.0 - e) * 100.0);
     if (route != nullptr) route_sum += (p.position_m - route->at(now_s + tau)).norm();
     // The sense where the plan comes closest, while it still converges.
-    const Vec3 v_rel = intruder.velocity_mps - p.velocity_mps;
+    const Vec3 v_rel = intruder.velocity_at(tau) - p.velocity_mps;
     if (e < smallest_e && d.dot(v_rel) < 0.0) {
       smallest_e = e;
       if (e_v >= e_h) {
@@ -105,7 +105,8 @@ PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fre
 namespace cafarm {
 
 std::size_t select_improved_plan(const std::vector<PlanAssessment>& candidates, const AssessorWeights& weights,
-                                 double tracking_tolerance_m, bool keep_sense, int current_sense) {
+                                 double tracking_tolerance_m, bool keep_sense, int current_sense, bool* any_safe) {
+  if (any_safe != nullptr) *any_safe = true;
   auto safe = [&](const PlanAssessment& a) {
     return !a.direct_collision && a.trajectory_collision_pct <= weights.violation_dead_zone_pct &&
            a.flyability_pct <= weights.violation_dead_zone_pct && a.deviation_m <= tracking_tolerance_m;
@@ -120,6 +121,7 @@ std::size_t select_improved_plan(const std::vector<PlanAssessment>& candidates, 
     }
     if (best != candidates.size()) return best;
   }
+  if (any_safe != nullptr) *any_safe = false;
   std::size_t best = 0;
   for (std::size_t i = 1; i < candidates.size(); ++i)
     if (candidates[i].metric < candidates[best].metric) best = i;

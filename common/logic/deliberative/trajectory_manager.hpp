@@ -66,6 +66,19 @@ struct ResolutionPlan {
 struct EstimatedIntruder {
   Vec3 position_m = Vec3::Zero();
   Vec3 velocity_mps = Vec3::Zero();
+  // The improved logic's acceleration estimate (Improvements::accel), applied
+  // for at most accel_time_max_s of a prediction; zero: the linear projection
+  // of eq. 5.2.10 (the thesis's).
+  Vec3 acceleration_mps2 = Vec3::Zero();
+  double accel_time_max_s = 0.0;
+  // Predicted position tau seconds ahead.
+  Vec3 position_at(double tau_s) const {
+    const double ta = tau_s < accel_time_max_s ? tau_s : accel_time_max_s;
+    return position_m + tau_s * velocity_mps + (0.5 * ta * ta + ta * (tau_s - ta)) * acceleration_mps2;
+  }
+  Vec3 velocity_at(double tau_s) const {
+    return velocity_mps + (tau_s < accel_time_max_s ? tau_s : accel_time_max_s) * acceleration_mps2;
+  }
 };
 
 // The host's route (L1 of eq. 5.2.21): straight, at a constant velocity.
@@ -139,7 +152,9 @@ PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fre
 // candidate of the current sense (or of none) is safe. Without a safe
 // candidate the smallest thesis metric wins. Ties go to the earlier
 // candidate. Returns the index into `candidates` (not empty).
+// `any_safe` (optional) tells whether a safe candidate was found.
 std::size_t select_improved_plan(const std::vector<PlanAssessment>& candidates, const AssessorWeights& weights,
-                                 double tracking_tolerance_m, bool keep_sense, int current_sense);
+                                 double tracking_tolerance_m, bool keep_sense, int current_sense,
+                                 bool* any_safe = nullptr);
 
 }  // namespace cafarm

@@ -57,25 +57,27 @@ TEST(DeliberativeParams, ImprovedNamesSetTheIngredients) {
   const DeliberativeParams x = DeliberativeParams::from_name("CAS-30-500-TPX");
   EXPECT_EQ(x.improvements, DeliberativeParams::all_improvements());
   EXPECT_TRUE(x.improvements.error_budget_volume && x.improvements.reactive_candidate &&
-              x.improvements.sense_hysteresis && x.improvements.dense_check && x.improvements.host_envelope);
+              x.improvements.sense_hysteresis && x.improvements.dense_check && x.improvements.host_envelope &&
+              x.improvements.fallback && x.improvements.intruder_acceleration);
   EXPECT_EQ(x.name(), "CAS-30-500-TPX");
   EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX@5Hz").name(), "CAS-30-500-TPX@5Hz");
 
   const DeliberativeParams one = DeliberativeParams::from_name("CAS-30-500-TP+volume");
   EXPECT_TRUE(one.improvements.error_budget_volume);
   EXPECT_FALSE(one.improvements.reactive_candidate || one.improvements.sense_hysteresis ||
-               one.improvements.dense_check || one.improvements.host_envelope);
+               one.improvements.dense_check || one.improvements.host_envelope || one.improvements.fallback ||
+               one.improvements.intruder_acceleration);
   EXPECT_EQ(one.name(), "CAS-30-500-TP+volume");
 
   const DeliberativeParams less = DeliberativeParams::from_name("CAS-30-500-TPX~reactive@2Hz");
   EXPECT_FALSE(less.improvements.reactive_candidate);
   EXPECT_TRUE(less.improvements.error_budget_volume && less.improvements.host_envelope);
   EXPECT_EQ(less.name(), "CAS-30-500-TPX~reactive");
-  // Three of five on: the ~ form is the shorter; two on: the + form.
-  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TP+volume+reactive+dense").name(),
-            "CAS-30-500-TPX~hysteresis~envelope");
-  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX~volume~reactive~dense").name(),
-            "CAS-30-500-TP+hysteresis+envelope");
+  // Four of seven on: the ~ form is the shorter; three on: the + form.
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TP+volume+reactive+hysteresis+dense").name(),
+            "CAS-30-500-TPX~envelope~fallback~accel");
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX~volume~reactive~dense~envelope").name(),
+            "CAS-30-500-TP+hysteresis+fallback+accel");
   // Every canonical name parses back to the same parameters.
   for (const char* n : {"CAS-30-500-TP+reactive", "CAS-30-500-TPX~dense~envelope", "CAS-20-600-TPX@10Hz"}) {
     EXPECT_EQ(DeliberativeParams::from_name(DeliberativeParams::from_name(n).name()).improvements,
