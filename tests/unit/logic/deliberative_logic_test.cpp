@@ -238,3 +238,36 @@ TEST(DeliberativeClosedLoop, RepeatedRunsAreIdentical) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+TEST(ImprovedClosedLoop, ResolvesHeadOnAndCrossingConflictsAndClears) {
+  for (const Geometry& g : {kHeadOn, kCrossing}) {
+    const RunResult r = run(g, "CAS-30-500-TPX");
+    EXPECT_TRUE(r.alerted) << g.name;
+    EXPECT_FALSE(r.nmac) << g.name << ": min range " << r.min_range_m << " m, horizontal " << r.min_horizontal_m;
+    std::printf("%s (TPX): min range %.0f m (horizontal %.0f m), planner calls %d, fresh/previous/reactive/fallback "
+                "selected %d/%d/%d/%d\n",
+                g.name, r.min_range_m, r.min_horizontal_m, r.counters.planner_calls, r.counters.fresh_selected,
+                r.counters.previous_selected, r.counters.reactive_selected, r.counters.fallback_selected);
+    EXPECT_GT(r.counters.planner_calls, 10) << g.name;
+    EXPECT_TRUE(r.cleared) << g.name;
+    EXPECT_TRUE(r.nominal_after_clear) << g.name;
+  }
+  // Every ingredient alone on the thesis's logic resolves the head-on case too.
+  for (const std::string& ingredient : DeliberativeParams::ingredient_names()) {
+    const RunResult r = run(kHeadOn, "CAS-30-500-TP+" + ingredient);
+    EXPECT_FALSE(r.nmac) << ingredient;
+  }
+}
+
+TEST(ImprovedClosedLoop, RepeatedRunsAreIdentical) {
+  const RunResult a = run(kCrossing, "CAS-30-500-TPX");
+  const RunResult b = run(kCrossing, "CAS-30-500-TPX");
+  ASSERT_EQ(a.commands.size(), b.commands.size());
+  for (std::size_t i = 0; i < a.commands.size(); ++i) ASSERT_EQ(a.commands[i], b.commands[i]) << i;
+}
+
+}  // namespace
+}  // namespace cafarm
