@@ -11,7 +11,10 @@ const char* logic_name_forms() {
   return "allowed logic names: \"none\"; \"CAS-<time threshold s>-<distance threshold ft>\" "
          "(e.g. CAS-30-500, Table 4.4), optionally with \"@<update rate>Hz\" (e.g. CAS-30-500@2Hz); "
          "\"CAS-<time threshold s>-<distance threshold ft>-TP\", the deliberative logic of Chapter 6, "
-         "optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz)";
+         "optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz); "
+         "\"CAS-<time threshold s>-<distance threshold ft>-TPX\", the improved deliberative logic "
+         "(docs/deliberative.md), with the same rate suffix and ingredient forms such as CAS-30-500-TP+volume "
+         "or CAS-30-500-TPX~reactive";
 }
 
 LogicOutput NoLogic::update(const LogicInput& input) {

@@ -9,6 +9,9 @@
 //   "CAS-<t>-<d>-TP"          the deliberative (trajectory-planning) logic of Chapter 6
 //                             with the CAS-<t>-<d> detection, planning at 2 Hz, tracking at 10 Hz
 //   "CAS-<t>-<d>-TP@<rate>Hz" the same with another planning rate (logic/deliberative/)
+//   "CAS-<t>-<d>-TPX[@<rate>Hz]" the improved deliberative logic (every ingredient of
+//                             Improvements on); "-TP+<i>..." / "-TPX~<i>..." switch single
+//                             ingredients (DeliberativeParams::from_name)
 // Numbers are digits with an optional decimal part, > 0. Anything else throws
 // std::invalid_argument listing the allowed forms.
 #include <memory>
