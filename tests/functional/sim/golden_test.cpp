@@ -82,6 +82,20 @@ std::vector<JobSpec> golden_specs() {
     s.logic = "CAS-30-500-TP";
     specs.push_back(s);
   }
+  // The improved deliberative logic (docs/deliberative.md, issue 9): the same
+  // 12 jobs, then encounters where its fallback or its volume decide (55 and
+  // 77 ideal, 853 cooperative-1).
+  const std::vector<std::pair<int, std::uint64_t>> improved = {
+      {0, 0}, {0, 1}, {0, 2}, {0, 3}, {0, 4}, {0, 5}, {0, 6}, {0, 7}, {2, 8}, {2, 9}, {2, 10}, {2, 11},
+      {0, 55}, {0, 77}, {1, 853}};
+  for (const auto& [c, e] : improved) {
+    JobSpec s;
+    s.campaign_seed = 1;
+    s.encounter_index = e;
+    s.condition = conditions[static_cast<std::size_t>(c)];
+    s.logic = "CAS-30-500-TPX";
+    specs.push_back(s);
+  }
   return specs;
 }
 
@@ -134,7 +148,7 @@ TEST(Golden, EveryPinnedJobGivesItsStoredResult) {
     EXPECT_EQ(actual.size(), expected.size()) << where << ": the result has new fields: regenerate";
     ++checked;
   }
-  EXPECT_EQ(checked, 16 * 3 * 3 + 20 + 12);
+  EXPECT_EQ(checked, 16 * 3 * 3 + 20 + 12 + 15);
 }
 
 TEST(Golden, FileCoversTheOutcomes) {
