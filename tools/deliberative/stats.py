@@ -81,10 +81,40 @@ def main(paths):
         pr_ua = f"{ua / alerts:.3f}" if alerts else "NULL"
         print(f"| {key[0]} | {key[1]} | {key[2]} | {nm} | {rr} | {alerts} | {pr_ua} | {nm_res} | {early} | {mid} | {late} "
               f"| {fmt(quantile(h, 0.05))} / {fmt(quantile(h, 0.5))} | {fmt(quantile(v, 0.05))} / {fmt(quantile(v, 0.5))} |")
+    targets(groups)
     if failed:
         print(f"\n{failed} failed jobs left out", file=sys.stderr)
         return 3
     return 0
+
+
+def targets(groups, improved="CAS-30-500-TPX", reactive_10="CAS-30-500", reactive_2="CAS-30-500@2Hz"):
+    """Issue 9's targets, where the job lines hold the improved logic and both reactive ones:
+    cooperative (and ideal) conditions: NM(improved) <= NM(reactive 10 Hz); non-cooperative:
+    NM_res(improved) <= NM_res(reactive 10 Hz); always: alerts and Pr(UA) equal to reactive 2 Hz."""
+    rows = []
+    for (seed, cond, logic), rs in groups.items():
+        if logic != improved:
+            continue
+        r10 = groups.get((seed, cond, reactive_10))
+        r2 = groups.get((seed, cond, reactive_2))
+        if r10 is None or r2 is None:
+            continue
+        coop = not cond.startswith("non-cooperative")
+        if coop:
+            ours, theirs, what = sum(r["nmac"] for r in rs), sum(r["nmac"] for r in r10), "NM"
+        else:
+            res = lambda xs: sum(r["outcome"] in ("LA", "IN") for r in xs)
+            ours, theirs, what = res(rs), res(r10), "NM_res"
+        same_alerts = sum(r["alert"] for r in rs) == sum(r["alert"] for r in r2) and \
+            sum(r["outcome"] in ("FA", "IN") for r in rs) == sum(r["outcome"] in ("FA", "IN") for r in r2)
+        rows.append((seed, cond, what, ours, theirs, ours <= theirs, same_alerts))
+    if not rows:
+        return
+    print(f"\n| seed | condition | measure | {improved} | {reactive_10} | target met | alerts and UA as {reactive_2} |")
+    print("|---|---|---|---|---|---|---|")
+    for seed, cond, what, ours, theirs, met, same in rows:
+        print(f"| {seed} | {cond} | {what} | {ours} | {theirs} | {'yes' if met else 'NO'} | {'yes' if same else 'NO'} |")
 
 
 if __name__ == "__main__":
