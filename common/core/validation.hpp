@@ -23,6 +23,16 @@ inline void check(std::vector<std::string>& errors, bool ok, const std::string& 
   if (!ok) errors.push_back(message);
 }
 
+// Appends "<field> = <value> <unit>: allowed [lo, hi]" unless value is finite
+// and within the range; `lo_open` makes the lower end exclusive, "(lo, hi]".
+inline void check_range(std::vector<std::string>& errors, const std::string& field, double value, double lo,
+                        double hi, bool lo_open = false, const std::string& unit = "") {
+  const bool ok = value == value && value >= lo && value <= hi && (!lo_open || value > lo);
+  check(errors, ok,
+        field + " = " + number_text(value) + (unit.empty() ? "" : " " + unit) + ": allowed " + (lo_open ? "(" : "[") +
+            number_text(lo) + ", " + number_text(hi) + "]");
+}
+
 // The messages joined with "; " (one line, e.g. after a logic name).
 inline std::string joined_messages(const std::vector<std::string>& errors) {
   std::string out;

@@ -15,18 +15,12 @@ vertical separation at the closest approach [ft].
 import json
 import sys
 from collections import defaultdict
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from reproduce import wilson  # noqa: E402  (one Wilson interval for every table)
 
 FT = 0.3048
-
-
-def wilson(k, n, z=1.959963984540054):
-    if n == 0:
-        return None
-    p = k / n
-    z2n = z * z / n
-    centre = (p + z2n / 2) / (1 + z2n)
-    half = z * ((p * (1 - p) / n + z2n / (4 * n)) ** 0.5) / (1 + z2n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def quantile(xs, q):

@@ -80,15 +80,15 @@ std::vector<std::string> DeliberativeParams::validate() const {
   check(errors, finite_positive(tracker.vertical_speed_limit_mps),
         "tracker.vertical_speed_limit_mps = " + number_text(tracker.vertical_speed_limit_mps) + ": allowed > 0");
   const ErrorBudget& b = error_budget;
-  check(errors, finite_nonnegative(b.sigma_multiplier) && b.sigma_multiplier <= 10.0,
-        "error_budget.sigma_multiplier = " + number_text(b.sigma_multiplier) + ": allowed [0, 10]");
-  check(errors, finite_nonnegative(b.intruder_vertical_accel_mps2) && b.intruder_vertical_accel_mps2 <= 50.0,
-        "error_budget.intruder_vertical_accel_mps2 = " + number_text(b.intruder_vertical_accel_mps2) +
-            " m/s^2: allowed [0, 50]");
-  check(errors, finite_nonnegative(b.host_vertical_lag_s) && b.host_vertical_lag_s <= 60.0,
-        "error_budget.host_vertical_lag_s = " + number_text(b.host_vertical_lag_s) + " s: allowed [0, 60]");
-  check(errors, finite_nonnegative(b.growth_offset_max_s) && b.growth_offset_max_s <= 600.0,
-        "error_budget.growth_offset_max_s = " + number_text(b.growth_offset_max_s) + " s: allowed [0, 600]");
+  check_range(errors, "error_budget.sigma_multiplier", b.sigma_multiplier, 0.0, 10.0);
+  check_range(errors, "error_budget.intruder_vertical_accel_mps2", b.intruder_vertical_accel_mps2, 0.0, 50.0, false,
+              "m/s^2");
+  check_range(errors, "error_budget.host_vertical_lag_s", b.host_vertical_lag_s, 0.0, 60.0, false, "s");
+  check_range(errors, "error_budget.growth_offset_max_s", b.growth_offset_max_s, 0.0, 600.0, false, "s");
+  check_range(errors, "error_budget.accel_time_max_s", b.accel_time_max_s, 0.0, 60.0, false, "s");
+  check_range(errors, "error_budget.accel_window_s", b.accel_window_s, 0.0, 30.0, true, "s");
+  check_range(errors, "error_budget.accel_projection_max_s", b.accel_projection_max_s, 0.0, 60.0, false, "s");
+  check_range(errors, "error_budget.tracking_tolerance_m", b.tracking_tolerance_m, 0.0, 1e5, true, "m");
   const ResponseModel& r = fallback.response;
   for (const auto& [value, field] : {std::pair{r.tau_track_s, "tau_track_s"}, {r.tau_flight_path_s, "tau_flight_path_s"},
                                      {r.tau_speed_s, "tau_speed_s"}, {r.turn_rate_max_rad_s, "turn_rate_max_rad_s"},
@@ -96,25 +96,12 @@ std::vector<std::string> DeliberativeParams::validate() const {
                                      {r.flight_path_rate_max_rad_s, "flight_path_rate_max_rad_s"},
                                      {r.speed_rate_max_mps2, "speed_rate_max_mps2"},
                                      {r.vertical_speed_max_mps, "vertical_speed_max_mps"}}) {
-    check(errors, finite_positive(value),
-          std::string("fallback.response.") + field + " = " + number_text(value) + ": allowed > 0");
+    check_range(errors, std::string("fallback.response.") + field, value, 0.0, 1e4, true);
   }
-  check(errors, finite_positive(fallback.turn_rad) && fallback.turn_rad <= 3.14159266,
-        "fallback.turn_rad = " + number_text(fallback.turn_rad) + ": allowed (0, pi]");
-  check(errors, finite_nonnegative(fallback.switch_margin) && fallback.switch_margin <= 10.0,
-        "fallback.switch_margin = " + number_text(fallback.switch_margin) + ": allowed [0, 10]");
-  check(errors, finite_positive(fallback.horizon_s) && fallback.horizon_s <= 120.0,
-        "fallback.horizon_s = " + number_text(fallback.horizon_s) + " s: allowed (0, 120]");
-  check(errors, finite_positive(fallback.dt_s) && fallback.dt_s <= fallback.horizon_s,
-        "fallback.dt_s = " + number_text(fallback.dt_s) + " s: allowed (0, fallback.horizon_s]");
-  check(errors, finite_nonnegative(b.accel_time_max_s) && b.accel_time_max_s <= 60.0,
-        "error_budget.accel_time_max_s = " + number_text(b.accel_time_max_s) + " s: allowed [0, 60]");
-  check(errors, finite_positive(b.accel_window_s) && b.accel_window_s <= 30.0,
-        "error_budget.accel_window_s = " + number_text(b.accel_window_s) + " s: allowed (0, 30]");
-  check(errors, finite_nonnegative(b.accel_projection_max_s) && b.accel_projection_max_s <= 60.0,
-        "error_budget.accel_projection_max_s = " + number_text(b.accel_projection_max_s) + " s: allowed [0, 60]");
-  check(errors, finite_positive(b.tracking_tolerance_m),
-        "error_budget.tracking_tolerance_m = " + number_text(b.tracking_tolerance_m) + " m: allowed > 0");
+  check_range(errors, "fallback.turn_rad", fallback.turn_rad, 0.0, 3.14159266, true, "rad");
+  check_range(errors, "fallback.switch_margin", fallback.switch_margin, 0.0, 10.0);
+  check_range(errors, "fallback.horizon_s", fallback.horizon_s, 0.0, 120.0, true, "s");
+  check_range(errors, "fallback.dt_s", fallback.dt_s, 0.0, fallback.horizon_s, true, "s");
   const AssessorWeights& w = weights;
   check(errors, finite_nonnegative(w.direct_collision),
         "weights.direct_collision = " + number_text(w.direct_collision) + ": allowed >= 0");

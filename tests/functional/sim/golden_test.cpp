@@ -40,6 +40,15 @@ ConditionSpec condition(const std::string& name, bool field_of_regard, double no
   return c;
 }
 
+JobSpec spec(std::uint64_t encounter, const ConditionSpec& c, const std::string& logic) {
+  JobSpec s;
+  s.campaign_seed = 1;
+  s.encounter_index = encounter;
+  s.condition = c;
+  s.logic = logic;
+  return s;
+}
+
 // The pinned jobs: the first 16 encounters of campaign seed 1 under the ideal
 // condition and the two Table 4.5 conditions, unequipped-only ("none") and with
 // the baseline at 10 Hz and 2 Hz; plus, with the baseline, encounters picked
@@ -52,50 +61,22 @@ std::vector<JobSpec> golden_specs() {
   std::vector<JobSpec> specs;
   for (std::uint64_t e = 0; e < 16; ++e)
     for (const ConditionSpec& c : conditions)
-      for (const std::string& l : logics) {
-        JobSpec s;
-        s.campaign_seed = 1;
-        s.encounter_index = e;
-        s.condition = c;
-        s.logic = l;
-        specs.push_back(s);
-      }
+      for (const std::string& l : logics) specs.push_back(spec(e, c, l));
   const std::vector<std::pair<int, std::vector<std::uint64_t>>> rare = {
       {1, {19, 20, 347, 1488, 77, 1946, 2912, 3580}},                 // cooperative-1: CR x2, IN x2, LA x4
       {2, {19, 20, 1488, 3047, 16, 49, 92, 168, 41, 56, 88, 166}}};  // non-cooperative-1: CR x2, IN x2, LA x4, MD x4
   for (const auto& [c, encounters] : rare)
-    for (std::uint64_t e : encounters) {
-      JobSpec s;
-      s.campaign_seed = 1;
-      s.encounter_index = e;
-      s.condition = conditions[static_cast<std::size_t>(c)];
-      s.logic = "CAS-30-500";
-      specs.push_back(s);
-    }
+    for (std::uint64_t e : encounters) specs.push_back(spec(e, conditions[static_cast<std::size_t>(c)], "CAS-30-500"));
   // The deliberative logic (Chapter 6, planner solver sqp): the first 8
   // encounters in the ideal condition and 4 under the non-cooperative one.
-  for (std::uint64_t e = 0; e < 12; ++e) {
-    JobSpec s;
-    s.campaign_seed = 1;
-    s.encounter_index = e;
-    s.condition = e < 8 ? conditions[0] : conditions[2];
-    s.logic = "CAS-30-500-TP";
-    specs.push_back(s);
-  }
+  for (std::uint64_t e = 0; e < 12; ++e) specs.push_back(spec(e, e < 8 ? conditions[0] : conditions[2], "CAS-30-500-TP"));
   // The improved deliberative logic (docs/deliberative.md, issue 9): the same
   // 12 jobs, then encounters where its fallback or its volume decide (55 and
   // 77 ideal, 853 cooperative-1).
   const std::vector<std::pair<int, std::uint64_t>> improved = {
       {0, 0}, {0, 1}, {0, 2}, {0, 3}, {0, 4}, {0, 5}, {0, 6}, {0, 7}, {2, 8}, {2, 9}, {2, 10}, {2, 11},
       {0, 55}, {0, 77}, {1, 853}};
-  for (const auto& [c, e] : improved) {
-    JobSpec s;
-    s.campaign_seed = 1;
-    s.encounter_index = e;
-    s.condition = conditions[static_cast<std::size_t>(c)];
-    s.logic = "CAS-30-500-TPX";
-    specs.push_back(s);
-  }
+  for (const auto& [c, e] : improved) specs.push_back(spec(e, conditions[static_cast<std::size_t>(c)], "CAS-30-500-TPX"));
   return specs;
 }
 
