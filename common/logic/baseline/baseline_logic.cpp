@@ -39,6 +39,21 @@ void open_conflict(BaselineState& s, const LogicInput& in) {
 
 }  // namespace
 
+IntruderEstimate conflict_picture_estimate(const BaselineParams& params, const BaselineState& state,
+                                           const LogicInput& input) {
+  if (track_valid(input.track, params)) {
+    return {.available = true, .extrapolated = false, .position_m = input.track.position_m,
+            .velocity_mps = input.track.velocity_mps};
+  }
+  if (state.has_last_valid_track && state.mode != LogicMode::conflict_detection) {
+    return {.available = true, .extrapolated = true,
+            .position_m = state.last_valid_position_m +
+                          (input.time_s - state.last_valid_time_s) * state.last_valid_velocity_mps,
+            .velocity_mps = state.last_valid_velocity_mps};
+  }
+  return {};
+}
+
 BaselineStep baseline_step(const BaselineParams& params, const BaselineState& state, const LogicInput& input) {
   BaselineStep step{state, LogicOutput{}};
   BaselineState& s = step.state;
@@ -57,15 +72,7 @@ BaselineStep baseline_step(const BaselineParams& params, const BaselineState& st
     s.last_valid_position_m = input.track.position_m;
     s.last_valid_velocity_mps = input.track.velocity_mps;
   }
-  IntruderEstimate est;
-  if (valid) {
-    est = {.available = true, .extrapolated = false, .position_m = input.track.position_m,
-           .velocity_mps = input.track.velocity_mps};
-  } else if (s.has_last_valid_track && s.mode != LogicMode::conflict_detection) {
-    est = {.available = true, .extrapolated = true,
-           .position_m = s.last_valid_position_m + (t - s.last_valid_time_s) * s.last_valid_velocity_mps,
-           .velocity_mps = s.last_valid_velocity_mps};
-  }
+  const IntruderEstimate est = conflict_picture_estimate(params, s, input);
 
   auto geometry = [&] { return cpa_geometry(p_a, v_a, est.position_m, est.velocity_mps); };
   auto resolution_command = [&] {

@@ -87,6 +87,12 @@ struct IntruderEstimate {
 // Whether the tracker output counts as valid (Table 3.6 "Beyond FOR").
 bool track_valid(const Track& track, const BaselineParams& params);
 
+// The intruder of the conflict picture (§3.6.3, Figure 3.21): the track when
+// valid, else, while a conflict is open, the last valid track (kept in `state`)
+// extrapolated linearly to input.time_s; not available otherwise.
+IntruderEstimate conflict_picture_estimate(const BaselineParams& params, const BaselineState& state,
+                                           const LogicInput& input);
+
 struct BaselineStep {
   BaselineState state;
   LogicOutput output;

@@ -256,20 +256,11 @@ ManoeuvreCommand DeliberativeLogic::resolution_command(const LogicInput& input) 
     return s.held_command;
   }
   // The baseline's geometric resolution (§3.6.2) at every tracker update, on
-  // the track when valid, else on the conflict picture's extrapolation.
-  const BaselineState& m = s.machine;
-  Vec3 p_b, v_b;
-  if (track_valid(input.track, params_.baseline)) {
-    p_b = input.track.position_m;
-    v_b = input.track.velocity_mps;
-  } else if (m.has_last_valid_track) {
-    p_b = m.last_valid_position_m + (input.time_s - m.last_valid_time_s) * m.last_valid_velocity_mps;
-    v_b = m.last_valid_velocity_mps;
-  } else {
-    return s.last_resolution_command;
-  }
+  // the conflict picture's intruder (the track, or its extrapolation).
+  const IntruderEstimate est = conflict_picture_estimate(params_.baseline, s.machine, input);
+  if (!est.available) return s.last_resolution_command;
   const Vec3& v_a = input.host.velocity_mps;
-  const ResolutionResult r = resolve(p_b - input.host.position_m, v_a, v_b, params_.baseline);
+  const ResolutionResult r = resolve(est.position_m - input.host.position_m, v_a, est.velocity_mps, params_.baseline);
   s.last_resolution_command = command_from_velocity(r.velocity_mps, std::atan2(v_a.y(), v_a.x()));
   return s.last_resolution_command;
 }
