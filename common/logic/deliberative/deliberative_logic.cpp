@@ -90,8 +90,7 @@ void DeliberativeLogic::open_plan(const LogicInput& input, const LogicOutput& ma
   s.last_planner_plan = ResolutionPlan{};
   s.sense = 0;
   // Improved logic: the baseline's resolution is flown until a plan is judged better.
-  s.flying_reactive = params_.improvements.reactive_candidate;
-  s.holding_command = false;
+  s.flown = params_.improvements.reactive_candidate ? Flown::reactive : Flown::plan;
   // The route the planner returns to (L1): the nominal command from here.
   s.route.point_m = input.host.position_m;
   s.route.velocity_mps =
@@ -136,15 +135,8 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
   // Plan Generator: the new resolution trajectory, the previous plan (unless
   // the baseline's resolution was being flown) and the baseline's resolution.
   std::vector<ResolutionPlan> plans;
-  std::vector<PlanSource> kinds;
-  if (s.has_pending) {
-    plans.push_back(shift_plan_to(s.pending, now));
-    kinds.push_back(PlanSource::planner);
-  }
-  if (!s.flying_reactive) {
-    plans.push_back(shift_plan_to(s.plan, now));
-    kinds.push_back(s.plan.source);
-  }
+  if (s.has_pending) plans.push_back(shift_plan_to(s.pending, now));
+  if (s.flown == Flown::plan) plans.push_back(shift_plan_to(s.plan, now));
   if (params_.improvements.reactive_candidate) {
     // Judged on the host's predicted response to the command, not on the
     // commanded velocity (which the host reaches only seconds later).
@@ -154,7 +146,6 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
     reactive.execution_start_s = now;
     reactive.source = PlanSource::reactive;
     plans.push_back(std::move(reactive));
-    kinds.push_back(PlanSource::reactive);
   }
   const bool had_pending = s.has_pending;
   s.has_pending = false;
@@ -174,9 +165,9 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
     return;
   }
   s.sense = assessed[chosen].sense;
-  if (kinds[chosen] == PlanSource::reactive) {
+  if (plans[chosen].source == PlanSource::reactive) {
     ++s.counters.reactive_selected;
-    fly_command(input, true, machine.command);
+    fly_command(input, Flown::reactive, machine.command);
     return;
   }
   if (had_pending && chosen == 0) {
@@ -189,16 +180,14 @@ void DeliberativeLogic::update_plan_improved(const LogicInput& input, const Logi
 
 void DeliberativeLogic::fly_plan(ResolutionPlan plan) {
   DeliberativeState& s = state_;
-  if (s.flying_reactive) s.tracker = TrackerState{};  // a new trajectory to track from here
-  s.flying_reactive = false;
-  s.holding_command = false;
+  if (s.flown != Flown::plan) s.tracker = TrackerState{};  // a new trajectory to track from here
+  s.flown = Flown::plan;
   s.plan = std::move(plan);
 }
 
-void DeliberativeLogic::fly_command(const LogicInput& input, bool reactive, const ManoeuvreCommand& command) {
+void DeliberativeLogic::fly_command(const LogicInput& input, Flown how, const ManoeuvreCommand& command) {
   DeliberativeState& s = state_;
-  s.flying_reactive = true;
-  s.holding_command = !reactive;
+  s.flown = how;
   s.held_command = command;
   // What the next plan is projected from: the navigation state.
   s.plan = straight_line_plan(input.time_s, input.host.position_m, input.host.velocity_mps,
@@ -210,15 +199,15 @@ void DeliberativeLogic::fallback_select(const LogicInput& input, const LogicOutp
   DeliberativeState& s = state_;
   const FallbackParams& f = params_.fallback;
   const double now = input.time_s;
-  // The NMAC cylinder widened by the track's reported error.
+  // The NMAC cylinder (R, H of eq. 5.2.9: 500 ft, 100 ft) widened by the track's reported error.
   const double k = params_.error_budget.sigma_multiplier;
   const Vec3& sp = s.track_position_sigma_m;
-  const double radius = 500.0 * units::ft + k * std::max(sp.x(), sp.y());
-  const double height = 100.0 * units::ft + k * sp.z();
+  const double radius = params_.planner.separation_horizontal_m + k * std::max(sp.x(), sp.y());
+  const double height = params_.planner.separation_vertical_m + k * sp.z();
   std::vector<ManoeuvreCommand> commands = fallback_commands(input.host, intruder, machine.command, f);
   // The command being held competes too, and keeps its place unless another
   // is better by the switch margin (no flip-flopping on a noisy estimate).
-  const bool holding = s.holding_command;
+  const bool holding = s.flown == Flown::command;
   if (holding) commands.push_back(s.held_command);
   std::vector<double> scores;
   for (const ManoeuvreCommand& command : commands) {
@@ -230,7 +219,7 @@ void DeliberativeLogic::fallback_select(const LogicInput& input, const LogicOutp
     if (scores[i] > scores[best_command]) best_command = i;
   if (holding && scores.back() >= scores[best_command] - f.switch_margin) best_command = scores.size() - 1;
   s.sense = 0;  // an escape: no side to keep
-  fly_command(input, best_command == 0, commands[best_command]);
+  fly_command(input, best_command == 0 ? Flown::reactive : Flown::command, commands[best_command]);
 }
 
 void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
@@ -239,7 +228,8 @@ void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
   if (s.plan.source == PlanSource::straight_line) s.plan.host_acceleration_mps2 = s.host_acceleration_mps2;
   const ProjectedState projected = projected_state(s.plan, params_.planning_period_s(), intruder);
   // While the baseline's resolution is flown there is no planner plan in memory: warm-start from the latest answer.
-  const ResolutionPlan* warm = s.flying_reactive && s.last_planner_plan.answer != nullptr ? &s.last_planner_plan : &s.plan;
+  const ResolutionPlan* warm =
+      s.flown != Flown::plan && s.last_planner_plan.answer != nullptr ? &s.last_planner_plan : &s.plan;
   s.pending = plan_resolution(*solver_, params_, planner_params_now(projected.time_s), projected, s.route, warm);
   if (params_.improvements.reactive_candidate) s.last_planner_plan = s.pending;
   s.has_pending = true;
@@ -250,8 +240,8 @@ void DeliberativeLogic::request_plan(const EstimatedIntruder& intruder) {
 
 ManoeuvreCommand DeliberativeLogic::resolution_command(const LogicInput& input) {
   DeliberativeState& s = state_;
-  if (!s.flying_reactive) return track(input);
-  if (s.holding_command) {
+  if (s.flown == Flown::plan) return track(input);
+  if (s.flown == Flown::command) {
     s.last_resolution_command = s.held_command;
     return s.held_command;
   }

@@ -53,6 +53,13 @@ struct DeliberativeCounters {
   int fallback_selected = 0;   // no candidate was safe: the fallback chose (improved logic)
 };
 
+// What the logic flies while resolving.
+enum class Flown : std::uint8_t {
+  plan = 0,      // the selected plan, through the Trajectory Tracker (always, in the thesis's logic)
+  reactive = 1,  // the baseline's resolution, recomputed at every update (improved logic)
+  command = 2,   // a fallback manoeuvre command, held until the next planning update (improved logic)
+};
+
 struct DeliberativeState {
   BaselineState machine;       // Figure 3.18
   LogicOutput machine_output;  // of the last planning update
@@ -71,9 +78,8 @@ struct DeliberativeState {
   Vec3 host_acceleration_mps2 = Vec3::Zero();
   ManoeuvreCommand last_resolution_command;
   // Improved logic (Improvements):
-  bool flying_reactive = false;  // the baseline's resolution is flown (reactive candidate selected)
-  bool holding_command = false;    // a fallback manoeuvre command is flown (held until the next planning update)
-  ManoeuvreCommand held_command;
+  Flown flown = Flown::plan;     // what is flown while resolving
+  ManoeuvreCommand held_command; // with Flown::command
   ResolutionPlan last_planner_plan;  // the latest planner answer: the warm start while the resolution is flown
   double conflict_opened_s = 0.0;  // planning update that opened the plan (volume growth offset)
   int sense = 0;                 // PlanAssessment::sense of the selected plan (hysteresis)
@@ -103,10 +109,11 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
   // the largest predicted NMAC-normalised miss is flown (fallback.hpp).
   void fallback_select(const LogicInput& input, const LogicOutput& machine, const EstimatedIntruder& intruder);
   void fly_plan(ResolutionPlan plan);
-  void fly_command(const LogicInput& input, bool reactive, const ManoeuvreCommand& command);
+  // Flies the baseline's resolution (Flown::reactive) or holds `command` (Flown::command).
+  void fly_command(const LogicInput& input, Flown how, const ManoeuvreCommand& command);
   void request_plan(const EstimatedIntruder& intruder);
   ManoeuvreCommand track(const LogicInput& input);
-  // The command of the current update: the tracker's, or the baseline's resolution when it is flown.
+  // The command of the current update, by what is flown.
   ManoeuvreCommand resolution_command(const LogicInput& input);
   // The planner parameters of this update: the error-budget volume when on.
   planner::PlannerParams planner_params_now(double now_s) const;

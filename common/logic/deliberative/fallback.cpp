@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/frames.hpp"
+#include "core/units.hpp"
 #include "logic/baseline/resolution.hpp"
 
 namespace cafarm {
@@ -23,14 +24,13 @@ PlannedTrajectory predict_host_response(double now_s, const HostNavigation& host
   Vec3 p = host.position_m;
   Vec3 v = v0;
   points.push_back(TrajectoryPoint{now_s, p, v, Vec3::Zero()});
-  constexpr double kG = 9.80665;
   // The current turn rate from the navigation state's bank (coordinated turn).
-  double chi_dot = kG * std::tan(host.roll_rad) / std::max(speed, 1.0);
+  double chi_dot = units::g0 * std::tan(host.roll_rad) / std::max(speed, 1.0);
   for (int k = 1; k <= n; ++k) {
     const double v_safe = std::max(speed, 1.0);
-    const double rate_max = std::min(m.turn_rate_max_rad_s, kG * std::tan(m.bank_max_rad) / v_safe);
+    const double rate_max = std::min(m.turn_rate_max_rad_s, units::g0 * std::tan(m.bank_max_rad) / v_safe);
     const double wanted = std::clamp(wrap_pi(command.track_rad - chi) / m.tau_track_s, -rate_max, rate_max);
-    const double accel_max = kG * m.bank_rate_max_rad_s / v_safe;
+    const double accel_max = units::g0 * m.bank_rate_max_rad_s / v_safe;
     chi_dot += std::clamp(wanted - chi_dot, -accel_max * dt_s, accel_max * dt_s);
     chi += dt_s * chi_dot;
     gamma += dt_s * std::clamp((gamma_c - gamma) / m.tau_flight_path_s, -m.flight_path_rate_max_rad_s,

@@ -100,9 +100,6 @@ PlanChoice select_plan(const PlanAssessment& previous, const PlanAssessment& fre
   return fresh.metric <= previous.metric ? PlanChoice::fresh : PlanChoice::previous;
 }
 
-}  // namespace cafarm
-
-namespace cafarm {
 
 std::size_t select_improved_plan(const std::vector<PlanAssessment>& candidates, const AssessorWeights& weights,
                                  double tracking_tolerance_m, bool keep_sense, int current_sense, bool* any_safe) {

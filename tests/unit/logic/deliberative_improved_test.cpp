@@ -19,8 +19,6 @@
 namespace cafarm {
 namespace {
 
-constexpr double kG = 9.80665;
-
 TEST(ImprovedVolume, ZeroMarginsGiveTheThesisAxesBitForBit) {
   planner::PlannerParams p;
   for (const double t : {0.0, 1.0, 7.5, 30.0}) {
@@ -136,7 +134,7 @@ TEST(HostResponse, ATurnIsBoundedByTheBankLimitAndRampedByTheBankRate) {
   const ResponseModel m;
   const PlannedTrajectory t =
       predict_host_response(0.0, level_host(v), ManoeuvreCommand{v, 179.0 * units::deg, 0.0}, m, 30.0, 0.1);
-  const double rate_max = kG * std::tan(m.bank_max_rad) / v;  // 4.7 deg/s, below the 9 deg/s of Table 3.7
+  const double rate_max = units::g0 * std::tan(m.bank_max_rad) / v;  // 4.7 deg/s, below the 9 deg/s of Table 3.7
   double previous_track = 0.0, largest_rate = 0.0;
   for (double time = 0.1; time <= 10.0; time += 0.1) {
     const Vec3 vel = t.at(time).velocity_mps;
@@ -150,7 +148,7 @@ TEST(HostResponse, ATurnIsBoundedByTheBankLimitAndRampedByTheBankRate) {
   // The bank-rate ramp: after 1 s the turn rate is at most g mu-dot_max / V * 1 s.
   const Vec3 v1 = t.at(1.0).velocity_mps, v09 = t.at(0.9).velocity_mps;
   EXPECT_LE((std::atan2(v1.y(), v1.x()) - std::atan2(v09.y(), v09.x())) / 0.1,
-            kG * m.bank_rate_max_rad_s / v * 1.0 + 1e-9);
+            units::g0 * m.bank_rate_max_rad_s / v * 1.0 + 1e-9);
 }
 
 TEST(HostResponse, AClimbIsLimitedByTheFlightPathRate) {
@@ -201,7 +199,6 @@ TEST(TrackerEnvelope, TheVerticalCommandStaysInTheHostEnvelope) {
   h.position_m = Vec3(0, 0, -2950);
   const TrackerStep thesis = tracker_step(p, TrackerState{}, plan, 0.0, h);
   EXPECT_DOUBLE_EQ(thesis.output.command.vertical_speed_mps, p.vertical_speed_limit_mps);
-  EXPECT_GT(thesis.state.vertical.integral, -1e300);
   // The thesis's anti-windup integrates on (its own feedback is within +-10 m/s here) ...
   p.vertical.kp = 0.0;
   p.vertical.kd = 0.0;

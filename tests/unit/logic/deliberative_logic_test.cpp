@@ -229,11 +229,13 @@ TEST(DeliberativeClosedLoop, ResolvesHeadOnAndCrossingConflicts) {
 }
 
 TEST(DeliberativeClosedLoop, RepeatedRunsAreIdentical) {
-  const RunResult a = run(kCrossing, "CAS-30-500-TP");
-  const RunResult b = run(kCrossing, "CAS-30-500-TP");
-  ASSERT_EQ(a.commands.size(), b.commands.size());
-  for (std::size_t i = 0; i < a.commands.size(); ++i) ASSERT_EQ(a.commands[i], b.commands[i]) << i;  // bit-identical
-  EXPECT_EQ(a.counters.planner_evaluations, b.counters.planner_evaluations);
+  for (const char* logic : {"CAS-30-500-TP", "CAS-30-500-TPX"}) {
+    const RunResult a = run(kCrossing, logic);
+    const RunResult b = run(kCrossing, logic);
+    ASSERT_EQ(a.commands.size(), b.commands.size()) << logic;
+    for (std::size_t i = 0; i < a.commands.size(); ++i) ASSERT_EQ(a.commands[i], b.commands[i]) << logic << " " << i;
+    EXPECT_EQ(a.counters.planner_evaluations, b.counters.planner_evaluations) << logic;
+  }
 }
 
 }  // namespace
@@ -260,13 +262,6 @@ TEST(ImprovedClosedLoop, ResolvesHeadOnAndCrossingConflictsAndClears) {
     const RunResult r = run(kHeadOn, "CAS-30-500-TP+" + ingredient);
     EXPECT_FALSE(r.nmac) << ingredient;
   }
-}
-
-TEST(ImprovedClosedLoop, RepeatedRunsAreIdentical) {
-  const RunResult a = run(kCrossing, "CAS-30-500-TPX");
-  const RunResult b = run(kCrossing, "CAS-30-500-TPX");
-  ASSERT_EQ(a.commands.size(), b.commands.size());
-  for (std::size_t i = 0; i < a.commands.size(); ++i) ASSERT_EQ(a.commands[i], b.commands[i]) << i;
 }
 
 }  // namespace
