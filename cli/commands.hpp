@@ -11,6 +11,9 @@ void add_simulate_command(CLI::App& app);
 // `cafarm plan` and `cafarm bench planner` (cli/planner.cpp).
 void add_planner_commands(CLI::App& app);
 
+// `cafarm trace`: one job's time history (cli/trace.cpp).
+void add_trace_command(CLI::App& app);
+
 // Prints "cafarm: error: <message>" to stderr; the caller returns non-zero.
 void print_error(const std::string& message);
 

@@ -168,16 +168,6 @@ int default_worker_count() {
   return n == 0 ? 1 : static_cast<int>(n);
 }
 
-std::int64_t pick_campaign(const store::Store& s, std::int64_t requested, bool unfinished_only) {
-  if (requested > 0) {
-    s.campaign(requested);  // throws if absent
-    return requested;
-  }
-  const auto id = unfinished_only ? s.latest_unfinished_campaign() : s.latest_campaign();
-  if (!id) throw std::runtime_error(s.path() + (unfinished_only ? ": no unfinished campaign to resume" : ": no campaign in this database"));
-  return *id;
-}
-
 void print_report(const store::Store& s, std::int64_t id, bool json) {
   const auto rows = s.metrics(id);
   if (json) {
@@ -415,6 +405,16 @@ void add_farm_commands(CLI::App& app) {
       print_report(s, id, *json);
     });
   }
+}
+
+std::int64_t pick_campaign(const store::Store& s, std::int64_t requested, bool unfinished_only) {
+  if (requested > 0) {
+    s.campaign(requested);  // throws if absent
+    return requested;
+  }
+  const auto id = unfinished_only ? s.latest_unfinished_campaign() : s.latest_campaign();
+  if (!id) throw std::runtime_error(s.path() + (unfinished_only ? ": no unfinished campaign to resume" : ": no campaign in this database"));
+  return *id;
 }
 
 }  // namespace cafarm

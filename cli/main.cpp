@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   cafarm::cli::add_simulate_command(app);
   cafarm::cli::add_planner_commands(app);
+  cafarm::cli::add_trace_command(app);
 #ifdef CAFARM_WITH_FARM
   cafarm::add_farm_commands(app);
 #endif

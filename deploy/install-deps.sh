@@ -18,6 +18,7 @@ packages=(
   iproute2 util-linux                # network namespaces for the farm tests (ip, unshare)
   openssl                            # deploy/security/make-certs.sh (DDS Security CAs, certificates; farm e2e test)
   gnuplot-nox                        # the thesis's plots
+  python3-matplotlib                 # tools/trace/plot.py: the picture of one encounter
 )
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

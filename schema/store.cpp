@@ -468,6 +468,23 @@ std::string Store::digest(std::int64_t id) const {
   return digest.hex();
 }
 
+std::optional<StoredResult> Store::stored_result(std::int64_t id, std::uint64_t job) const {
+  Stmt s(db_, "SELECT worker_id, elapsed_s, canonical, error FROM results WHERE campaign_id = ? AND job = ?");
+  s.bind(1, id).bind(2, static_cast<std::int64_t>(job));
+  if (!s.step()) return std::nullopt;
+  StoredResult r;
+  r.job = job;
+  r.worker_id = s.text(0);
+  r.elapsed_s = s.f64(1);
+  r.ok = s.null(3);
+  if (r.ok) {
+    r.canonical = s.text(2);
+  } else {
+    r.error = s.text(3);
+  }
+  return r;
+}
+
 std::vector<nlohmann::json> Store::metrics(std::int64_t id) const {
   std::vector<nlohmann::json> rows;
   Stmt s(db_, "SELECT * FROM metrics WHERE campaign_id = ?");

@@ -145,6 +145,9 @@ class Store {
   std::vector<FailedJob> failed_jobs(std::int64_t id, std::size_t limit) const;
   // SHA-256 over "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order.
   std::string digest(std::int64_t id) const;
+  // The stored result of one job (worker, elapsed, canonical text or error), or nothing when not stored yet.
+  // `result` is left default: the canonical text is what identifies a result.
+  std::optional<StoredResult> stored_result(std::int64_t id, std::uint64_t job) const;
   // Rows of the view `metrics` for the campaign, in sweep order.
   std::vector<nlohmann::json> metrics(std::int64_t id) const;
 

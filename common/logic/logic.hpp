@@ -6,6 +6,7 @@
 // with the manoeuvre command the host flies until the next update.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/signals.hpp"
 
@@ -43,12 +44,37 @@ struct LogicOutput {
   Vec3 intruder_velocity_mps = Vec3::Zero();  // [m/s] @frame N
 };
 
+// What a planning logic means to fly, as seen at one planning update, for
+// `cafarm trace` and its pictures (not part of any result): the host's
+// planned (or predicted) positions and the protected volume around the
+// intruder as the logic predicts it (eq. 5.2.9-5.2.11).
+struct PlanSnapshotSample {
+  double t_s = 0.0;                        // absolute simulation time [s]
+  Vec3 host_position_m = Vec3::Zero();     // planned host position @frame N
+  Vec3 intruder_position_m = Vec3::Zero(); // predicted intruder position @frame N
+  double volume_horizontal_m = 0.0;        // semi-axis a of the protected volume there [m]
+  double volume_vertical_m = 0.0;          // semi-axis b [m]
+};
+struct PlanSnapshot {
+  double time_s = 0.0;  // the planning update [s]
+  std::string flown;    // what is flown from here: "plan", "reactive" (the baseline's resolution) or "command"
+  std::string source;   // where a flown plan came from: "planner", "straight_line"; empty otherwise
+  std::vector<PlanSnapshotSample> samples;
+};
+
 class CollisionAvoidanceLogic {
  public:
   virtual ~CollisionAvoidanceLogic() = default;
   // Update interval of the logic [s] (0.1 s at 10 Hz, 0.5 s at 2 Hz).
   virtual double update_period_s() const = 0;
   virtual LogicOutput update(const LogicInput& input) = 0;
+  // For traces: when the last update() was a planning update that selected
+  // what to fly, fills `out` and returns true. Logics that plan nothing keep
+  // the default.
+  virtual bool last_plan(PlanSnapshot& out) const {
+    (void)out;
+    return false;
+  }
 };
 
 }  // namespace cafarm

@@ -82,7 +82,7 @@ void summarise_feedback(const std::vector<ConflictWindow>& windows, RunSummary& 
 }  // namespace
 
 RunSummary run_encounter(const Encounter& encounter, const RunModels& models, CollisionAvoidanceLogic* logic,
-                         RunStreams streams, double step_s, std::vector<RunSample>* trace,
+                         RunStreams streams, double step_s, RunTrace* trace,
                          NominalCommandCache* commands) {
   const NominalTrajectory& host_nominal = encounter.host_nominal;
   const NominalTrajectory& intruder_nominal = encounter.intruder_nominal;
@@ -162,6 +162,10 @@ RunSummary run_encounter(const Encounter& encounter, const RunModels& models, Co
       // The logic (§3.6) decides at its own update rate; its command is held.
       if (k % update_every == 0) {
         decision = logic->update(LogicInput{t, nav, track, host_nominal_command});
+        if (trace != nullptr) {
+          PlanSnapshot plan;
+          if (logic->last_plan(plan)) trace->plans.push_back(std::move(plan));
+        }
         if (decision.alert && !summary.alert) {
           summary.alert = true;
           summary.first_alert_s = t;
@@ -181,9 +185,11 @@ RunSummary run_encounter(const Encounter& encounter, const RunModels& models, Co
         windows.back().add(track, decision, truth);
       }
       was_resolving = decision.resolving;
-      if (trace != nullptr) trace->push_back(RunSample{t, nav, truth, track, decision});
+      if (trace != nullptr)
+        trace->steps.push_back(RunSample{t, nav, truth, track, decision, host_nominal_command, host_command});
     } else if (trace != nullptr) {
-      trace->push_back(RunSample{t, nav, truth, Track{}, LogicOutput{host_nominal_command}});
+      trace->steps.push_back(RunSample{t, nav, truth, Track{}, LogicOutput{host_nominal_command}, host_nominal_command,
+                                       host_nominal_command});
     }
     if (k == steps) break;
 

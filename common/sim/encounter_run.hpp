@@ -43,14 +43,25 @@ struct RunSample {
   double time_s;
   HostNavigation host;
   IntruderTruth intruder;
-  Track track;
-  LogicOutput logic;
+  Track track;        // empty (no_track) in the unequipped run
+  LogicOutput logic;  // the decision held at this step; in the unequipped run only .command (the nominal)
+  ManoeuvreCommand nominal;  // the encounter model's command for this instant
+  ManoeuvreCommand flown;    // what the host autopilot tracks over the next step
+};
+
+// A run's time history: every step, and the planning logic's plans (RunTrace
+// is filled by run_encounter when asked).
+struct RunTrace {
+  std::vector<RunSample> steps;
+  std::vector<PlanSnapshot> plans;  // at each planning update that selected what to fly
 };
 
 // What run_job (sim/job.hpp) hands out when asked for a trace.
 struct JobTrace {
   Encounter encounter;
-  std::vector<RunSample> equipped;  // every step of the equipped run (empty for logic "none")
+  std::vector<RunSample> unequipped;  // every step of the unequipped run
+  std::vector<RunSample> equipped;    // every step of the equipped run (= unequipped for logic "none")
+  std::vector<PlanSnapshot> plans;    // the equipped run's plans (planning logics only)
 };
 
 struct RunModels {
@@ -65,7 +76,7 @@ struct RunStreams {
 };
 
 // Simulates [0, window end] s with a fixed step. `logic` is nullptr for the
-// unequipped run. `trace`, when given, receives every step.
+// unequipped run. `trace`, when given, receives every step (and the plans).
 // `commands`, when given, memoises the nominal commands of the encounter's
 // time grid: the first run with it fills it, later runs of the same encounter
 // and step read it back (the values are exactly those nominal_command()
@@ -78,7 +89,7 @@ struct NominalCommandCache {
   bool filled = false;
 };
 RunSummary run_encounter(const Encounter& encounter, const RunModels& models, CollisionAvoidanceLogic* logic,
-                         RunStreams streams, double step_s, std::vector<RunSample>* trace = nullptr,
+                         RunStreams streams, double step_s, RunTrace* trace = nullptr,
                          NominalCommandCache* commands = nullptr);
 
 }  // namespace cafarm

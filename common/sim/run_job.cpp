@@ -122,10 +122,11 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
 
   JobResult result;
   RandomStream disturbance_unequipped = disturbance_stream();
+  RunTrace unequipped_trace, equipped_trace;
   const RunSummary unequipped = run_encounter(
       encounter, unequipped_models, nullptr,
       RunStreams{nullptr, spec.condition.intruder_disturbance ? &disturbance_unequipped : nullptr}, spec.step_s,
-      nullptr, spec.logic != "none" ? &commands : nullptr);
+      trace != nullptr ? &unequipped_trace : nullptr, spec.logic != "none" ? &commands : nullptr);
   result.nmac_unequipped = unequipped.nmac;
   result.min_horizontal_unequipped_m = unequipped.min_horizontal_m;
   result.min_vertical_unequipped_m = unequipped.min_vertical_m;
@@ -139,9 +140,16 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
     RandomStream disturbance_equipped = disturbance_stream();
     equipped = run_encounter(encounter, RunModels{default_host(), intruder, &surveillance}, logic.get(),
                              RunStreams{&noise, spec.condition.intruder_disturbance ? &disturbance_equipped : nullptr},
-                             spec.step_s, trace != nullptr ? &trace->equipped : nullptr, &commands);
+                             spec.step_s, trace != nullptr ? &equipped_trace : nullptr, &commands);
+  } else {
+    equipped_trace = unequipped_trace;
   }
-  if (trace != nullptr) trace->encounter = encounter;
+  if (trace != nullptr) {
+    trace->encounter = encounter;
+    trace->unequipped = std::move(unequipped_trace.steps);
+    trace->equipped = std::move(equipped_trace.steps);
+    trace->plans = std::move(equipped_trace.plans);
+  }
   result.nmac = equipped.nmac;
   result.alert = equipped.alert;
   result.outcome = classify_outcome(result.nmac_unequipped, result.alert, result.nmac);

@@ -135,6 +135,39 @@ TEST_F(FarmE2E, OneAndThreeWorkersGiveTheInProcessDigest) {
   }
 }
 
+// `cafarm trace --db` re-runs a stored job: for every job of a campaign (the
+// reactive and the planning logic), the trace must reproduce the stored
+// result byte for byte, and it says so; a store whose result was altered is
+// refused loudly.
+TEST_F(FarmE2E, TraceOfAStoredJobReproducesItAndAnAlteredResultIsRefused) {
+  const std::string s = sweep("trace", 5, "\"CAS-30-500\", \"CAS-30-500-TP\"");
+  const std::string db = path("trace.db");
+  const Outcome run = cmd({"run", s, "--db", db, "--workers", "1", "--progress", "log"}, true, 150.0);
+  ASSERT_EQ(run.status, 0) << run.err;
+  for (int job = 0; job < 10; ++job) {
+    const std::string out = path("job" + std::to_string(job) + ".json");
+    const Outcome t = cmd({"trace", "--db", db, "--job", std::to_string(job), "--format", "json", "--output", out});
+    ASSERT_EQ(t.status, 0) << t.err;
+    EXPECT_NE(t.err.find("identical to the stored result"), std::string::npos) << t.err;
+    const nlohmann::json j = nlohmann::json::parse(read_file(out));
+    const Outcome stored = cmd({"query", "--db", db, "SELECT outcome FROM results WHERE job = " + std::to_string(job)});
+    EXPECT_EQ(trim(stored.out), "outcome\n" + j.at("result").at("outcome").get<std::string>()) << job;
+  }
+  const Outcome beyond = cmd({"trace", "--db", db, "--job", "10"});
+  EXPECT_NE(beyond.status, 0);
+  EXPECT_NE(beyond.err.find("allowed 0..9"), std::string::npos) << beyond.err;
+
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(h, "UPDATE results SET canonical = replace(canonical, '\"conflicts\":', '\"conflicts\":9') WHERE job = 7",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(h);
+  const Outcome altered = cmd({"trace", "--db", db, "--job", "7", "--output", path("altered.csv")});
+  EXPECT_EQ(altered.status, 1);
+  EXPECT_NE(altered.err.find("does not reproduce its stored result"), std::string::npos) << altered.err;
+}
+
 TEST_F(FarmE2E, WorkerKilledMidCampaignStillCompletesWithTheSameDigest) {
   const std::string s = sweep("kill-worker", 60, "\"none\"");
   const std::string expected = sim_digest(s);

@@ -263,10 +263,44 @@ ManoeuvreCommand DeliberativeLogic::track(const LogicInput& input) {
   return step.output.command;
 }
 
+bool DeliberativeLogic::last_plan(PlanSnapshot& out) const {
+  const DeliberativeState& s = state_;
+  if (!s.selected_at_last_update) return false;
+  const double now = s.host_at_selection_time_s;
+  const double horizon = params_.planner.horizon_s;
+  constexpr double kSampleS = 1.0;
+  out = PlanSnapshot{};
+  out.time_s = now;
+  PlannedTrajectory host_path;
+  switch (s.flown) {
+    case Flown::plan:
+      out.flown = "plan";
+      out.source = s.plan.source == PlanSource::planner ? "planner" : "straight_line";
+      host_path = s.plan.reference;
+      break;
+    case Flown::reactive:
+    case Flown::command:
+      // What the host is predicted to fly on the held command (the response model of the fallback).
+      out.flown = s.flown == Flown::reactive ? "reactive" : "command";
+      host_path = predict_host_response(now, s.host_at_selection, s.held_command, params_.fallback.response, horizon,
+                                        params_.fallback.dt_s);
+      break;
+  }
+  const planner::PlannerParams volume = planner_params_now(now);
+  for (double tau = 0.0; tau <= horizon + 1e-9; tau += kSampleS) {
+    const planner::VolumeAxes axes = planner::protected_volume_axes(volume, tau);
+    out.samples.push_back(PlanSnapshotSample{now + tau, host_path.at(now + tau).position_m,
+                                             s.intruder_at_selection.position_at(tau), axes.horizontal_m,
+                                             axes.vertical_m});
+  }
+  return true;
+}
+
 LogicOutput DeliberativeLogic::update(const LogicInput& input) {
   DeliberativeState& s = state_;
   const bool planning_update = s.updates % params_.tracker_steps_per_plan() == 0;
   ++s.updates;
+  s.selected_at_last_update = false;
   measure_acceleration(input);
   if (track_valid(input.track, params_.baseline)) {
     s.track_position_sigma_m = input.track.position_sigma_m;
@@ -300,6 +334,10 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
       }
       LogicOutput out = m;
       out.command = resolution_command(input);
+      s.selected_at_last_update = true;
+      s.host_at_selection_time_s = input.time_s;
+      s.host_at_selection = input.host;
+      s.intruder_at_selection = intruder;
       request_plan(intruder);  // usable at the next planning update
       return out;
     }

@@ -87,6 +87,11 @@ struct DeliberativeState {
   std::deque<std::pair<double, Vec3>> track_velocities;
   Vec3 track_position_sigma_m = Vec3::Zero();    // the latest valid track's reported accuracy
   Vec3 track_velocity_sigma_mps = Vec3::Zero();
+  // The last planning update that selected what to fly (for traces, last_plan()).
+  bool selected_at_last_update = false;
+  double host_at_selection_time_s = 0.0;
+  HostNavigation host_at_selection;
+  EstimatedIntruder intruder_at_selection;
   DeliberativeCounters counters;
 };
 
@@ -96,6 +101,9 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
   explicit DeliberativeLogic(const DeliberativeParams& params);
   double update_period_s() const override { return params_.tracker.period_s(); }
   LogicOutput update(const LogicInput& input) override;
+  // The plan flown from the last planning update, sampled every 1 s over one
+  // planning horizon, with the protected volume the Assessor judged it with.
+  bool last_plan(PlanSnapshot& out) const override;
 
   const DeliberativeParams& params() const { return params_; }
   const DeliberativeState& state() const { return state_; }

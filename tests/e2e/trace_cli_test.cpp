@@ -1,0 +1,116 @@
+// End-to-end tests of `cafarm trace` from a sweep and of the encounter picture
+// (tools/trace/plot.py) as a user runs them: the real binary and script, their
+// files and exit codes. The trace of a stored job is tested with the farm
+// (farm_e2e_test.cpp, TraceOfAStoredJob...).
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+struct CliRun {
+  int exit_code;
+  std::string out;  // stdout and stderr together
+};
+
+CliRun shell(const std::string& command_line) {
+  FILE* pipe = popen((command_line + " 2>&1").c_str(), "r");
+  CliRun run{-1, ""};
+  if (pipe == nullptr) return run;
+  std::array<char, 4096> buffer{};
+  std::size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const std::string kSweep = std::string(CAFARM_SOURCE_DIR) + "/examples/deliberative/compare.toml";
+
+class TraceCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = "/tmp/cafarm-trace-" + std::to_string(getpid()) + "-" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) std::filesystem::remove_all(dir_);
+  }
+  CliRun trace(const std::string& arguments) { return shell(std::string(CAFARM_BIN) + " trace " + arguments); }
+  std::string dir_;
+};
+
+TEST_F(TraceCli, JsonOfAPlanningJobThenItsPictureAsPngAndSvg) {
+  const std::string json = dir_ + "/t.json";
+  const CliRun t = trace("--sweep " + kSweep +
+                         " --encounter 17 --condition cooperative-0 --logic CAS-30-500-TPX --format json --output " + json);
+  ASSERT_EQ(t.exit_code, 0) << t.out;
+  EXPECT_NE(t.out.find("outcome CD"), std::string::npos) << t.out;
+  const nlohmann::json j = nlohmann::json::parse(read(json));
+  EXPECT_EQ(j.at("spec").at("encounter_index"), 17);
+  EXPECT_EQ(j.at("result").at("outcome"), "CD");
+  EXPECT_GT(j.at("plans").size(), 0u);
+  EXPECT_EQ(j.at("equipped").at("time_s").size(), j.at("unequipped").at("time_s").size());
+
+  const CliRun plot = shell("/usr/bin/python3 " + std::string(CAFARM_SOURCE_DIR) + "/tools/trace/plot.py " + json +
+                            " --output " + dir_ + "/picture");
+  ASSERT_EQ(plot.exit_code, 0) << plot.out;
+  const std::string png = read(dir_ + "/picture.png");
+  ASSERT_GT(png.size(), 20000u) << "a picture of two panels is more than a few bytes";
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  EXPECT_NE(read(dir_ + "/picture.svg").find("<svg"), std::string::npos);
+}
+
+TEST_F(TraceCli, CsvToStdoutAndDaaToAFile) {
+  const CliRun csv = trace("--sweep " + kSweep + " --encounter 3 --condition cooperative-1 --logic CAS-30-500 --run equipped");
+  ASSERT_EQ(csv.exit_code, 0) << csv.out.substr(0, 2000);
+  EXPECT_EQ(csv.out.rfind("run,time_s,host_n_m", 0), 0u) << csv.out.substr(0, 300);
+  EXPECT_EQ(csv.out.find("unequipped,"), std::string::npos) << "--run equipped wrote the unequipped run";
+  const std::string daa = dir_ + "/t.daa";
+  const CliRun d = trace("--sweep " + kSweep + " --encounter 3 --condition cooperative-1 --logic CAS-30-500 --format daa --daa-step 0.5 --output " + daa);
+  ASSERT_EQ(d.exit_code, 0) << d.out;
+  const std::string text = read(daa);
+  EXPECT_EQ(text.rfind("NAME sx sy sz vx vy vz time\n[none] [m] [m] [m] [m/s] [m/s] [m/s] [s]\nOwnship, ", 0), 0u)
+      << text.substr(0, 300);
+  EXPECT_NE(text.find("Intruder, "), std::string::npos);
+  EXPECT_NE(text.find(", 0.5\n"), std::string::npos) << "rows every 0.5 s";
+}
+
+TEST_F(TraceCli, BadSelectionsNameTheFlagAndTheAllowedValues) {
+  const CliRun condition = trace("--sweep " + kSweep + " --encounter 1 --condition ideal --logic CAS-30-500");
+  EXPECT_NE(condition.exit_code, 0);
+  EXPECT_NE(condition.out.find("--condition"), std::string::npos) << condition.out;
+  EXPECT_NE(condition.out.find("cooperative-0, cooperative-1"), std::string::npos) << condition.out;
+  const CliRun logic = trace("--sweep " + kSweep + " --encounter 1 --condition cooperative-0 --logic CAS-15-500");
+  EXPECT_NE(logic.exit_code, 0);
+  EXPECT_NE(logic.out.find("CAS-30-500-TPX"), std::string::npos) << logic.out;
+  const CliRun encounter = trace("--sweep " + kSweep + " --encounter 3800 --condition cooperative-0 --logic none");
+  EXPECT_NE(encounter.exit_code, 0);
+  EXPECT_NE(encounter.out.find("allowed 0..3799"), std::string::npos) << encounter.out;
+  const CliRun both = trace("--sweep " + kSweep + " --db " + kSweep + " --job 1");
+  EXPECT_NE(both.exit_code, 0);
+  EXPECT_NE(both.out.find("exactly one"), std::string::npos) << both.out;
+  const CliRun missing = trace("--sweep " + kSweep + " --encounter 1");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.out.find("--condition"), std::string::npos) << missing.out;
+}
+
+}  // namespace
