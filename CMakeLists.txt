@@ -22,7 +22,14 @@ endif()
 add_compile_options(-ffp-contract=off)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-set(CAFARM_DATA_DIR ${CMAKE_SOURCE_DIR}/data)
+include(GNUInstallDirs)
+# The commit a binary was built from (`cafarm --version`, each campaign).
+execute_process(COMMAND git -C ${CMAKE_SOURCE_DIR} rev-parse --short=12 HEAD OUTPUT_VARIABLE CAFARM_GIT_COMMIT
+                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT CAFARM_GIT_COMMIT)
+  set(CAFARM_GIT_COMMIT unknown)
+endif()
+
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -46,3 +53,21 @@ endif()
 if(CAFARM_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# `cmake --install build --prefix P`: P/bin/cafarm, its data in P/share/cafarm
+# (found relative to the binary, core/data_dir.hpp), the DDS configurations in
+# P/share/cafarm/dds, the docs in P/share/doc/cafarm, and cafarm::sim with its
+# headers and a CMake package (find_package(cafarm), examples/out-of-tree/).
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm)
+install(FILES ${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml ${CMAKE_SOURCE_DIR}/deploy/dds/lan.xml
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm/dds)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+include(CMakePackageConfigHelpers)
+install(EXPORT cafarmTargets NAMESPACE cafarm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cafarm)
+configure_package_config_file(${CMAKE_SOURCE_DIR}/cmake/cafarmConfig.cmake.in
+                              ${CMAKE_BINARY_DIR}/cafarmConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cafarm)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/cafarmConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/cafarmConfig.cmake ${CMAKE_BINARY_DIR}/cafarmConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cafarm)

@@ -6,9 +6,11 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/data_dir.hpp"
 #include "worker.hpp"
 
 namespace cafarm::bench {
@@ -16,7 +18,10 @@ namespace cafarm::bench {
 // Never Cyclone's default configuration: loopback unless the caller set one.
 inline void use_loopback_dds() {
   const char* uri = std::getenv("CYCLONEDDS_URI");
-  if (uri == nullptr || *uri == '\0') setenv("CYCLONEDDS_URI", "file://" CAFARM_DDS_LOOPBACK_CONFIG, 1);
+  if (uri != nullptr && *uri != '\0') return;
+  const std::string& dir = data_location().dds_dir;
+  if (dir.empty()) throw std::runtime_error("no DDS loopback configuration found (core/data_dir.hpp): set CYCLONEDDS_URI");
+  setenv("CYCLONEDDS_URI", ("file://" + dir + "/loopback.xml").c_str(), 1);
 }
 
 // Forks `count` worker processes running `runner`; call before creating any DDS entity here.

@@ -19,13 +19,10 @@
 #include <vector>
 
 #include "coordinator.hpp"
+#include "core/data_dir.hpp"
 #include "store.hpp"
 #include "sweep/sweep.hpp"
 #include "worker.hpp"
-
-#ifndef CAFARM_DDS_LOOPBACK_CONFIG
-#define CAFARM_DDS_LOOPBACK_CONFIG ""
-#endif
 
 namespace cafarm {
 
@@ -46,7 +43,7 @@ void install_stop_handlers() {
   signal(SIGPIPE, SIG_IGN);
 }
 
-// Inline fallback when the project's loopback file is not where it was built.
+// Inline fallback when the project's loopback file is not found (core/data_dir.hpp).
 constexpr const char* kInlineLoopback =
     "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
     "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
@@ -66,7 +63,8 @@ void ensure_dds_config(const std::string& explicit_config) {
   const char* current = std::getenv("CYCLONEDDS_URI");
   if (current != nullptr && *current != '\0') return;
   struct stat st {};
-  const std::string file = CAFARM_DDS_LOOPBACK_CONFIG;
+  const std::string& dds_dir = data_location().dds_dir;
+  const std::string file = dds_dir.empty() ? std::string() : dds_dir + "/loopback.xml";
   if (!file.empty() && stat(file.c_str(), &st) == 0)
     setenv("CYCLONEDDS_URI", ("file://" + file).c_str(), 1);
   else
@@ -234,6 +232,7 @@ void add_farm_commands(CLI::App& app) {
     coord->add(cmd);
     cmd->callback([=] {
       const Sweep sweep = load_sweep(*sweep_path);
+      data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
@@ -255,6 +254,7 @@ void add_farm_commands(CLI::App& app) {
     coord->add(cmd);
     cmd->callback([=] {
       const Sweep sweep = load_sweep(*sweep_path);
+      data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
@@ -281,6 +281,7 @@ void add_farm_commands(CLI::App& app) {
     cmd->add_flag("--quiet", *quiet, "no start/stop lines on stderr");
     cmd->callback([=] {
       if (id->size() > bus::kMaxIdLength) throw std::runtime_error("--id: at most 63 characters");
+      data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       farm::WorkerOptions o;
@@ -298,6 +299,7 @@ void add_farm_commands(CLI::App& app) {
           return r;
         };
       }
+      farm::check_can_run_jobs(farm::default_job_runner());
       farm::Worker w(o, runner);
       w.run();
     });
@@ -320,6 +322,7 @@ void add_farm_commands(CLI::App& app) {
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_write);
       const std::int64_t id = pick_campaign(s, *campaign, *campaign == 0);
+      data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       coordinate_and_report(s, id, *workers, *bus, *coord);

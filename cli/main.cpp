@@ -5,8 +5,10 @@
 #include <malloc.h>
 
 #include <exception>
+#include <string>
 
 #include "commands.hpp"
+#include "core/data_dir.hpp"
 #ifdef CAFARM_WITH_FARM
 #include "farm_commands.hpp"
 #endif
@@ -23,6 +25,16 @@ int main(int argc, char** argv) {
       "cafarm: a Monte Carlo farm for evaluating collision avoidance logics of unmanned aircraft\n"
       "(ICAO standard encounter model, Jetstream 31 host, surveillance and tracking, baseline\n"
       "and planning logics; thesis reproduction). See README.md and docs/."};
+  app.set_version_flag("--version", [] {
+    std::string v = "cafarm " CAFARM_VERSION " (git " CAFARM_GIT_COMMIT ")";
+    try {
+      const cafarm::DataLocation& d = cafarm::data_location();
+      v += "\ndata: " + d.data_dir + " (" + d.found_by + ")";
+    } catch (const std::exception& e) {
+      v += "\ndata: not found: " + std::string(e.what());
+    }
+    return v;
+  });
   app.require_subcommand(1);
   cafarm::cli::add_simulate_command(app);
   cafarm::cli::add_planner_commands(app);

@@ -58,7 +58,7 @@ void add_planner_commands(CLI::App& app) {
 
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print their figures");
   bench->require_subcommand(1);
-  auto cases_file = std::make_shared<std::string>(planner::default_case_set_path());
+  auto cases_file = std::make_shared<std::string>();  // empty: the data directory's (looked up when run)
   auto solvers = std::make_shared<std::vector<std::string>>();
   auto json = std::make_shared<bool>(false);
   auto cold_only = std::make_shared<bool>(false);
@@ -70,7 +70,7 @@ void add_planner_commands(CLI::App& app) {
       "re-plans 0.5 s later from the previous plan shifted by 0.5 s), one core.\n"
       "Example:\n"
       "  cafarm bench planner --json");
-  bench_planner->add_option("--cases", *cases_file, "Case set (JSON; default: data/planner/cases.json)")
+  bench_planner->add_option("--cases", *cases_file, "Case set (JSON; default: planner/cases.json in the data directory, see --version)")
       ->check(CLI::ExistingFile);
   bench_planner->add_option("--solver", *solvers, "Solver(s) to run (default: all)");
   bench_planner->add_flag("--json", *json, "Print {\"solvers\": [...]}");
@@ -86,6 +86,7 @@ void add_planner_commands(CLI::App& app) {
                    "Iteration budget per solve; for slsqp / sqp the evaluations per start (default: the solver's own)")
       ->check(CLI::Range(1, 1000000));
   bench_planner->callback([cases_file, solvers, json, cold_only, per_case_file, budget] {
+    if (cases_file->empty()) *cases_file = planner::default_case_set_path();
     const auto cases = planner::load_case_set(*cases_file);
     const std::vector<std::string> names = solvers->empty() ? planner::solver_names() : *solvers;
     nlohmann::json out{{"cases_file", *cases_file}, {"solvers", nlohmann::json::array()}};

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "core/data_dir.hpp"
 #include "evaluation/subsets.hpp"
 #include "sim/in_process.hpp"
 #include "sweep/sweep.hpp"
@@ -92,6 +93,7 @@ void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes
 }
 
 int run(const SimulateOptions& o, bool sweep_mode) {
+  data_location();  // no data, no job: say so once, before any (core/data_dir.hpp)
   const Sweep sweep = sweep_mode ? load_sweep(o.sweep_file) : sweep_from_flags(o);
   InProcessOptions run_options;
   run_options.threads = o.threads;

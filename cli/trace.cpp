@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "core/data_dir.hpp"
 #include "evaluation/digest.hpp"
 #include "sim/trace.hpp"
 #include "sweep/sweep.hpp"
@@ -66,6 +67,7 @@ TraceRuns runs_from(const std::string& name) {
 }
 
 int run(const TraceOptions& o) {
+  data_location();  // no data, no job (core/data_dir.hpp)
   JobSpec spec;
   std::optional<std::string> stored_canonical;
   std::string stored_by;

@@ -3,11 +3,22 @@
 # It must never link DDS or SQLite (those live in idl/ and schema/).
 file(GLOB_RECURSE CAFARM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(cafarm_sim STATIC ${CAFARM_SIM_SOURCES})
-target_include_directories(cafarm_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(cafarm_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/cafarm>)
+set_target_properties(cafarm_sim PROPERTIES EXPORT_NAME sim)
+add_library(cafarm::sim ALIAS cafarm_sim)
 target_link_libraries(cafarm_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenSSL::Crypto)
-target_compile_definitions(cafarm_sim PUBLIC CAFARM_DATA_DIR="${CAFARM_DATA_DIR}")
+# Run-time files (core/data_dir.hpp): the source tree's, for binaries in this build tree only.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/data_dir.cpp PROPERTIES COMPILE_DEFINITIONS
+  "CAFARM_SOURCE_DATA_DIR=\"${CMAKE_SOURCE_DIR}/data\";CAFARM_SOURCE_DDS_DIR=\"${CMAKE_SOURCE_DIR}/deploy/dds\";CAFARM_BUILD_BIN_DIR=\"${CMAKE_RUNTIME_OUTPUT_DIRECTORY}\";CAFARM_CONFIGURED_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/cafarm\"")
 # Planner solvers (common/planner/): Ipopt through pkg-config (its cflags carry
 # -DHAVE_CSTDDEF) and NLopt's CMake package.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(NLopt REQUIRED)
 target_link_libraries(cafarm_sim PRIVATE PkgConfig::IPOPT NLopt::nlopt)
+
+# Installed for code built against cafarm out of tree (find_package(cafarm),
+# target cafarm::sim; cmake/cafarmConfig.cmake.in): the library and its headers.
+install(TARGETS cafarm_sim EXPORT cafarmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cafarm
+        FILES_MATCHING PATTERN "*.hpp")

@@ -7,5 +7,3 @@ target_link_libraries(cafarm_coordinator PUBLIC cafarm_bus cafarm_store cafarm_s
 
 add_library(cafarm_farm INTERFACE)
 target_link_libraries(cafarm_farm INTERFACE cafarm_coordinator cafarm_worker cafarm_store cafarm_bus)
-target_compile_definitions(cafarm_farm INTERFACE
-  CAFARM_DDS_LOOPBACK_CONFIG="${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml")

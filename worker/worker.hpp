@@ -46,6 +46,13 @@ class Worker {
   std::atomic<bool> stop_{false};
 };
 
+// The start-up check of a worker: runs one job of each logic family (the
+// baseline and the planning logic) through `runner`, so a host that cannot
+// run jobs (its data missing or unreadable, a broken solver library) says so
+// before it announces itself, instead of failing every job it is given.
+// Throws std::runtime_error naming the job and what failed.
+void check_can_run_jobs(const JobRunner& runner);
+
 // Runs one job through the runner; a std::exception becomes an error result.
 bus::Result run_one(const JobRunner& runner, const bus::Job& job);
 

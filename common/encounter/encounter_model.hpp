@@ -133,7 +133,7 @@ struct EncounterTables {
 // Parses a table file (TOML, format in docs/encounter-tables.md). Throws
 // std::runtime_error naming the file, the key and the allowed range/shape.
 EncounterTables load_encounter_tables(const std::string& path);
-// data/encounter/icao-sem-default.toml under CAFARM_DATA_DIR.
+// encounter/icao-sem-default.toml in the data directory (core/data_dir.hpp).
 std::string default_encounter_tables_path();
 
 // One of the 19 ICAO classes: L/T of each aircraft at the window start and end,

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/data_dir.hpp"
 #include "encounter/encounter_model.hpp"
 
 #if __has_include(<toml++/toml.hpp>)
@@ -391,6 +392,6 @@ class Loader {
 
 EncounterTables load_encounter_tables(const std::string& path) { return Loader(path).load(); }
 
-std::string default_encounter_tables_path() { return std::string(CAFARM_DATA_DIR) + "/encounter/icao-sem-default.toml"; }
+std::string default_encounter_tables_path() { return data_path("encounter/icao-sem-default.toml"); }
 
 }  // namespace cafarm

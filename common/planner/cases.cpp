@@ -1,5 +1,7 @@
 #include "planner/cases.hpp"
 
+#include "core/data_dir.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -227,7 +229,7 @@ std::vector<PlannerCase> load_case_set(const std::string& path) {
   return case_set_from_json(ss.str());
 }
 
-std::string default_case_set_path() { return std::string(CAFARM_DATA_DIR) + "/planner/cases.json"; }
+std::string default_case_set_path() { return data_path("planner/cases.json"); }
 
 std::string SolverStats::per_case_csv() const {
   std::ostringstream os;

@@ -50,7 +50,7 @@ std::vector<PlannerCase> generate_case_set(std::uint64_t seed = kCaseSetSeed, in
 std::string case_set_to_json(const std::vector<PlannerCase>& cases);
 std::vector<PlannerCase> case_set_from_json(const std::string& json);
 std::vector<PlannerCase> load_case_set(const std::string& path);
-std::string default_case_set_path();  // CAFARM_DATA_DIR/planner/cases.json
+std::string default_case_set_path();  // data_path("planner/cases.json") (core/data_dir.hpp)
 
 // One case of a run_case_set: what the cold solve and the warm re-plan gave.
 struct CaseRecord {

@@ -12,3 +12,9 @@ target_compile_definitions(cafarm_e2e_tests PRIVATE
   CAFARM_MAKE_CERTS="${CMAKE_SOURCE_DIR}/deploy/security/make-certs.sh")
 add_dependencies(cafarm_e2e_tests cafarm)
 gtest_discover_tests(cafarm_e2e_tests PROPERTIES LABELS e2e TIMEOUT 180 DISCOVERY_TIMEOUT 60)
+
+# cmake --install, the prefix moved, the installed binary's farm digest and an
+# out-of-tree program built with find_package(cafarm) (install_test.sh).
+add_test(NAME Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree PROPERTIES LABELS e2e TIMEOUT 300)

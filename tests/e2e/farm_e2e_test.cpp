@@ -168,6 +168,25 @@ TEST_F(FarmE2E, TraceOfAStoredJobReproducesItAndAnAlteredResultIsRefused) {
   EXPECT_NE(altered.err.find("does not reproduce its stored result"), std::string::npos) << altered.err;
 }
 
+// A worker host whose data is missing refuses to join instead of taking jobs
+// and failing them: the campaign completes on the healthy worker, nothing failed.
+TEST_F(FarmE2E, AWorkerWithoutItsDataRefusesToJoinAndTheCampaignCompletesOnTheHealthyOne) {
+  const std::string s = sweep("no-data", 40, "\"CAS-30-500\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("no-data.db");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  background_.push_back(spawn({"env", "CAFARM_DATA_DIR=" + path("nowhere"), CAFARM_BIN, "worker", "--domain", domain_},
+                              dir_, "broken-worker"));
+  Process& broken = background_.back();
+  EXPECT_EQ(wait_exit(broken, 30.0), 1) << "a worker without data must exit 1 at start";
+  EXPECT_NE(broken.err().find("CAFARM_DATA_DIR"), std::string::npos) << broken.err();
+  start({"worker", "--idle-exit", "5"}, "worker");
+  ASSERT_EQ(wait_exit(coordinator, 120.0), 0) << coordinator.err();
+  EXPECT_EQ(digest(db), expected);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM workers"), 1) << "the broken worker never announced itself";
+}
+
 TEST_F(FarmE2E, WorkerKilledMidCampaignStillCompletesWithTheSameDigest) {
   const std::string s = sweep("kill-worker", 60, "\"none\"");
   const std::string expected = sim_digest(s);

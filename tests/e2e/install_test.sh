@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# `cmake --install` end to end (issue 12): install into a prefix, move the
+# prefix elsewhere, and run from the installed binary, which must find its data
+# beside itself (never the source tree, core/data_dir.hpp):
+#   1. --version names <moved prefix>/share/cafarm (installed);
+#   2. a campaign through the farm (coordinator and 2 worker processes over
+#      loopback DDS, a real SQLite store) gives the in-process digest of the
+#      build tree's binary;
+#   3. a program built out of tree against the installed package
+#      (find_package(cafarm), examples/out-of-tree/) computes the same result
+#      for a job as the farm stored;
+#   4. a CAFARM_DATA_DIR without data is refused naming the variable.
+# Usage: install_test.sh BUILD_DIR SOURCE_DIR (ctest passes both).
+set -euo pipefail
+build=$1
+source=$2
+# As root: a network namespace with only `lo`, so no DDS packet can leave the machine.
+if [ "$(id -u)" -eq 0 ] && [ -z "${CAFARM_IN_PRIVATE_NET:-}" ]; then
+  exec env CAFARM_IN_PRIVATE_NET=1 unshare -n bash -c 'ip link set lo up && exec bash "$0" "$@"' "$0" "$@"
+fi
+work=$(mktemp -d /tmp/cafarm-install-test.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "install_test: FAIL: $*" >&2; exit 1; }
+
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log" || { cat "$work/install.log"; fail "cmake --install"; }
+mv "$work/prefix" "$work/moved"
+cafarm="$work/moved/bin/cafarm"
+unset CAFARM_DATA_DIR
+
+version=$("$cafarm" --version)
+echo "$version"
+grep -qF "data: $work/moved/share/cafarm (installed)" <<<"$version" || fail "the installed binary does not use its own data: $version"
+
+cat > "$work/sweep.toml" <<'TOML'
+name = "install-test"
+logics = ["CAS-30-500", "CAS-30-500-TP"]
+[encounters]
+count = 12
+seed = 1
+[[conditions]]
+name = "cooperative-0"
+TOML
+export CYCLONEDDS_URI="file://$work/moved/share/cafarm/dds/loopback.xml"
+expected=$("$build/bin/cafarm" simulate --sweep "$work/sweep.toml" --digest)
+(cd "$work" && "$cafarm" run sweep.toml --db campaign.db --workers 2 --domain 97 --progress log > run.out 2> run.err) ||
+  { cat "$work/run.err"; fail "cafarm run from the installed binary"; }
+got=$("$cafarm" digest --db "$work/campaign.db")
+[ "$got" = "$expected" ] || fail "installed farm digest $got, in-process digest $expected"
+echo "digest $got: installed farm = in-process"
+
+cmake -S "$source/examples/out-of-tree" -B "$work/oot" -DCMAKE_PREFIX_PATH="$work/moved" > "$work/oot.log" 2>&1 &&
+  cmake --build "$work/oot" >> "$work/oot.log" 2>&1 || { cat "$work/oot.log"; fail "building against the installed package"; }
+mine=$(CAFARM_DATA_DIR="$work/moved/share/cafarm" "$work/oot/one_job" 5 CAS-30-500)
+stored=$("$cafarm" query --db "$work/campaign.db" "SELECT canonical FROM results WHERE job = 5" | tail -n 1)
+# The CSV field is quoted (the canonical text holds commas and quotes).
+[ "\"${mine//\"/\"\"}\"" = "$stored" ] || fail "out-of-tree result $mine, stored $stored"
+echo "out-of-tree program: job 5 = stored result"
+
+if CAFARM_DATA_DIR="$work/nowhere" "$cafarm" simulate --encounters 1 > "$work/bad.out" 2> "$work/bad.err"; then
+  fail "a CAFARM_DATA_DIR without data was accepted"
+fi
+grep -q "CAFARM_DATA_DIR = $work/nowhere" "$work/bad.err" || { cat "$work/bad.err"; fail "the error does not name CAFARM_DATA_DIR"; }
+echo "install_test: ok"
