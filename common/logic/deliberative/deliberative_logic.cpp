@@ -298,8 +298,9 @@ bool DeliberativeLogic::last_plan(PlanSnapshot& out) const {
 
 LogicOutput DeliberativeLogic::update(const LogicInput& input) {
   DeliberativeState& s = state_;
-  const bool planning_update = s.updates % params_.tracker_steps_per_plan() == 0;
-  ++s.updates;
+  const long this_update = s.updates++;
+  bool planning_update = this_update >= s.next_planning_update;
+  if (planning_update) s.next_planning_update = this_update + params_.tracker_steps_per_plan();
   s.selected_at_last_update = false;
   measure_acceleration(input);
   if (track_valid(input.track, params_.baseline)) {
@@ -317,15 +318,23 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
     s.track_velocities.clear();
   }
 
-  if (planning_update) {
+  // The state machine steps at planning updates (the thesis's logic), or at
+  // every update with fast detection (Improvements::fast_detection).
+  if (planning_update || params_.improvements.fast_detection) {
     const int conflicts_before = s.machine.conflicts_detected;
     BaselineStep step = baseline_step(params_.baseline, s.machine, input);
     s.machine = std::move(step.state);
     s.machine_output = step.output;
     const LogicOutput& m = s.machine_output;
-    if (resolving_mode(m.mode) && m.has_intruder_estimate) {
+    const bool opens = !s.plan_active || m.conflicts_detected != conflicts_before;
+    if (resolving_mode(m.mode) && m.has_intruder_estimate && !planning_update && opens) {
+      // A conflict opened between two planning updates: plan from here on.
+      planning_update = true;
+      s.next_planning_update = this_update + params_.tracker_steps_per_plan();
+    }
+    if (planning_update && resolving_mode(m.mode) && m.has_intruder_estimate) {
       const EstimatedIntruder intruder = intruder_estimate(m);
-      if (!s.plan_active || m.conflicts_detected != conflicts_before) {
+      if (opens) {
         open_plan(input, m);
         // The improved Selector (and its fallback) judges the first update too.
         if (improved_selection()) update_plan_improved(input, m, intruder);

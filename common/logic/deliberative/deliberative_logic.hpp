@@ -64,6 +64,7 @@ struct DeliberativeState {
   BaselineState machine;       // Figure 3.18
   LogicOutput machine_output;  // of the last planning update
   long updates = 0;            // tracker updates so far
+  long next_planning_update = 0;  // the update number of the next planning update
   bool plan_active = false;    // a resolution plan is in memory (a conflict is being resolved)
   ResolutionPlan plan;         // the selected resolution plan (Figure 6.5 "Memory Store")
   bool has_pending = false;    // a resolution trajectory planned at the previous planning update

@@ -17,10 +17,14 @@ namespace {
 constexpr const char* kNameForm =
     "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" (the thesis's logic) or \"...-TPX\" (the "
     "improved logic), optionally \"-TP+<ingredient>...\" or \"-TPX~<ingredient>...\" with ingredients of "
-    "volume, reactive, hysteresis, dense, envelope, fallback, accel, then an optional \"@<planning rate>Hz\", numbers > 0 "
-    "(e.g. CAS-30-500-TP, CAS-30-500-TPX@2Hz, CAS-30-500-TP+volume, CAS-30-500-TPX~reactive)";
+    "volume, reactive, hysteresis, dense, envelope, fallback, accel, and \"+detect10\" on either (detection at 10 Hz), "
+    "then an optional \"@<planning rate>Hz\", numbers > 0 "
+    "(e.g. CAS-30-500-TP, CAS-30-500-TPX@2Hz, CAS-30-500-TP+volume, CAS-30-500-TPX~reactive, CAS-30-500-TPX+detect10)";
 
 // The ingredient flags in ingredient_names() order.
+// The extra of Improvements::fast_detection (not one of the TPX ingredients).
+constexpr const char* kFastDetection = "detect10";
+
 std::vector<bool*> ingredient_flags(Improvements& i) {
   return {&i.error_budget_volume, &i.reactive_candidate, &i.sense_hysteresis,
           &i.dense_check,         &i.host_envelope,      &i.fallback,
@@ -129,7 +133,7 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name) {
 
 DeliberativeParams DeliberativeParams::from_name(const std::string& name, const DeliberativeParams& base) {
   static const std::regex pattern(
-      R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)-TP(X?)((?:[+~][a-z]+)*)(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
+      R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)-TP(X?)((?:[+~][a-z][a-z0-9]*)*)(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
   std::smatch m;
   if (!std::regex_match(name, m, pattern)) {
     throw std::invalid_argument("logic name \"" + name + "\": " + kNameForm);
@@ -148,6 +152,13 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
     const std::size_t end = list.find_first_of("+~", at + 1);
     const std::string ingredient = list.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
     at = end == std::string::npos ? list.size() : end;
+    if (ingredient == kFastDetection) {
+      if (op != '+') throw std::invalid_argument("logic name \"" + name + "\": detect10 is added with +, never removed");
+      if (p.improvements.fast_detection)
+        throw std::invalid_argument("logic name \"" + name + "\": ingredient \"detect10\" named twice");
+      p.improvements.fast_detection = true;
+      continue;
+    }
     if ((op == '+') == improved) {
       throw std::invalid_argument("logic name \"" + name + "\": " + (improved ? "-TPX removes ingredients with ~"
                                                                               : "-TP adds ingredients with +"));
@@ -156,7 +167,7 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
     const auto it = std::find(names.begin(), names.end(), ingredient);
     if (it == names.end()) {
       throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient +
-                                  "\": allowed volume, reactive, hysteresis, dense, envelope, fallback, accel");
+                                  "\": allowed volume, reactive, hysteresis, dense, envelope, fallback, accel, detect10");
     }
     const auto k = static_cast<std::size_t>(it - names.begin());
     if (named[k]) throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\" named twice");
@@ -191,6 +202,7 @@ std::string DeliberativeParams::name() const {
   }
   const auto on = static_cast<std::size_t>(std::count_if(flags.begin(), flags.end(), [](bool* f) { return *f; }));
   s += on * 2 <= flags.size() ? added : "X" + removed;
+  if (improvements.fast_detection) s += std::string("+") + kFastDetection;
   if (std::abs(baseline.update_rate_hz - 2.0) > 1e-12) s += "@" + number_text(baseline.update_rate_hz) + "Hz";
   return s;
 }

@@ -125,6 +125,15 @@ struct Improvements {
   // planner keeps the linear projection of eq. 5.2.10).
   bool intruder_acceleration = false;
 
+  // Not an ingredient of TPX (off in TP and TPX alike, added by name with
+  // "+detect10"): the conflict detection and the state machine step at the
+  // tracker rate (10 Hz), as the reactive logic at 10 Hz does, instead of at
+  // the planning rate; planning stays at the planning rate (a conflict opened
+  // between two planning updates starts a planning update there). It changes
+  // the alerts (Pr(UA) becomes the 10 Hz reactive logic's), so it is the
+  // logic to compare with CAS-30-500 at equal detection.
+  bool fast_detection = false;
+
   bool operator==(const Improvements&) const = default;
 };
 
@@ -233,7 +242,8 @@ struct DeliberativeParams {
   // Parses "CAS-<t s>-<d ft>-TP" or "CAS-<t s>-<d ft>-TP@<rate>Hz" (numbers:
   // digits with an optional decimal part, > 0), the improved "-TPX" and the
   // ingredient forms "-TP+<ingredient>..." / "-TPX~<ingredient>..."
-  // (ingredient_names()); other fields from `base`.
+  // (ingredient_names()), and "+detect10" (Improvements::fast_detection) on
+  // either; other fields from `base`.
   // Throws std::invalid_argument naming the form for a malformed name and
   // the field with its range for a value out of range.
   static DeliberativeParams from_name(const std::string& name);

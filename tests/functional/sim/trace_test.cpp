@@ -199,3 +199,39 @@ TEST(Trace, DaaIsTheDaidalusScenarioFormatInItsEuclideanFrame) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// Improvements::fast_detection steps the baseline's detection at 10 Hz: until
+// its first alert the host flies the nominal trajectory and the track is the
+// same noise sequence, so every job alerts exactly when the 10 Hz reactive
+// logic does (the equal-detection comparison of docs/deliberative.md), and
+// differently from the 2 Hz detection somewhere in a noisy set.
+TEST(FastDetection, AlertsExactlyWhenTheTenHertzReactiveLogicDoes) {
+  ConditionSpec noisy;
+  noisy.name = "cooperative-3";
+  noisy.noise = true;
+  noisy.noise_level = 3.0;
+  int alerts = 0, earlier_than_two_hertz = 0;
+  for (std::uint64_t e = 0; e < 60; ++e) {
+    JobSpec spec;
+    spec.encounter_index = e;
+    spec.condition = noisy;
+    spec.logic = "CAS-30-500";
+    const JobResult reactive = run_job(spec);
+    spec.logic = "CAS-30-500-TPX+detect10";
+    const JobResult fast = run_job(spec);
+    spec.logic = "CAS-30-500-TPX";
+    const JobResult slow = run_job(spec);
+    EXPECT_EQ(fast.alert, reactive.alert) << "encounter " << e;
+    EXPECT_EQ(fast.first_alert_s, reactive.first_alert_s) << "encounter " << e;
+    alerts += fast.alert;
+    earlier_than_two_hertz += fast.alert && (!slow.alert || fast.first_alert_s < slow.first_alert_s);
+  }
+  EXPECT_GT(alerts, 10);
+  EXPECT_GT(earlier_than_two_hertz, 0) << "10 Hz detection never alerted before the 2 Hz one";
+}
+
+}  // namespace
+}  // namespace cafarm

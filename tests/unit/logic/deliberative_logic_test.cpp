@@ -89,6 +89,19 @@ TEST(DeliberativeParams, ImprovedNamesSetTheIngredients) {
   EXPECT_NE(error_of("CAS-30-500-TP~volume").find("-TP adds ingredients with +"), std::string::npos);
   EXPECT_NE(error_of("CAS-30-500-TPX+volume").find("-TPX removes ingredients with ~"), std::string::npos);
   EXPECT_NE(error_of("CAS-30-500-TP+dense+dense").find("named twice"), std::string::npos);
+
+  // detect10 is an extra, not an ingredient: off in TP and TPX, added with + to either.
+  EXPECT_FALSE(x.improvements.fast_detection);
+  EXPECT_FALSE(thesis.improvements.fast_detection);
+  for (const char* n : {"CAS-30-500-TPX+detect10", "CAS-30-500-TP+detect10", "CAS-30-500-TP+volume+detect10",
+                        "CAS-30-500-TPX~accel+detect10@5Hz"}) {
+    const DeliberativeParams p = DeliberativeParams::from_name(n);
+    EXPECT_TRUE(p.improvements.fast_detection) << n;
+    EXPECT_EQ(p.name(), n);
+  }
+  EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX+detect10").improvements.fallback, true);
+  EXPECT_NE(error_of("CAS-30-500-TPX~detect10").find("detect10 is added with +"), std::string::npos);
+  EXPECT_NE(error_of("CAS-30-500-TPX+detect10+detect10").find("named twice"), std::string::npos);
 }
 
 TEST(DeliberativeParams, MalformedNamesAreRefusedNamingTheFormOrField) {
