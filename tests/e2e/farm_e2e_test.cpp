@@ -135,16 +135,29 @@ TEST_F(FarmE2E, OneAndThreeWorkersGiveTheInProcessDigest) {
   }
 }
 
-// `cafarm trace --db` re-runs a stored job: for every job of a campaign (the
-// reactive and the planning logic), the trace must reproduce the stored
-// result byte for byte, and it says so; a store whose result was altered is
-// refused loudly.
-TEST_F(FarmE2E, TraceOfAStoredJobReproducesItAndAnAlteredResultIsRefused) {
-  const std::string s = sweep("trace", 5, "\"CAS-30-500\", \"CAS-30-500-TP\"");
+// `cafarm trace --db` re-runs a stored job: for a job of each of the six
+// outcome classes of Table 4.1 (the first 350 encounters of seed 1 hold them
+// all under cooperative-1 and non-cooperative-1) and of the planning logic,
+// the trace reproduces the stored result byte for byte and says so; a store
+// whose result was altered is refused loudly.
+TEST_F(FarmE2E, TraceOfAStoredJobOfEveryOutcomeClassReproducesItAndAnAlteredResultIsRefused) {
+  const std::string s = path("trace.toml");
+  write_file(s, "name = \"trace\"\nlogics = [\"CAS-30-500\", \"CAS-30-500-TP\"]\n[encounters]\ncount = 350\nseed = 1\n"
+                "[[conditions]]\nname = \"cooperative-1\"\nnoise_level = 1.0\n"
+                "[[conditions]]\nname = \"non-cooperative-1\"\nfield_of_regard = true\nnoise_level = 1.0\n");
   const std::string db = path("trace.db");
-  const Outcome run = cmd({"run", s, "--db", db, "--workers", "1", "--progress", "log"}, true, 150.0);
+  const Outcome run = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "log"}, true, 170.0);
   ASSERT_EQ(run.status, 0) << run.err;
-  for (int job = 0; job < 10; ++job) {
+  std::vector<long long> jobs;
+  for (const char* outcome : {"CR", "CD", "FA", "MD", "IN", "LA"}) {
+    const long long job = value(db, std::string("SELECT min(job) FROM results WHERE outcome = '") + outcome + "'");
+    ASSERT_GE(job, 0) << "no " << outcome << " in the campaign";
+    jobs.push_back(job);
+  }
+  jobs.push_back(value(db, "SELECT min(r.job) FROM results r JOIN jobs j USING (campaign_id, job) JOIN logics l "
+                           "ON l.campaign_id = j.campaign_id AND l.logic_id = j.logic_id "
+                           "WHERE l.name = 'CAS-30-500-TP' AND r.alert = 1"));
+  for (const long long job : jobs) {
     const std::string out = path("job" + std::to_string(job) + ".json");
     const Outcome t = cmd({"trace", "--db", db, "--job", std::to_string(job), "--format", "json", "--output", out});
     ASSERT_EQ(t.status, 0) << t.err;
@@ -153,9 +166,9 @@ TEST_F(FarmE2E, TraceOfAStoredJobReproducesItAndAnAlteredResultIsRefused) {
     const Outcome stored = cmd({"query", "--db", db, "SELECT outcome FROM results WHERE job = " + std::to_string(job)});
     EXPECT_EQ(trim(stored.out), "outcome\n" + j.at("result").at("outcome").get<std::string>()) << job;
   }
-  const Outcome beyond = cmd({"trace", "--db", db, "--job", "10"});
+  const Outcome beyond = cmd({"trace", "--db", db, "--job", "1400"});
   EXPECT_NE(beyond.status, 0);
-  EXPECT_NE(beyond.err.find("allowed 0..9"), std::string::npos) << beyond.err;
+  EXPECT_NE(beyond.err.find("allowed 0..1399"), std::string::npos) << beyond.err;
 
   sqlite3* h = nullptr;
   ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);

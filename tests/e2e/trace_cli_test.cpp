@@ -7,12 +7,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -33,6 +36,15 @@ CliRun shell(const std::string& command_line) {
   const int status = pclose(pipe);
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> fields;
+  std::stringstream s(line);
+  std::string field;
+  while (std::getline(s, field, ',')) fields.push_back(field);
+  if (!line.empty() && line.back() == ',') fields.emplace_back();
+  return fields;
 }
 
 std::string read(const std::string& path) {
@@ -92,6 +104,41 @@ TEST_F(TraceCli, CsvToStdoutAndDaaToAFile) {
       << text.substr(0, 300);
   EXPECT_NE(text.find("Intruder, "), std::string::npos);
   EXPECT_NE(text.find(", 0.5\n"), std::string::npos) << "rows every 0.5 s";
+
+  // The daa rows are the CSV's states at those times, in x east, y north, z up.
+  std::map<std::string, std::vector<std::string>> csv_at;  // time -> equipped CSV row
+  std::istringstream rows(csv.out);
+  std::string line;
+  std::getline(rows, line);
+  const std::vector<std::string> header = split(line);
+  auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  while (std::getline(rows, line)) {
+    const std::vector<std::string> f = split(line);
+    if (f.size() == header.size()) csv_at[f[column("time_s")]] = f;
+  }
+  std::istringstream daa_rows(text);
+  std::getline(daa_rows, line);
+  std::getline(daa_rows, line);
+  int compared = 0;
+  while (std::getline(daa_rows, line)) {
+    std::vector<std::string> f = split(line);
+    ASSERT_EQ(f.size(), 8u) << line;
+    for (auto& x : f) x.erase(0, x.find_first_not_of(' '));
+    ASSERT_TRUE(csv_at.count(f[7])) << "no CSV row at t = " << f[7];
+    const auto& c = csv_at[f[7]];
+    const std::string who = f[0] == "Ownship" ? "host" : "intruder";
+    ASSERT_TRUE(f[0] == "Ownship" || f[0] == "Intruder") << line;
+    EXPECT_EQ(f[0] == "Ownship", compared % 2 == 0) << "ownship first at each time: " << line;
+    EXPECT_EQ(std::stod(f[1]), std::stod(c[column(who + "_e_m")])) << line;
+    EXPECT_EQ(std::stod(f[2]), std::stod(c[column(who + "_n_m")])) << line;
+    EXPECT_EQ(std::stod(f[3]), -std::stod(c[column(who + "_d_m")])) << line;
+    EXPECT_EQ(std::stod(f[4]), std::stod(c[column(who + "_ve_mps")])) << line;
+    EXPECT_EQ(std::stod(f[6]), -std::stod(c[column(who + "_vd_mps")])) << line;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 2 * 101) << "50 s every 0.5 s, two aircraft";
 }
 
 TEST_F(TraceCli, BadSelectionsNameTheFlagAndTheAllowedValues) {
