@@ -78,8 +78,9 @@ def plot(trace, stem):
         an = [n if a else math.nan for n, a in zip(eq["host_n_m"], alert)]
         plan.plot(ae, an, color="tab:orange", lw=4, alpha=0.45, label="alert")
     # Plans and their protected volume where each comes closest to the predicted intruder.
+    end_s = eq["time_s"][-1]
     for i, p in enumerate(trace["plans"]):
-        s = p["samples"]
+        s = [x for x in p["samples"] if x["time_s"] <= end_s]  # the encounter window only
         if not s:
             continue
         plan.plot([x["host_m"][1] for x in s], [x["host_m"][0] for x in s], color="tab:green", lw=0.6,
@@ -111,7 +112,7 @@ def plot(trace, stem):
     for i, (a, b) in enumerate(spans(t, alert)):
         prof.axvspan(a, b, color="tab:orange", alpha=0.15, label="alert" if i == 0 else None)
     for i, p in enumerate(trace["plans"]):
-        s = p["samples"]
+        s = [x for x in p["samples"] if x["time_s"] <= end_s]
         if not s:
             continue
         prof.plot([x["time_s"] for x in s], alt([x["host_m"][2] for x in s]), color="tab:green", lw=0.6, alpha=0.35,
