@@ -75,7 +75,7 @@ void print_progress(std::uint64_t done, std::uint64_t total) {
   if (done == total) std::fprintf(stderr, "\n");
 }
 
-// --results: one line per job in job order, {"job", "spec", "result"} or {"job", "spec", "error"},
+// --results: one line per job in job order, {"job", "spec", "result", "route_deviation"} or {"job", "spec", "error"},
 // for analyses the metric table does not give (miss-distance quantiles, first-alert geometry).
 void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes, const std::string& path) {
   std::ofstream out(path);
@@ -84,6 +84,11 @@ void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes
     nlohmann::json line = {{"job", job}, {"spec", sweep.job(job)}};
     if (outcomes[job].error.empty()) {
       line["result"] = outcomes[job].result;
+      const RouteDeviation& d = outcomes[job].deviation;
+      // How far the avoidance took the host from its route (null without an alert).
+      line["route_deviation"] = d.alert ? nlohmann::json{{"mean_m", d.mean_m}, {"max_m", d.max_m},
+                                                          {"mean_vertical_m", d.mean_vertical_m}}
+                                        : nlohmann::json(nullptr);
     } else {
       line["error"] = outcomes[job].error;
     }
@@ -97,6 +102,7 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   const Sweep sweep = sweep_mode ? load_sweep(o.sweep_file) : sweep_from_flags(o);
   InProcessOptions run_options;
   run_options.threads = o.threads;
+  run_options.route_deviation = !o.results_file.empty();
   if (!o.json && !o.digest && isatty(fileno(stderr))) run_options.progress = print_progress;
   const std::vector<JobOutcome> outcomes = run_sweep_in_process(sweep, run_options);
 
@@ -197,7 +203,7 @@ void add_simulate_command(CLI::App& app) {
   sim->add_flag("--json", options->json, "Print one JSON object");
   sim->add_flag("--digest", options->digest, "Print only the SHA-256 digest of the results");
   sim->add_option("--results", options->results_file,
-                  "Also write every job's spec and result (or error) to FILE, one JSON object per line, in job order");
+                  "Also write every job's spec and result (or error) and its route deviation to FILE, one JSON object per line, in job order");
   sim->callback([options, sim] {
     const bool sweep_mode = !options->sweep_file.empty();
     if (sweep_mode && (sim->count("--encounters") || sim->count("--seed") || sim->count("--logic") ||

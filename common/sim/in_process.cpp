@@ -16,7 +16,13 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
   auto work = [&] {
     for (std::uint64_t job = next++; job < total; job = next++) {
       try {
-        outcomes[job].result = run_job(sweep.job(job));
+        if (options.route_deviation) {
+          JobTrace trace;
+          outcomes[job].result = run_job(sweep.job(job), &trace);
+          outcomes[job].deviation = route_deviation(trace);
+        } else {
+          outcomes[job].result = run_job(sweep.job(job));
+        }
       } catch (const std::exception& e) {
         outcomes[job].error = e.what();
       }

@@ -9,6 +9,7 @@
 
 #include "evaluation/metrics.hpp"
 #include "sim/job.hpp"
+#include "sim/trace.hpp"
 #include "sweep/sweep.hpp"
 
 namespace cafarm {
@@ -17,12 +18,15 @@ struct InProcessOptions {
   int threads = 1;
   // Called now and then from the calling thread with (done, total).
   std::function<void(std::uint64_t, std::uint64_t)> progress;
+  // Also measure each job's route deviation (sim/trace.hpp; runs every job with a trace).
+  bool route_deviation = false;
 };
 
 // One job's outcome: a result, or the error text of a job that failed.
 struct JobOutcome {
   JobResult result;
   std::string error;  // empty on success
+  RouteDeviation deviation;  // with InProcessOptions::route_deviation
 };
 
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options);

@@ -1,5 +1,6 @@
 #include "sim/trace.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -254,6 +255,25 @@ TraceSummary trace_summary(const std::vector<RunSample>& steps) {
     }
   }
   return summary;
+}
+
+RouteDeviation route_deviation(const JobTrace& trace) {
+  RouteDeviation d;
+  const std::size_t n = std::min(trace.equipped.size(), trace.unequipped.size());
+  std::size_t first = 0;
+  while (first < n && !trace.equipped[first].logic.alert) ++first;
+  if (first == n) return d;
+  d.alert = true;
+  double sum = 0.0, sum_vertical = 0.0;
+  for (std::size_t k = first; k < n; ++k) {
+    const Vec3 delta = trace.equipped[k].host.position_m - trace.unequipped[k].host.position_m;
+    sum += delta.norm();
+    sum_vertical += std::abs(delta.z());
+    d.max_m = std::max(d.max_m, delta.norm());
+  }
+  d.mean_m = sum / static_cast<double>(n - first);
+  d.mean_vertical_m = sum_vertical / static_cast<double>(n - first);
+  return d;
 }
 
 }  // namespace cafarm

@@ -48,6 +48,18 @@ struct TraceSummary {
 };
 TraceSummary trace_summary(const std::vector<RunSample>& steps);
 
+// The cost of the avoidance in flown distance: how far the equipped host is
+// from where it would have been (the unequipped run), from the first alert to
+// the end of the window. Not part of JobResult (it is a diagnostic, not in the
+// digest); `cafarm simulate --results` writes it per job.
+struct RouteDeviation {
+  bool alert = false;      // false: the runs never differ, nothing to measure
+  double mean_m = 0.0;     // mean |p_equipped - p_unequipped| over [first alert, end] [m]
+  double max_m = 0.0;      // its maximum [m]
+  double mean_vertical_m = 0.0;  // mean |d_equipped - d_unequipped| [m]
+};
+RouteDeviation route_deviation(const JobTrace& trace);
+
 const char* logic_mode_name(LogicMode mode);
 const char* track_status_name(TrackStatus status);
 

@@ -10,7 +10,11 @@ alerts; Pr(UA) = (FA + IN) / alerts; NM_res = UN + IN (eq. 6.3.4: NMACs of alert
 runs: late alerts LA and induced IN); the NMACs split by the linear time to CPA at the
 first alert (t_lin < 9 s, 9-15 s, >= 15 s); and, over the alerted runs with
 t_lin >= 15 s ("timely" alerts), the 5th percentile and median of the horizontal and
-vertical separation at the closest approach [ft].
+vertical separation at the closest approach [ft]; the route deviation of the alerted runs
+(how far the equipped host flew from its unequipped trajectory after the first alert,
+the job lines' "route_deviation"): mean and 95th percentile of its per-run mean [m].
+Then the targets: TPX against the 10 Hz reactive logic with the 2 Hz detection, and
+TPX+detect10 against it at equal (10 Hz) detection.
 """
 import json
 import sys
@@ -52,10 +56,12 @@ def main(paths):
                 key = (s["campaign_seed"], s["condition"]["name"], s["logic"])
                 if key not in groups:
                     order.append(key)
-                groups[key].append(d["result"])
+                r = dict(d["result"])
+                r["route_deviation"] = d.get("route_deviation")
+                groups[key].append(r)
     print("| seed | condition | logic | NM | RR [95% CI] | alerts | Pr(UA) | NM_res | NM t_lin<9 s | 9-15 s | >=15 s "
-          "| timely: h-miss p5 / p50 [ft] | v-miss p5 / p50 [ft] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| timely: h-miss p5 / p50 [ft] | v-miss p5 / p50 [ft] | route dev. mean / p95 [m] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for key in order:
         rs = groups[key]
         na = sum(r["nmac_unequipped"] for r in rs)
@@ -70,12 +76,16 @@ def main(paths):
         timely = [r for r in rs if r["alert"] and r["first_alert_tcpa_s"] >= 15]
         h = [r["min_horizontal_m"] / FT for r in timely]
         v = [r["min_vertical_m"] / FT for r in timely]
+        dev = [r["route_deviation"]["mean_m"] for r in rs if r["alert"] and r.get("route_deviation")]
+        dev_mean = sum(dev) / len(dev) if dev else None
         ci = wilson(nm, na)
         rr = f"{nm / na:.4f} [{ci[0]:.4f}, {ci[1]:.4f}]" if na else "NULL"
         pr_ua = f"{ua / alerts:.3f}" if alerts else "NULL"
         print(f"| {key[0]} | {key[1]} | {key[2]} | {nm} | {rr} | {alerts} | {pr_ua} | {nm_res} | {early} | {mid} | {late} "
-              f"| {fmt(quantile(h, 0.05))} / {fmt(quantile(h, 0.5))} | {fmt(quantile(v, 0.05))} / {fmt(quantile(v, 0.5))} |")
+              f"| {fmt(quantile(h, 0.05))} / {fmt(quantile(h, 0.5))} | {fmt(quantile(v, 0.05))} / {fmt(quantile(v, 0.5))} "
+              f"| {fmt(dev_mean)} / {fmt(quantile(dev, 0.95))} |")
     targets(groups)
+    targets(groups, improved="CAS-30-500-TPX+detect10", reactive_2="CAS-30-500")
     if failed:
         print(f"\n{failed} failed jobs left out", file=sys.stderr)
         return 3
@@ -85,7 +95,9 @@ def main(paths):
 def targets(groups, improved="CAS-30-500-TPX", reactive_10="CAS-30-500", reactive_2="CAS-30-500@2Hz"):
     """Issue 9's targets, where the job lines hold the improved logic and both reactive ones:
     cooperative (and ideal) conditions: NM(improved) <= NM(reactive 10 Hz); non-cooperative:
-    NM_res(improved) <= NM_res(reactive 10 Hz); always: alerts and Pr(UA) equal to reactive 2 Hz."""
+    NM_res(improved) <= NM_res(reactive 10 Hz); always: alerts and Pr(UA) equal to those of
+    `reactive_2` (the logic of the same detection: the 2 Hz reactive one for TPX, the 10 Hz
+    one for TPX+detect10)."""
     rows = []
     for (seed, cond, logic), rs in groups.items():
         if logic != improved:

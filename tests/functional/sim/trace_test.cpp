@@ -235,3 +235,35 @@ TEST(FastDetection, AlertsExactlyWhenTheTenHertzReactiveLogicDoes) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+RunSample sample_at(double t, const Vec3& host_m, bool alert) {
+  RunSample s{};
+  s.time_s = t;
+  s.host.position_m = host_m;
+  s.logic.alert = alert;
+  return s;
+}
+
+TEST(RouteDeviation, MeanAndMaxOfTheDistanceFromTheUnequippedRunAfterTheFirstAlert) {
+  JobTrace trace;
+  for (int k = 0; k < 6; ++k) {
+    const Vec3 route(100.0 * k, 0.0, -1000.0);
+    trace.unequipped.push_back(sample_at(0.1 * k, route, false));
+    // Equal until the alert at step 2; then 3 m east and 4 m up (5 m), then 6 / 8 m (10 m) at the last step.
+    const double scale = k < 2 ? 0.0 : (k == 5 ? 2.0 : 1.0);
+    trace.equipped.push_back(sample_at(0.1 * k, route + scale * Vec3(0.0, 3.0, -4.0), k >= 2 && k <= 3));
+  }
+  const RouteDeviation d = route_deviation(trace);
+  EXPECT_TRUE(d.alert);
+  EXPECT_DOUBLE_EQ(d.mean_m, (5.0 + 5.0 + 5.0 + 10.0) / 4.0);  // steps 2..5: from the first alert to the end
+  EXPECT_DOUBLE_EQ(d.max_m, 10.0);
+  EXPECT_DOUBLE_EQ(d.mean_vertical_m, (4.0 + 4.0 + 4.0 + 8.0) / 4.0);
+  for (auto& s : trace.equipped) s.logic.alert = false;
+  EXPECT_FALSE(route_deviation(trace).alert);
+}
+
+}  // namespace
+}  // namespace cafarm
