@@ -5,6 +5,7 @@
 // update_period_s() of simulation time with what the host knows, and answers
 // with the manoeuvre command the host flies until the next update.
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,16 @@ struct PlanSnapshot {
   std::string source;   // where a flown plan came from: "planner", "straight_line"; empty otherwise
   std::vector<PlanSnapshotSample> samples;
 };
+
+// Logic names are short ("CAS-30-500-TPX~reactive@5Hz"); a longer one is
+// refused before any parsing (a 100,000-digit name overflowed the stack of
+// std::regex_match, issue 13), naming the limit and only the name's start.
+inline constexpr std::size_t kMaxLogicNameLength = 128;
+inline void check_logic_name_length(const std::string& name) {
+  if (name.size() <= kMaxLogicNameLength) return;
+  throw std::invalid_argument("logic name \"" + name.substr(0, 40) + "...\" (" + std::to_string(name.size()) +
+                              " characters): allowed at most " + std::to_string(kMaxLogicNameLength));
+}
 
 class CollisionAvoidanceLogic {
  public:

@@ -14,7 +14,7 @@ const char* logic_name_forms() {
          "optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz); "
          "\"CAS-<time threshold s>-<distance threshold ft>-TPX\", the improved deliberative logic "
          "(docs/deliberative.md), with the same rate suffix and ingredient forms such as CAS-30-500-TP+volume "
-         "or CAS-30-500-TPX~reactive";
+         "or CAS-30-500-TPX~reactive, and +detect10 on either (detection at 10 Hz)";
 }
 
 LogicOutput NoLogic::update(const LogicInput& input) {
@@ -24,6 +24,7 @@ LogicOutput NoLogic::update(const LogicInput& input) {
 }
 
 std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, const LogicDefaults& defaults) {
+  check_logic_name_length(name);
   if (name == "none") return std::make_unique<NoLogic>();
   if (looks_like_deliberative_name(name)) {
     return std::make_unique<DeliberativeLogic>(DeliberativeParams::from_name(name, defaults.deliberative));
@@ -36,6 +37,7 @@ std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, con
 }
 
 void validate_logic_name(const std::string& name, const LogicDefaults& defaults) {
+  check_logic_name_length(name);
   if (name == "none") return;
   if (looks_like_deliberative_name(name)) {
     (void)DeliberativeParams::from_name(name, defaults.deliberative);

@@ -1,6 +1,7 @@
 #include "logic/baseline/baseline_params.hpp"
 
 #include "core/validation.hpp"
+#include "logic/logic.hpp"  // check_logic_name_length
 
 #include <algorithm>
 #include <cmath>
@@ -69,6 +70,7 @@ BaselineParams BaselineParams::from_name(const std::string& name) { return from_
 
 BaselineParams BaselineParams::from_name(const std::string& name, const BaselineParams& base) {
   static const std::regex pattern(R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
+  check_logic_name_length(name);
   std::smatch m;
   if (!std::regex_match(name, m, pattern)) {
     throw std::invalid_argument("logic name \"" + name + "\": " + kNameForm);

@@ -1,6 +1,7 @@
 #include "logic/deliberative/deliberative_params.hpp"
 
 #include "core/validation.hpp"
+#include "logic/logic.hpp"  // check_logic_name_length
 
 #include "planner/solver.hpp"
 
@@ -134,6 +135,7 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name) {
 DeliberativeParams DeliberativeParams::from_name(const std::string& name, const DeliberativeParams& base) {
   static const std::regex pattern(
       R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)-TP(X?)((?:[+~][a-z][a-z0-9]*)*)(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
+  check_logic_name_length(name);
   std::smatch m;
   if (!std::regex_match(name, m, pattern)) {
     throw std::invalid_argument("logic name \"" + name + "\": " + kNameForm);

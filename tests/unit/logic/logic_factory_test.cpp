@@ -141,3 +141,31 @@ TEST(LogicFactory, UnknownNamesListTheAllowedForms) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// Issue 13: "CAS-" + 100,000 digits + "-500" overflowed the stack inside
+// std::regex_match. Every entry point refuses an over-long name before parsing.
+TEST(LogicFactory, OverLongNamesAreRefusedBeforeParsingNamingTheLimit) {
+  const std::string huge = "CAS-" + std::string(100000, '3') + "-500";
+  const std::string huge_tp = "CAS-30-500-TP" + std::string(50000, '+') ;
+  for (const std::string& name : {huge, huge_tp, huge + "-TPX"}) {
+    for (auto call : {+[](const std::string& n) { validate_logic_name(n); }, +[](const std::string& n) { make_logic(n); },
+                      +[](const std::string& n) { BaselineParams::from_name(n); },
+                      +[](const std::string& n) { DeliberativeParams::from_name(n); }}) {
+      try {
+        call(name);
+        ADD_FAILURE() << "an over-long name was accepted";
+      } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("allowed at most 128"), std::string::npos) << what.substr(0, 200);
+        EXPECT_LT(what.size(), 300u) << "the message must not repeat the whole name";
+      }
+    }
+  }
+  EXPECT_NO_THROW(validate_logic_name("CAS-30-500-TPX~volume~reactive~hysteresis~dense~envelope+detect10@2Hz"));
+}
+
+}  // namespace
+}  // namespace cafarm
