@@ -73,6 +73,9 @@ TEST(SimulateCli, BadArgumentsNameTheFlagAndExitNonZero) {
   EXPECT_NE(logic.exit_code, 0);
   EXPECT_NE(logic.out.find("--logic"), std::string::npos) << logic.out;
   EXPECT_NE(logic.out.find("CAS-30-500"), std::string::npos) << logic.out;  // the allowed form
+  const CliRun huge = cafarm("simulate --logic CAS-" + std::string(40000, '3') + "-500");
+  EXPECT_EQ(huge.exit_code, 1) << "an over-long logic name must be an error, not a crash";
+  EXPECT_NE(huge.out.find("allowed at most 128"), std::string::npos) << huge.out.substr(0, 300);
   const CliRun noise = cafarm("simulate --noise-level -1 --json");
   EXPECT_NE(noise.exit_code, 0);
   EXPECT_NE(noise.out.find("--noise-level"), std::string::npos) << noise.out;
