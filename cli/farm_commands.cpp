@@ -370,6 +370,18 @@ void add_farm_commands(CLI::App& app) {
       s.query_csv(*sql, std::cout);
     });
   }
+  // ---------------------------------------------------------------- migrate
+  {
+    auto* cmd = app.add_subcommand("migrate", "Upgrade a store of an older schema version to this cafarm's (results kept; docs/schema.md)");
+    cmd->footer("Example:\n  cafarm migrate --db campaign.db");
+    auto db = std::make_shared<std::string>();
+    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->callback([=] {
+      const store::Store s(*db, store::Store::Mode::read_write);
+      std::cout << *db << (s.migrated() ? ": upgraded to schema version " : ": already at schema version ")
+                << store::kSchemaVersion << "\n";
+    });
+  }
   // ---------------------------------------------------------------- digest
   {
     auto* cmd = app.add_subcommand("digest", "Print the SHA-256 digest of a finished campaign's results (equal to `cafarm simulate --sweep FILE --digest` for the same sweep)");

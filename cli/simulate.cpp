@@ -69,6 +69,14 @@ Sweep sweep_from_flags(const SimulateOptions& o) {
   }
 }
 
+// A metric for the text table: 4 decimals, or NULL when it has no denominator.
+std::string number_or_null(const nlohmann::json& v) {
+  if (v.is_null()) return "NULL";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4f", v.get<double>());
+  return buffer;
+}
+
 void print_progress(std::uint64_t done, std::uint64_t total) {
   std::fprintf(stderr, "\rsimulated %llu / %llu", static_cast<unsigned long long>(done),
                static_cast<unsigned long long>(total));
@@ -161,10 +169,13 @@ int run(const SimulateOptions& o, bool sweep_mode) {
     std::printf("%-22s %-16s %6s %6s %6s %8s %8s %8s\n", "condition", "logic", "n", "nmac", "alerts", "RR", "Pr(NM)",
                 "Pr(UA)");
     for (const auto& row : out["results"])
-      std::printf("%-22s %-16s %6llu %6llu %6llu %8.4f %8.4f %8.4f\n", row["condition"].get<std::string>().c_str(),
+      std::printf("%-22s %-16s %6llu %6llu %6llu %8s %8s %8s\n", row["condition"].get<std::string>().c_str(),
                   row["logic"].get<std::string>().c_str(), row["n"].get<unsigned long long>(),
                   row["nmac"].get<unsigned long long>(), row["alerts"].get<unsigned long long>(),
-                  row["rr"].get<double>(), row["pr_nmac"].get<double>(), row["pr_ua"].get<double>());
+                  number_or_null(row["rr"]).c_str(), number_or_null(row["pr_nmac"]).c_str(),
+                  number_or_null(row["pr_ua"]).c_str());
+  } else if (out["pr_nmac"].is_null()) {
+    std::printf("encounters 0 (every job failed): Pr(NM) = NULL\n");
   } else {
     std::printf("encounters %llu, NMAC %llu, Pr(NM) = %.4f [%.4f, %.4f] (Wilson 95%%)\n",
                 out["n"].get<unsigned long long>(), out["nmac"].get<unsigned long long>(), out["pr_nmac"].get<double>(),

@@ -126,8 +126,13 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
     if (fresh) {
       exec("PRAGMA journal_mode = WAL");
       init_schema();
-    } else {
-      check_header();
+    } else if (check_header() == 1) {
+      // An older store: upgraded when opened for writing; a read-only command says how.
+      if (mode == Mode::read_only)
+        throw StoreError(path + ": database schema version 1, this cafarm reads version " +
+                         std::to_string(kSchemaVersion) + ": upgrade it with `cafarm migrate --db " + path +
+                         "` (its results are kept; only the views change)");
+      migrate_from_v1();
     }
     if (mode != Mode::read_only) exec("PRAGMA synchronous = NORMAL");
   } catch (...) {
@@ -148,7 +153,7 @@ void Store::exec(const char* sql) const {
   }
 }
 
-void Store::check_header() const {
+int Store::check_header() const {
   // Read-only checks: nothing here writes to the file.
   try {
     Stmt app(db_, "PRAGMA application_id");
@@ -159,9 +164,9 @@ void Store::check_header() const {
     const std::int64_t user_version = version.i64(0);
     if (application_id != kApplicationId)
       throw StoreError(path_ + ": not a cafarm database (application_id " + std::to_string(application_id) + ")");
-    if (user_version != kSchemaVersion)
+    if (user_version != kSchemaVersion && user_version != 1)
       throw StoreError(path_ + ": database schema version " + std::to_string(user_version) +
-                       ", but this cafarm reads version " + std::to_string(kSchemaVersion));
+                       ", but this cafarm reads version " + std::to_string(kSchemaVersion) + " (and upgrades version 1)");
     Stmt check(db_, "PRAGMA quick_check");
     std::string first;
     int rows = 0;
@@ -169,6 +174,7 @@ void Store::check_header() const {
       if (rows++ == 0) first = check.text(0);
     }
     if (rows != 1 || first != "ok") throw StoreError(path_ + ": database is corrupt: " + first);
+    return static_cast<int>(user_version);
   } catch (const StoreError& e) {
     const std::string what = e.what();
     if (what.rfind(path_, 0) == 0) throw;
@@ -180,7 +186,27 @@ void Store::init_schema() {
   exec("BEGIN IMMEDIATE");
   try {
     exec(detail::kSchemaV1Sql);
+    exec(detail::kSchemaV2Sql);
     exec("COMMIT");
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+void Store::migrate_from_v1() {
+  exec("BEGIN IMMEDIATE");
+  try {
+    // Another process may have upgraded it between the check and the lock.
+    bool old = false;
+    {
+      Stmt version(db_, "PRAGMA user_version");
+      version.step();
+      old = version.i64(0) == 1;
+    }
+    if (old) exec(detail::kSchemaV2Sql);
+    exec("COMMIT");
+    migrated_ = old;
   } catch (...) {
     sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;
@@ -554,9 +580,13 @@ void Store::query_csv(const std::string& sql, std::ostream& out) const {
 
 std::string format_metric_table(const std::vector<nlohmann::json>& rows) {
   std::ostringstream s;
-  auto num = [](const nlohmann::json& row, const char* key) {
+  // A metric without a denominator (NULL in the view) prints as NULL, never as 0.
+  auto num = [](const nlohmann::json& row, const std::string& key) -> std::string {
     const auto it = row.find(key);
-    return it == row.end() || it->is_null() ? 0.0 : it->get<double>();
+    if (it == row.end() || it->is_null()) return "NULL";
+    std::ostringstream v;
+    v << std::fixed << std::setprecision(4) << it->get<double>();
+    return v.str();
   };
   auto count = [](const nlohmann::json& row, const char* key) {
     const auto it = row.find(key);
@@ -564,24 +594,22 @@ std::string format_metric_table(const std::vector<nlohmann::json>& rows) {
   };
   s << std::left << std::setw(18) << "condition" << std::setw(18) << "logic" << std::right << std::setw(7) << "n"
     << std::setw(6) << "CR" << std::setw(6) << "CD" << std::setw(6) << "FA" << std::setw(6) << "MD" << std::setw(6)
-    << "IN" << std::setw(6) << "LA" << "  " << std::setw(24) << "RR [95% CI]" << std::setw(24) << "Pr(NMAC) [95% CI]"
-    << std::setw(24) << "Pr(UA) [95% CI]" << std::setw(8) << "Pr(SC)" << std::setw(8) << "Pr(CoC)" << std::setw(8)
-    << "E(ava)" << std::setw(8) << "E(err)" << "\n";
+    << "IN" << std::setw(6) << "LA" << std::setw(7) << "NMres" << "  " << std::setw(24) << "RR [95% CI]"
+    << std::setw(24) << "Pr(NMAC) [95% CI]" << std::setw(24) << "Pr(UA) [95% CI]" << std::setw(8) << "Pr(SC)"
+    << std::setw(8) << "Pr(CoC)" << std::setw(8) << "E(ava)" << std::setw(8) << "E(err)" << "\n";
   auto ci = [&](const nlohmann::json& row, const std::string& key) {
-    std::ostringstream c;
-    c << std::fixed << std::setprecision(4) << num(row, key.c_str()) << " [" << num(row, (key + "_ci95_lo").c_str())
-      << "," << num(row, (key + "_ci95_hi").c_str()) << "]";
-    return c.str();
+    const std::string value = num(row, key);
+    if (value == "NULL") return value;
+    return value + " [" + num(row, key + "_ci95_lo") + "," + num(row, key + "_ci95_hi") + "]";
   };
   for (const auto& row : rows) {
     s << std::left << std::setw(18) << row.value("condition", "") << std::setw(18) << row.value("logic", "")
       << std::right << std::setw(7) << count(row, "n") << std::setw(6) << count(row, "cr") << std::setw(6)
       << count(row, "cd") << std::setw(6) << count(row, "fa") << std::setw(6) << count(row, "md") << std::setw(6)
-      << count(row, "in") << std::setw(6) << count(row, "la") << "  " << std::setw(24) << ci(row, "rr")
-      << std::setw(24) << ci(row, "pr_nmac") << std::setw(24) << ci(row, "pr_ua") << std::fixed
-      << std::setprecision(4) << std::setw(8) << num(row, "pr_sc") << std::setw(8) << num(row, "pr_coc")
-      << std::setw(8) << num(row, "e_ava") << std::setw(8) << num(row, "e_err") << "\n";
-    s.unsetf(std::ios::fixed);
+      << count(row, "in") << std::setw(6) << count(row, "la") << std::setw(7) << count(row, "nm_res") << "  "
+      << std::setw(24) << ci(row, "rr") << std::setw(24) << ci(row, "pr_nmac") << std::setw(24) << ci(row, "pr_ua")
+      << std::setw(8) << num(row, "pr_sc") << std::setw(8) << num(row, "pr_coc") << std::setw(8) << num(row, "e_ava")
+      << std::setw(8) << num(row, "e_err") << "\n";
   }
   return s.str();
 }

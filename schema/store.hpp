@@ -25,7 +25,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 
 class StoreError : public std::runtime_error {
@@ -124,6 +124,8 @@ class Store {
   Store& operator=(const Store&) = delete;
 
   const std::string& path() const { return path_; }
+  // True when opening upgraded a version-1 store to this version.
+  bool migrated() const { return migrated_; }
 
   // Expands a (validated) sweep into a new campaign: campaigns, encounters,
   // conditions, logics and jobs, in one transaction. Returns the campaign id.
@@ -157,11 +159,15 @@ class Store {
 
  private:
   void exec(const char* sql) const;
-  void check_header() const;
+  // Returns the schema version (after the checks that need no write).
+  int check_header() const;
   void init_schema();
+  // Version 1 -> 2 in one transaction (schema_v2.sql: views only, results kept).
+  void migrate_from_v1();
   std::string path_;
   Mode mode_;
   sqlite3* db_ = nullptr;
+  bool migrated_ = false;
 };
 
 // Formats a metrics row (from Store::metrics) as one line of the metric table.

@@ -49,7 +49,19 @@ def run(cafarm, args):
     return json.loads(out.stdout)
 
 
+def num(x, spec):
+    """A metric as text: NULL where it has no denominator (cafarm writes null, never 0)."""
+    return "NULL" if x is None else format(x, spec)
+
+
+def ci(interval):
+    """The [lo, hi] of a metric, (None, None) when it is null."""
+    return (None, None) if interval is None else interval
+
+
 def fmt_ci(lo, hi, digits=4):
+    if lo is None or hi is None:
+        return "[NULL]"
     return f"[{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
@@ -70,7 +82,7 @@ def table_4_2(cafarm, threads):
     lo, hi = wilson(k, n)
     print(f"| both not manoeuvring | {k} ({k / n:.1%}) | {fmt_ci(lo, hi, 3)} | 227 (6.0%) |")
     lo, hi = d["pr_nmac_ci95"]
-    print(f"| NMAC (unequipped) | {d['nmac']} (Pr {d['pr_nmac']:.3f}) | {fmt_ci(lo, hi, 3)} | 1615 (0.425); Table 6.3: 1605 (0.422) |")
+    print(f"| NMAC (unequipped) | {d['nmac']} (Pr {num(d['pr_nmac'], '.3f')}) | {fmt_ci(lo, hi, 3)} | 1615 (0.425); Table 6.3: 1605 (0.422) |")
     print()
 
 
@@ -84,8 +96,8 @@ def table_4_5(cafarm, threads):
         cells = []
         for c in ("cooperative-1", "non-cooperative-1"):
             r = rows[c]
-            lo, hi = r[key + "_ci95"]
-            cells += [f"{r[key]:.4f} {fmt_ci(lo, hi)}", f"{TABLE_4_5[c][key]:.4f}"]
+            lo, hi = ci(r[key + "_ci95"])
+            cells += [f"{num(r[key], '.4f')} {fmt_ci(lo, hi)}", f"{TABLE_4_5[c][key]:.4f}"]
         print(f"| {label} | " + " | ".join(cells) + " |")
     for key, label in (("nmac", "NMAC"), ("necessary_alerts", "necessary alerts"), ("alerts", "issued alerts"),
                        ("cr", "correct rejection"), ("cd", "correct detection"), ("fa", "false alarm"),
@@ -100,7 +112,7 @@ def table_4_5(cafarm, threads):
                                ("pr_sc", "Pr(SC)", ("-", "-")), ("pr_coc", "Pr(CoC)", ("-", "-"))):
         cells = []
         for c, t in zip(("cooperative-1", "non-cooperative-1"), thesis):
-            cells += [f"{rows[c][key]:.3f}", t]
+            cells += [num(rows[c][key], ".3f"), t]
         print(f"| {label} | " + " | ".join(cells) + " |")
     print("\n(Counts: the bracket is the Wilson 95% interval of the proportion, times N.)\n")
 
@@ -123,7 +135,7 @@ def soc(cafarm, threads):
         cells = []
         for c in conditions:
             r = by[(c, logic)]
-            cells.append(f"{r['rr']:.4f} [{r['rr_ci95'][0]:.3f}, {r['rr_ci95'][1]:.3f}] / {r['pr_ua']:.3f}")
+            cells.append(f"{num(r['rr'], '.4f')} [{num(ci(r['rr_ci95'])[0], '.3f')}, {num(ci(r['rr_ci95'])[1], '.3f')}] / {num(r['pr_ua'], '.3f')}")
         print(f"| {logic} | " + " | ".join(cells) + " |")
     print()
 
@@ -135,9 +147,9 @@ def noise(cafarm, threads):
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in d["results"]:
         s = r["subset_sd"]
-        print(f"| {r['condition']} | {r['pr_nmac']:.4f} ± {s['pr_nmac']:.4f} | {r['pr_ua']:.3f} ± {s['pr_ua']:.3f} | "
-              f"{r['md']} | {r['in']} | {r['la']} | {r['e_ava']:.3f} ± {s['e_ava']:.3f} | "
-              f"{r['e_err']:.3f} ± {s['e_err']:.3f} | {r['pr_coc']:.3f} ± {s['pr_coc']:.3f} | {r['pr_sc']:.4f} ± {s['pr_sc']:.4f} |")
+        print(f"| {r['condition']} | {num(r['pr_nmac'], '.4f')} ± {num(s['pr_nmac'], '.4f')} | {num(r['pr_ua'], '.3f')} ± {num(s['pr_ua'], '.3f')} | "
+              f"{r['md']} | {r['in']} | {r['la']} | {num(r['e_ava'], '.3f')} ± {num(s['e_ava'], '.3f')} | "
+              f"{num(r['e_err'], '.3f')} ± {num(s['e_err'], '.3f')} | {num(r['pr_coc'], '.3f')} ± {num(s['pr_coc'], '.3f')} | {num(r['pr_sc'], '.4f')} ± {num(s['pr_sc'], '.4f')} |")
     print()
 
 
@@ -148,8 +160,8 @@ def table_6_3(cafarm, threads):
     print("|---|---|---|---|---|---|---|---|")
     for r in d["results"]:
         nm, rr = TABLE_6_3.get(r["logic"], ("-", "-"))
-        print(f"| {r['logic']} | {r['nmac']} | {nm} | {r['pr_nmac']:.2e} {fmt_ci(*r['pr_nmac_ci95'])} | "
-              f"{r['rr']:.3f} {fmt_ci(*r['rr_ci95'], 3)} | {rr} | {r['pr_coc']:.3f} | {r['pr_sc']:.4f} |")
+        print(f"| {r['logic']} | {r['nmac']} | {nm} | {num(r['pr_nmac'], '.2e')} {fmt_ci(*ci(r['pr_nmac_ci95']))} | "
+              f"{num(r['rr'], '.3f')} {fmt_ci(*ci(r['rr_ci95']), 3)} | {rr} | {num(r['pr_coc'], '.3f')} | {num(r['pr_sc'], '.4f')} |")
     print()
 
 
@@ -162,7 +174,7 @@ def table_7_2(cafarm, threads):
     for c in ("cooperative-1", "non-cooperative-1"):
         b, t = by[(c, "CAS-30-500@2Hz")], by[(c, "CAS-30-500-TP")]
         tb, tt = TABLE_7_2[c]
-        print(f"| {c} | {b['rr']:.4f} {fmt_ci(*b['rr_ci95'])} | {tb} | {t['rr']:.4f} {fmt_ci(*t['rr_ci95'])} | {tt} |")
+        print(f"| {c} | {num(b['rr'], '.4f')} {fmt_ci(*ci(b['rr_ci95']))} | {tb} | {num(t['rr'], '.4f')} {fmt_ci(*ci(t['rr_ci95']))} | {tt} |")
     c = "non-cooperative-1"
     b, t = by[(c, "CAS-30-500@2Hz")], by[(c, "CAS-30-500-TP")]
     tb, tt = TABLE_7_2[c + " without MD"]
@@ -182,8 +194,8 @@ def sensitivity(cafarm, threads):
     print("|---|---|---|---|---|---|---|---|")
     for r in d["results"]:
         s = r["subset_sd"]
-        print(f"| {r['condition']} | {r['logic']} | {r['rr']:.4f} ± {s['rr']:.4f} | {r['pr_ua']:.3f} ± {s['pr_ua']:.3f} | "
-              f"{r['nmac']} | {r['nm_res']} | {r['md']} | {r['e_ava']:.3f} |")
+        print(f"| {r['condition']} | {r['logic']} | {num(r['rr'], '.4f')} ± {num(s['rr'], '.4f')} | {num(r['pr_ua'], '.3f')} ± {num(s['pr_ua'], '.3f')} | "
+              f"{r['nmac']} | {r['nm_res']} | {r['md']} | {num(r['e_ava'], '.3f')} |")
     print()
 
 

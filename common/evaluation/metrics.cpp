@@ -1,6 +1,7 @@
 #include "evaluation/metrics.hpp"
 
 #include <cmath>
+#include <string>
 
 namespace cafarm {
 
@@ -12,7 +13,7 @@ Proportion wilson(std::uint64_t k, std::uint64_t n) {
   const double z2n = z * z / nn;
   const double centre = (p + z2n / 2.0) / (1.0 + z2n);
   const double half = z * std::sqrt(p * (1.0 - p) / nn + z2n / (4.0 * nn)) / (1.0 + z2n);
-  return {p, std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  return {p, std::max(0.0, centre - half), std::min(1.0, centre + half), n};
 }
 
 void OutcomeCounts::add(const JobResult& r) {
@@ -56,8 +57,12 @@ Metrics compute_metrics(const OutcomeCounts& c) {
 
 nlohmann::json metrics_row(const OutcomeCounts& c) {
   const Metrics m = compute_metrics(c);
-  auto ci = [](const Proportion& p) { return nlohmann::json::array({p.lo, p.hi}); };
   nlohmann::json j;
+  // "<name>" and "<name>_ci95": null without a denominator.
+  auto put = [&j](const std::string& name, const Proportion& p) {
+    j[name] = p.defined() ? nlohmann::json(p.value) : nlohmann::json(nullptr);
+    j[name + "_ci95"] = p.defined() ? nlohmann::json::array({p.lo, p.hi}) : nlohmann::json(nullptr);
+  };
   j["n"] = c.n;
   j["cr"] = c.cr;
   j["cd"] = c.cd;
@@ -70,18 +75,14 @@ nlohmann::json metrics_row(const OutcomeCounts& c) {
   j["necessary_alerts"] = c.necessary_alerts();
   j["secondary_conflicts"] = c.secondary_conflicts;
   j["clear_of_conflict"] = c.clear_of_conflict;
-  j["rr"] = m.rr.value;
-  j["rr_ci95"] = ci(m.rr);
-  j["pr_nmac"] = m.pr_nmac.value;
-  j["pr_nmac_ci95"] = ci(m.pr_nmac);
-  j["pr_ua"] = m.pr_ua.value;
-  j["pr_ua_ci95"] = ci(m.pr_ua);
-  j["pr_sc"] = m.pr_sc.value;
-  j["pr_sc_ci95"] = ci(m.pr_sc);
-  j["pr_coc"] = m.pr_coc.value;
-  j["pr_coc_ci95"] = ci(m.pr_coc);
-  j["e_ava"] = m.e_ava;
-  j["e_err"] = m.e_err;
+  put("rr", m.rr);
+  put("pr_nmac", m.pr_nmac);
+  put("pr_ua", m.pr_ua);
+  put("pr_sc", m.pr_sc);
+  put("pr_coc", m.pr_coc);
+  const bool alerted = c.alerts() > 0;
+  j["e_ava"] = alerted ? nlohmann::json(m.e_ava) : nlohmann::json(nullptr);
+  j["e_err"] = alerted ? nlohmann::json(m.e_err) : nlohmann::json(nullptr);
   j["nm_res"] = c.resolution_nmacs();
   nlohmann::json emergencies = nlohmann::json::array();
   for (std::size_t e = 0; e < kEmergencyConditions.size(); ++e) {
@@ -89,8 +90,9 @@ nlohmann::json metrics_row(const OutcomeCounts& c) {
     emergencies.push_back({{"condition", kEmergencyConditions[e].name},
                            {"n", c.emergencies[e]},
                            {"nmac", c.emergency_nmacs[e]},
-                           {"pr_nm_given_e", p.value},
-                           {"pr_nm_given_e_ci95", ci(p)}});
+                           {"pr_nm_given_e", p.defined() ? nlohmann::json(p.value) : nlohmann::json(nullptr)},
+                           {"pr_nm_given_e_ci95",
+                            p.defined() ? nlohmann::json::array({p.lo, p.hi}) : nlohmann::json(nullptr)}});
   }
   j["emergencies"] = emergencies;
   return j;

@@ -12,9 +12,12 @@
 namespace cafarm {
 
 struct Proportion {
-  double value = 0.0;  // k / n (0 when n = 0)
+  double value = 0.0;  // k / n (0 when n = 0: then undefined, see defined())
   double lo = 0.0;     // Wilson 95% lower bound
   double hi = 0.0;     // Wilson 95% upper bound
+  std::uint64_t n = 0; // the denominator
+  // A proportion of nothing is no measurement: metrics_row writes it as null.
+  bool defined() const { return n > 0; }
 };
 
 // Wilson score interval at 95% (z = 1.959964).
@@ -70,7 +73,9 @@ struct Metrics {
 Metrics compute_metrics(const OutcomeCounts& counts);
 
 // The JSON object of one (condition, logic) row, with the field names shared
-// by `cafarm simulate --json` and the SQL view `metrics`.
+// by `cafarm simulate --json` and the SQL view `metrics`. A proportion whose
+// denominator is 0 (no necessary alert, no alert, no result) and the
+// feedback means without an alert are null, never 0.
 nlohmann::json metrics_row(const OutcomeCounts& counts);
 
 }  // namespace cafarm

@@ -1,6 +1,7 @@
 #include "evaluation/subsets.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "core/random.hpp"
@@ -19,8 +20,9 @@ std::vector<int> random_subsets(std::uint64_t seed, std::uint64_t n, int subsets
 }
 
 namespace {
+// NaN (written as null) with fewer than two defined values: no spread was measured.
 double sample_sd(const std::vector<double>& values) {
-  if (values.size() < 2) return 0.0;
+  if (values.size() < 2) return std::numeric_limits<double>::quiet_NaN();
   const double mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
   double sum = 0.0;
   for (double v : values) sum += (v - mean) * (v - mean);
@@ -32,20 +34,27 @@ SubsetSpread subset_spread(const std::vector<OutcomeCounts>& per_subset) {
   std::vector<double> rr, nmac, ua, sc, coc, ava, err;
   for (const auto& counts : per_subset) {
     const Metrics m = compute_metrics(counts);
-    rr.push_back(m.rr.value);
-    nmac.push_back(m.pr_nmac.value);
-    ua.push_back(m.pr_ua.value);
-    sc.push_back(m.pr_sc.value);
-    coc.push_back(m.pr_coc.value);
-    ava.push_back(m.e_ava);
-    err.push_back(m.e_err);
+    // A subset where a proportion has no denominator contributes nothing to its spread.
+    auto add = [](std::vector<double>& to, const Proportion& p) {
+      if (p.defined()) to.push_back(p.value);
+    };
+    add(rr, m.rr);
+    add(nmac, m.pr_nmac);
+    add(ua, m.pr_ua);
+    add(sc, m.pr_sc);
+    add(coc, m.pr_coc);
+    if (counts.alerts() > 0) {
+      ava.push_back(m.e_ava);
+      err.push_back(m.e_err);
+    }
   }
   return {sample_sd(rr), sample_sd(nmac), sample_sd(ua), sample_sd(sc), sample_sd(coc), sample_sd(ava), sample_sd(err)};
 }
 
 nlohmann::json to_json(const SubsetSpread& s) {
-  return {{"rr", s.rr},       {"pr_nmac", s.pr_nmac}, {"pr_ua", s.pr_ua}, {"pr_sc", s.pr_sc},
-          {"pr_coc", s.pr_coc}, {"e_ava", s.e_ava},     {"e_err", s.e_err}};
+  auto v = [](double x) { return std::isnan(x) ? nlohmann::json(nullptr) : nlohmann::json(x); };
+  return {{"rr", v(s.rr)},       {"pr_nmac", v(s.pr_nmac)}, {"pr_ua", v(s.pr_ua)}, {"pr_sc", v(s.pr_sc)},
+          {"pr_coc", v(s.pr_coc)}, {"e_ava", v(s.e_ava)},     {"e_err", v(s.e_err)}};
 }
 
 }  // namespace cafarm

@@ -19,6 +19,8 @@ namespace cafarm {
 std::vector<int> random_subsets(std::uint64_t seed, std::uint64_t n, int subsets = 4);
 
 // Sample standard deviation (n - 1) over the subsets of each metric.
+// Sample SD over the subsets where the metric is defined; NaN (to_json: null)
+// with fewer than two such subsets.
 struct SubsetSpread {
   double rr = 0.0, pr_nmac = 0.0, pr_ua = 0.0, pr_sc = 0.0, pr_coc = 0.0, e_ava = 0.0, e_err = 0.0;
 };

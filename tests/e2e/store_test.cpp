@@ -2,8 +2,12 @@
 // one result per job with duplicates counted, the digest, read-only queries.
 #include <unistd.h>
 
+#include <sqlite3.h>
+
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -143,6 +147,148 @@ TEST_F(StoreTest, AssignmentsResumeAndReadOnlyQueries) {
   EXPECT_THROW(ro.query_csv("DELETE FROM jobs", ignored), StoreError);
   EXPECT_THROW(ro.query_csv("SELECT 1; SELECT 2", ignored), StoreError);
   EXPECT_THROW(Store(path_ + ".missing", Store::Mode::read_only), StoreError);
+}
+
+}  // namespace
+}  // namespace cafarm::store
+
+namespace cafarm::store {
+namespace {
+
+class StoreV2Test : public StoreTest {
+ protected:
+  // A campaign whose (cooperative-0, none) jobs all failed; random results elsewhere.
+  std::int64_t fill(Store& store, std::vector<OutcomeCounts>& counts) {
+    const std::int64_t id = store.create_campaign(sweep_, {});
+    std::mt19937_64 g(7);
+    counts.assign(4, OutcomeCounts{});
+    WriteBatch batch;
+    for (std::uint64_t job = 0; job < sweep_.job_count(); ++job) {
+      StoredResult r;
+      r.job = job;
+      r.worker_id = "w";
+      if (job < sweep_.encounter_count) {
+        r.error = "every job of this group failed";
+      } else {
+        r.ok = true;
+        r.result = fake_result(g);
+        std::uniform_real_distribution<double> unit(0.0, 1.0);
+        r.result.first_alert_tcpa_s = r.result.alert ? 20.0 * unit(g) : 0.0;
+        r.result.first_alert_range_h_m = r.result.alert ? 1000.0 * unit(g) : 0.0;
+        r.result.first_alert_range_v_m = r.result.alert ? 500.0 * unit(g) : 0.0;
+        r.canonical = canonical_result(r.result);
+        counts[job / sweep_.encounter_count].add(r.result);
+      }
+      batch.results.push_back(r);
+    }
+    store.write(id, batch);
+    return id;
+  }
+};
+
+TEST_F(StoreV2Test, AGroupWithoutResultsHasNullMetricsAndTheNewColumnsAreThere) {
+  Store store(path_, Store::Mode::create);
+  std::vector<OutcomeCounts> counts;
+  const std::int64_t id = fill(store, counts);
+  const auto rows = store.metrics(id);
+  ASSERT_EQ(rows.size(), 4u);
+  const nlohmann::json& empty = rows[0];
+  EXPECT_EQ(empty["n"], 0);
+  for (const char* key : {"rr", "rr_ci95_lo", "pr_nmac", "pr_nmac_ci95_hi", "pr_ua", "pr_sc", "pr_coc", "e_ava", "e_err"})
+    EXPECT_TRUE(empty[key].is_null()) << key << " = " << empty[key] << ": a metric of no result must be NULL";
+  EXPECT_TRUE(metrics_row(counts[0])["rr"].is_null()) << "and so must the library's";
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(rows[k]["nm_res"], metrics_row(counts[k])["nm_res"]) << k;
+    EXPECT_EQ(rows[k]["field_of_regard"], 0);
+    EXPECT_EQ(rows[k]["noise"], k >= 2 ? 1 : 0);
+    EXPECT_EQ(rows[k]["noise_level"].get<double>(), k >= 2 ? 1.0 : 0.0);
+  }
+  const std::string table = format_metric_table(rows);
+  EXPECT_NE(table.find("NULL"), std::string::npos) << table;
+}
+
+TEST_F(StoreV2Test, EmergencyViewEqualsTheLibrarysTables6_4And6_5) {
+  Store store(path_, Store::Mode::create);
+  std::vector<OutcomeCounts> counts;
+  const std::int64_t id = fill(store, counts);
+  std::ostringstream csv;
+  store.query_csv("SELECT emergency_id, n, nmac, pr_nm_given_e, pr_nm_given_e_ci95_lo, pr_nm_given_e_ci95_hi "
+                  "FROM emergencies WHERE campaign_id = " + std::to_string(id),
+                  csv);
+  std::istringstream lines(csv.str());
+  std::string line;
+  std::getline(lines, line);  // header
+  int checked = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    const nlohmann::json expected = metrics_row(counts[k])["emergencies"];
+    for (std::size_t index = 0; index < expected.size(); ++index) {
+      const nlohmann::json& e = expected[index];
+      ASSERT_TRUE(std::getline(lines, line));
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      std::string x;
+      while (std::getline(ss, x, ',')) f.push_back(x);
+      if (!line.empty() && line.back() == ',') f.emplace_back();
+      ASSERT_GE(f.size(), 4u) << line;
+      EXPECT_EQ(f[0], std::to_string(index)) << "emergency " << e["condition"];
+      EXPECT_EQ(std::stoll(f[1]), e["n"].get<long long>()) << line;
+      EXPECT_EQ(std::stoll(f[2]), e["nmac"].get<long long>()) << line;
+      if (e["pr_nm_given_e"].is_null()) {
+        EXPECT_EQ(f[3], "") << line;
+      } else {
+        EXPECT_NEAR(std::stod(f[3]), e["pr_nm_given_e"].get<double>(), 1e-12) << line;
+        EXPECT_NEAR(std::stod(f[4]), e["pr_nm_given_e_ci95"][0].get<double>(), 1e-12) << line;
+        EXPECT_NEAR(std::stod(f[5]), e["pr_nm_given_e_ci95"][1].get<double>(), 1e-12) << line;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 4 * 8);
+  EXPECT_FALSE(std::getline(lines, line)) << "extra row: " << line;
+}
+
+// A store of schema version 1 (the tables of today with the version-1 views):
+// read-only commands refuse it saying how to upgrade; opening it for writing
+// (or `cafarm migrate`) upgrades it in place with its results and digest unchanged.
+TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) {
+  std::vector<OutcomeCounts> counts;
+  std::string digest_before;
+  std::vector<nlohmann::json> metrics_before;
+  {
+    Store store(path_, Store::Mode::create);
+    const std::int64_t id = fill(store, counts);
+    digest_before = store.digest(id);
+    metrics_before = store.metrics(id);
+  }
+  {
+    // Back to version 1: drop what version 2 added, recreate the version-1 views.
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &h), SQLITE_OK);
+    std::ifstream v1(std::string(CAFARM_SOURCE_DIR) + "/schema/schema_v1.sql");
+    std::stringstream text;
+    text << v1.rdbuf();
+    const std::string sql = text.str();
+    const std::string views = sql.substr(sql.find("CREATE VIEW outcome_counts"));
+    const std::string downgrade = "DROP VIEW emergencies; DROP VIEW metrics; DROP VIEW wilson; DROP VIEW rates; "
+                                  "DROP VIEW emergency_counts; DROP VIEW outcome_counts; DROP TABLE emergency_conditions; " +
+                                  views;
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(h, downgrade.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
+    sqlite3_close(h);
+  }
+  try {
+    Store read_only(path_, Store::Mode::read_only);
+    FAIL() << "a version-1 store was opened read-only";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
+  }
+  Store upgraded(path_, Store::Mode::read_write);
+  EXPECT_TRUE(upgraded.migrated());
+  const std::int64_t id = *upgraded.latest_campaign();
+  EXPECT_EQ(upgraded.digest(id), digest_before);
+  EXPECT_EQ(upgraded.metrics(id), metrics_before);
+  Store again(path_, Store::Mode::read_write);
+  EXPECT_FALSE(again.migrated());
 }
 
 }  // namespace
