@@ -175,14 +175,35 @@ void print_report(const store::Store& s, std::int64_t id, bool json) {
   }
 }
 
+// Exit statuses of the farm commands (README, "Exit status"): 0 done, 1 error,
+// 2 usage, 3 the campaign finished with failed jobs, 4 `report` of an
+// unfinished campaign, 130 interrupted (SIGINT / SIGTERM).
+constexpr int kExitFailedJobs = 3;
+constexpr int kExitIncomplete = 4;
+constexpr int kExitInterrupted = 130;
+
+// A finished campaign with failed jobs is not a success: say so, exit 3.
+void fail_if_jobs_failed(const store::Store& s, std::int64_t id) {
+  const store::Progress p = s.progress(id);
+  if (p.failed == 0) return;
+  std::cerr << "cafarm: campaign " << id << " finished with " << p.failed << " failed job(s) of " << p.total
+            << "; `cafarm status --db " << s.path() << "` lists them with their errors" << std::endl;
+  throw CLI::RuntimeError(kExitFailedJobs);
+}
+
 // Runs the coordinator on a campaign; returns normally only when complete.
 void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions& options) {
   const farm::CampaignSummary summary = farm::run_coordinator(s, id, options);
   std::cerr << "cafarm: campaign " << id << ": " << summary.done << "/" << summary.jobs << " jobs recorded ("
             << summary.failed << " failed), " << summary.duplicates << " duplicates ignored, " << summary.rejected
             << " results rejected, " << summary.reissued << " re-issued, " << summary.wall_s << " s" << std::endl;
+  if (!summary.complete && g_stop.load()) {
+    std::cerr << "cafarm: interrupted before the campaign finished; continue with: cafarm resume --db " << s.path()
+              << std::endl;
+    throw CLI::RuntimeError(kExitInterrupted);
+  }
   if (!summary.complete)
-    throw std::runtime_error("interrupted before the campaign finished; continue with: cafarm resume --db " + s.path());
+    throw std::runtime_error("stopped before the campaign finished; continue with: cafarm resume --db " + s.path());
 }
 
 // Validates the sweep first: a refused sweep never opens (or creates) the database.
@@ -210,6 +231,7 @@ void coordinate_and_report(store::Store& s, std::int64_t id, int local_workers, 
     coordinate(s, id, coord.options(bus));
   }
   print_report(s, id, false);
+  fail_if_jobs_failed(s, id);
 }
 
 }  // namespace
@@ -261,6 +283,7 @@ void add_farm_commands(CLI::App& app) {
       const std::int64_t id = new_campaign(s, sweep);
       coordinate(s, id, coord->options(*bus));
       print_report(s, id, false);
+      fail_if_jobs_failed(s, id);
     });
   }
   // ---------------------------------------------------------------- worker
@@ -276,6 +299,9 @@ void add_farm_commands(CLI::App& app) {
     bus->add(cmd);
     cmd->add_option("--throttle", *throttle, "sleep this long after each job [s] (tests and demos: results are unchanged)")
         ->check(CLI::Range(0.0, 60.0));
+    auto fail_every = std::make_shared<int>(0);
+    cmd->add_option("--fail-every", *fail_every, "fail every N-th job with an error (tests and demos of failure handling; 0: never)")
+        ->check(CLI::Range(0, 1000000));
     cmd->add_option("--id", *id, "worker id (default: <host>-<pid>-<random>; at most 63 characters)");
     cmd->add_option("--idle-exit", *idle_exit, "exit after this many seconds without a job (0: never)")->check(CLI::Range(0.0, 1e9));
     cmd->add_flag("--quiet", *quiet, "no start/stop lines on stderr");
@@ -291,6 +317,12 @@ void add_farm_commands(CLI::App& app) {
       o.log = *quiet ? nullptr : &std::cerr;
       o.stop = &g_stop;
       farm::JobRunner runner = farm::default_job_runner();
+      if (*fail_every > 0) {
+        runner = [base = runner, every = *fail_every, count = std::make_shared<int>(0)](const JobSpec& spec) {
+          if (++*count % every == 0) throw std::runtime_error("deliberate failure (worker --fail-every)");
+          return base(spec);
+        };
+      }
       if (*throttle > 0) {
         const double pause = *throttle;
         runner = [base = runner, pause](const JobSpec& spec) {
@@ -414,10 +446,13 @@ void add_farm_commands(CLI::App& app) {
       store::Store s(*db, store::Store::Mode::read_only);
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::Progress p = s.progress(id);
-      if (p.done + p.failed != p.total)
-        std::cerr << "cafarm: warning: campaign " << id << " is incomplete (" << p.done + p.failed << " of " << p.total
-                  << " jobs)" << std::endl;
       print_report(s, id, *json);
+      if (p.done + p.failed != p.total) {
+        std::cerr << "cafarm: campaign " << id << " is incomplete (" << p.done + p.failed << " of " << p.total
+                  << " jobs): the table covers the recorded ones; cafarm resume --db " << *db << std::endl;
+        throw CLI::RuntimeError(kExitIncomplete);
+      }
+      fail_if_jobs_failed(s, id);
     });
   }
 }

@@ -122,7 +122,7 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   if (!o.results_file.empty()) write_job_lines(sweep, outcomes, o.results_file);
   if (o.digest) {
     std::cout << digest_outcomes(outcomes) << "\n";
-    return failed == 0 ? 0 : 2;
+    return failed == 0 ? 0 : 3;  // README "Exit status": finished with failed jobs
   }
   const std::vector<OutcomeCounts> counts = count_outcomes(sweep, outcomes);
   nlohmann::json out;
@@ -187,7 +187,7 @@ int run(const SimulateOptions& o, bool sweep_mode) {
                   out[who]["vertically_accelerating"].get<unsigned long long>(),
                   out[who]["manoeuvring"].get<unsigned long long>());
   }
-  return failed == 0 ? 0 : 2;
+  return failed == 0 ? 0 : 3;  // README "Exit status": finished with failed jobs
 }
 
 }  // namespace

@@ -200,6 +200,24 @@ TEST_F(FarmE2E, AWorkerWithoutItsDataRefusesToJoinAndTheCampaignCompletesOnTheHe
   EXPECT_EQ(value(db, "SELECT count(*) FROM workers"), 1) << "the broken worker never announced itself";
 }
 
+// Failures are loud: a campaign that ends with failed jobs exits 3 from the
+// coordinator and from `report`, and `status` lists the jobs with their errors.
+TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
+  const std::string s = sweep("failing", 20, "\"CAS-30-500\"");
+  const std::string db = path("failing.db");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  start({"worker", "--fail-every", "4", "--idle-exit", "5"}, "worker");
+  EXPECT_EQ(wait_exit(coordinator, 120.0), 3) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("finished with 5 failed job(s) of 20"), std::string::npos) << coordinator.err();
+  const Outcome report = cmd({"report", "--db", db});
+  EXPECT_EQ(report.status, 3) << report.err;
+  EXPECT_NE(report.out.find("CAS-30-500"), std::string::npos) << "the table is still printed:\n" << report.out;
+  const Outcome status = cmd({"status", "--db", db});
+  EXPECT_EQ(status.status, 0) << status.err;
+  EXPECT_NE(status.out.find("deliberate failure"), std::string::npos) << status.out;
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 5);
+}
+
 TEST_F(FarmE2E, WorkerKilledMidCampaignStillCompletesWithTheSameDigest) {
   const std::string s = sweep("kill-worker", 60, "\"none\"");
   const std::string expected = sim_digest(s);
