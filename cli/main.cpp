@@ -42,6 +42,20 @@ int main(int argc, char** argv) {
 #ifdef CAFARM_WITH_FARM
   cafarm::add_farm_commands(app);
 #endif
+  // An unknown command is named as such (CLI11 would only say a subcommand is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      found = found || sub->get_name() == argv[1];
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      cafarm::cli::print_error(std::string("unknown command '") + argv[1] + "'; the commands are: " + known +
+                               " (cafarm --help)");
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -76,6 +76,10 @@ TEST(SimulateCli, BadArgumentsNameTheFlagAndExitNonZero) {
   const CliRun huge = cafarm("simulate --logic CAS-" + std::string(40000, '3') + "-500");
   EXPECT_EQ(huge.exit_code, 1) << "an over-long logic name must be an error, not a crash";
   EXPECT_NE(huge.out.find("allowed at most 128"), std::string::npos) << huge.out.substr(0, 300);
+  const CliRun unknown = cafarm("simulat --encounters 3");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.out.find("unknown command 'simulat'"), std::string::npos) << unknown.out;
+  EXPECT_NE(unknown.out.find("simulate, plan"), std::string::npos) << unknown.out;
   const CliRun noise = cafarm("simulate --noise-level -1 --json");
   EXPECT_NE(noise.exit_code, 0);
   EXPECT_NE(noise.out.find("--noise-level"), std::string::npos) << noise.out;
