@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "core/data_dir.hpp"
 #include "evaluation/subsets.hpp"
+#include "logic/logic_factory.hpp"
 #include "sim/in_process.hpp"
 #include "sweep/sweep.hpp"
 
@@ -206,7 +207,7 @@ void add_simulate_command(CLI::App& app) {
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{10'000'000}));
   sim->add_option("--seed", options->seed, "Campaign seed, 0..2^63-1 (default 1)")
       ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{9'223'372'036'854'775'807ULL}));
-  sim->add_option("--logic", options->logic, "Logic: none, CAS-<time s>-<distance ft>, ... (default none)");
+  sim->add_option("--logic", options->logic, std::string("Logic (default none); ") + logic_name_forms());
   sim->add_option("--noise-level", options->noise_level, "Tracker error level kappa, 0..100 (default 0)")
       ->check(CLI::Range(0.0, 100.0));
   sim->add_flag("--field-of-regard", options->field_of_regard, "Limit surveillance to the field of regard");
