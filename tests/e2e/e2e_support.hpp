@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -95,6 +96,23 @@ struct Outcome {
   int status = 0;
   std::string out, err;
 };
+
+// A command line through the shell, its stdout and stderr together (for the CLI tests).
+struct CliRun {
+  int exit_code = -1;
+  std::string out;
+};
+inline CliRun shell(const std::string& command_line) {
+  FILE* pipe = popen((command_line + " 2>&1").c_str(), "r");
+  CliRun run;
+  if (pipe == nullptr) return run;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) run.out.append(buffer, n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
 
 inline Outcome run(const std::vector<std::string>& args, const std::string& dir, double timeout_s = 120.0) {
   Process p = spawn(args, dir, "cmd");

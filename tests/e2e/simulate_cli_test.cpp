@@ -2,33 +2,19 @@
 // its JSON on stdout and its exit code.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 
-#include <array>
 #include <cstdio>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "e2e_support.hpp"
+
 namespace {
 
-struct CliRun {
-  int exit_code;
-  std::string out;  // stdout and stderr together
-};
+using cafarm::e2e::CliRun;
 
-CliRun cafarm(const std::string& arguments) {
-  const std::string command = std::string(CAFARM_BIN) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  CliRun run{-1, ""};
-  if (pipe == nullptr) return run;
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+CliRun cafarm(const std::string& arguments) { return cafarm::e2e::shell(std::string(CAFARM_BIN) + " " + arguments); }
 
 TEST(SimulateCli, JsonHasTheTable4_2FieldsAndIsIdenticalForEveryThreadCount) {
   const CliRun one = cafarm("simulate --encounters 76 --seed 1 --logic none --threads 1 --json");
