@@ -1,5 +1,7 @@
 // run_job: one (encounter, condition, logic) triple, unequipped and equipped.
 #include <cmath>
+#include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -50,12 +52,16 @@ void validate(const JobSpec& spec) {
     if (!ok) errors.push_back(message);
   };
   // Messages are formatted only for a failing check (validate runs per job).
-  if (!(spec.step_s > 0.0 && spec.step_s <= 0.5 &&
-        std::abs(std::round(0.1 / spec.step_s) * spec.step_s - 0.1) < 1e-12)) {
+  // 0.1 s / k for k = 1..100: the models' sample interval divided evenly (a
+  // finer step costs k times the time and buys nothing the tests can see);
+  // "evenly" to a few ulps, so 0.1000000000001 is refused, 0.1 / 3 accepted.
+  const double steps_per_sample = std::round(0.1 / spec.step_s);
+  if (!(std::isfinite(spec.step_s) && steps_per_sample >= 1.0 && steps_per_sample <= 100.0 &&
+        std::abs(spec.step_s - 0.1 / steps_per_sample) <= 4.0 * std::numeric_limits<double>::epsilon() * spec.step_s)) {
     std::ostringstream step;
-    step << spec.step_s;
+    step << std::setprecision(17) << spec.step_s;
     errors.push_back("step_s = " + step.str() +
-                     ": allowed (0, 0.5] dividing the 0.1 s sample interval (e.g. 0.1, 0.05, 0.02)");
+                     ": allowed 0.1 s / k for an integer k in 1..100 (e.g. 0.1, 0.05, 0.02, 0.01, 0.001)");
   }
   if (!(spec.condition.noise_level >= 0.0 && spec.condition.noise_level <= 100.0))
     errors.push_back("condition.noise_level = " + std::to_string(spec.condition.noise_level) + ": allowed [0, 100]");

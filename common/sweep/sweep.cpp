@@ -165,6 +165,12 @@ Sweep parse_sweep(std::string_view toml_text, std::string_view origin) {
     if (!seen.insert(name).second) fail(origin, "'" + path + "' = \"" + name + "\" is listed twice");
     sweep.logics.push_back(std::move(name));
   }
+  // What one machine can hold: a campaign's results live in memory (simulate)
+  // or in the store (~300 bytes a job) and every job is a row of the job table.
+  if (sweep.job_count() > kMaxSweepJobs)
+    fail(origin, "encounters.count x conditions x logics = " + std::to_string(sweep.job_count()) +
+                     " jobs: allowed at most " + std::to_string(kMaxSweepJobs) +
+                     " per campaign (split it into several sweeps, e.g. by condition)");
   for (const auto& c : sweep.conditions) {
     JobSpec probe;
     probe.condition = c;

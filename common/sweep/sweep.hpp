@@ -30,6 +30,9 @@ class SweepError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The most jobs one campaign may have (parse_sweep refuses more, naming the count).
+inline constexpr std::uint64_t kMaxSweepJobs = 50'000'000;
+
 struct Sweep {
   std::string name;
   std::uint64_t encounter_count = 0;

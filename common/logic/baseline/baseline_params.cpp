@@ -23,8 +23,9 @@ constexpr const char* kNameForm =
 std::vector<std::string> BaselineParams::validate() const {
   std::vector<std::string> errors = detection.validate("detection.");
   auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  check(errors, finite_positive(update_rate_hz) && update_rate_hz <= 1000.0,
-        "update_rate_hz = " + number_text(update_rate_hz) + ": allowed (0, 1000] Hz");
+  // At least one update every 10 s (a 50 s encounter window needs several), at most the 1000 Hz a 1 ms step allows.
+  check(errors, finite_positive(update_rate_hz) && update_rate_hz >= 0.1 && update_rate_hz <= 1000.0,
+        "update_rate_hz = " + number_text(update_rate_hz) + ": allowed [0.1, 1000] Hz");
   check(errors, finite_positive(bubble_radius_m),
         "bubble_radius_m = " + number_text(bubble_radius_m / units::ft) + " ft: allowed > 0");
   const ResolutionLimits& l = limits;

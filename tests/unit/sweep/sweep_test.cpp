@@ -139,3 +139,32 @@ TEST(Sweep, LoadReportsAMissingFile) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// Issue 12, item 9: sweeps that cannot mean anything are refused, naming the key and the range.
+TEST(Sweep, RefusesStepsRatesAndSizesThatCannotMeanAnything) {
+  auto with_step = [](const std::string& step) {
+    return std::string("name = \"t\"\nlogics = [\"CAS-30-500\"]\n[encounters]\ncount = 10\nseed = 1\n[simulation]\nstep_s = ") +
+           step + "\n[[conditions]]\nname = \"c\"\n";
+  };
+  for (const char* bad : {"1e-7", "1e-300", "0.1000000000001", "0.03", "0.0005"}) {
+    const std::string e = error_of(with_step(bad));
+    EXPECT_NE(e.find("step_s"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find("0.1 s / k for an integer k in 1..100"), std::string::npos) << bad << ": " << e;
+  }
+  for (const char* good : {"0.1", "0.05", "0.02", "0.01", "0.001"}) EXPECT_EQ(error_of(with_step(good)), "") << good;
+
+  const std::string slow = "name = \"t\"\nlogics = [\"CAS-30-500@0.0001Hz\"]\n[encounters]\ncount = 10\nseed = 1\n"
+                           "[[conditions]]\nname = \"c\"\n";
+  EXPECT_NE(error_of(slow).find("update_rate_hz = 0.0001: allowed [0.1, 1000] Hz"), std::string::npos) << error_of(slow);
+
+  std::string huge = "name = \"t\"\nlogics = [\"none\", \"CAS-30-500\", \"CAS-15-500\", \"CAS-20-500\", \"CAS-25-500\", "
+                     "\"CAS-30-600\"]\n[encounters]\ncount = 10000000\nseed = 1\n";
+  for (int c = 0; c < 1; ++c) huge += "[[conditions]]\nname = \"c" + std::to_string(c) + "\"\n";
+  EXPECT_NE(error_of(huge).find("60000000 jobs: allowed at most 50000000"), std::string::npos) << error_of(huge);
+}
+
+}  // namespace
+}  // namespace cafarm
