@@ -207,14 +207,22 @@ void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions
 }
 
 // Validates the sweep first: a refused sweep never opens (or creates) the database.
-std::int64_t new_campaign(store::Store& s, const Sweep& sweep) {
+// An unfinished campaign of the same sweep is resumed, not run twice, unless asked.
+std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int> local_workers, bool force_new) {
+  if (const auto open = s.unfinished_campaign_of(sweep); open && !force_new) {
+    const store::Progress p = s.progress(*open);
+    throw std::runtime_error(s.path() + " already holds campaign " + std::to_string(*open) + " of this sweep, unfinished (" +
+                             std::to_string(p.done + p.failed) + " of " + std::to_string(p.total) +
+                             " jobs): continue it with `cafarm resume --db " + s.path() +
+                             "`, or start another with --new-campaign");
+  }
   store::EncounterSampler sampler;
   try {
     sampler = farm::default_encounter_sampler();
   } catch (const std::exception& e) {
     std::cerr << "cafarm: warning: encounter variables not stored (" << e.what() << ")" << std::endl;
   }
-  const std::int64_t id = s.create_campaign(sweep, sampler);
+  const std::int64_t id = s.create_campaign(sweep, sampler, local_workers);
   std::cerr << "cafarm: campaign " << id << " '" << sweep.name << "': " << sweep.encounter_count << " encounters x "
             << sweep.conditions.size() << " conditions x " << sweep.logics.size() << " logics = " << sweep.job_count()
             << " jobs" << std::endl;
@@ -250,6 +258,8 @@ void add_farm_commands(CLI::App& app) {
     cmd->add_option("sweep", *sweep_path, "sweep file (TOML, docs/sweeps.md)")->required();
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
     cmd->add_option("--workers", *workers, "local worker processes (default: number of cores)")->check(CLI::Range(0, 1024));
+    auto force_new = std::make_shared<bool>(false);
+    cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
     bus->add(cmd);
     coord->add(cmd);
     cmd->callback([=] {
@@ -258,7 +268,7 @@ void add_farm_commands(CLI::App& app) {
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
-      const std::int64_t id = new_campaign(s, sweep);
+      const std::int64_t id = new_campaign(s, sweep, *workers, *force_new);
       coordinate_and_report(s, id, *workers, *bus, *coord);
     });
   }
@@ -272,6 +282,8 @@ void add_farm_commands(CLI::App& app) {
     auto coord = std::make_shared<CoordinatorFlags>();
     cmd->add_option("sweep", *sweep_path, "sweep file (TOML)")->required();
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
+    auto force_new = std::make_shared<bool>(false);
+    cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
     bus->add(cmd);
     coord->add(cmd);
     cmd->callback([=] {
@@ -280,7 +292,7 @@ void add_farm_commands(CLI::App& app) {
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
-      const std::int64_t id = new_campaign(s, sweep);
+      const std::int64_t id = new_campaign(s, sweep, std::nullopt, *force_new);
       coordinate(s, id, coord->options(*bus));
       print_report(s, id, false);
       fail_if_jobs_failed(s, id);
@@ -347,7 +359,9 @@ void add_farm_commands(CLI::App& app) {
     auto coord = std::make_shared<CoordinatorFlags>();
     cmd->add_option("--db", *db, "SQLite store")->required();
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest unfinished)")->check(CLI::PositiveNumber);
-    cmd->add_option("--workers", *workers, "also start this many local worker processes (default 0: use the workers on the domain)")
+    cmd->add_option("--workers", *workers,
+                    "also start this many local worker processes (default: as many as the `cafarm run` that started the "
+                    "campaign did; 0 for a campaign of a standalone coordinator: the workers on the domain)")
         ->check(CLI::Range(0, 1024));
     bus->add(cmd);
     coord->add(cmd);
@@ -357,7 +371,17 @@ void add_farm_commands(CLI::App& app) {
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
-      coordinate_and_report(s, id, *workers, *bus, *coord);
+      int local = *workers;
+      if (cmd->count("--workers") == 0) {
+        // Carry on the way the campaign was started: run's local workers, or the domain's.
+        local = s.campaign(id).local_workers.value_or(0);
+        std::cerr << "cafarm: campaign " << id
+                  << (local > 0 ? " was started by `cafarm run`: starting " + std::to_string(local) +
+                                      " local worker(s) as it did (--workers N to change)"
+                                : ": using the workers on the domain (--workers N to start local ones)")
+                  << std::endl;
+      }
+      coordinate_and_report(s, id, local, *bus, *coord);
     });
   }
   // ---------------------------------------------------------------- status

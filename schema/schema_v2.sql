@@ -1,7 +1,7 @@
 -- cafarm campaign store, schema version 2: the upgrade from version 1
 -- (schema_v1.sql). A new store runs schema_v1.sql then this file, in one
 -- transaction; a version-1 store opened for writing (or by `cafarm migrate`)
--- runs this file alone. The tables are unchanged; the views are rebuilt:
+-- runs this file alone. campaigns gains local_workers; the views are rebuilt:
 --   * metrics: NULL (not 0) where a metric has no denominator; NM_res
 --     (eq. 6.3.4) and the condition's field_of_regard, noise and noise_level;
 --   * rates / wilson: every proportion as (metric, k, n) rows, the Wilson 95%
@@ -11,6 +11,11 @@
 
 DROP VIEW IF EXISTS metrics;
 DROP VIEW IF EXISTS outcome_counts;
+
+-- How a campaign was started, so `resume` can carry on the same way: the
+-- number of local worker processes `cafarm run` started beside its
+-- coordinator (NULL: a standalone coordinator, or a version-1 campaign).
+ALTER TABLE campaigns ADD COLUMN local_workers INTEGER CHECK (local_workers IS NULL OR local_workers >= 0);
 
 -- The emergency conditions at the first alert (§6.3.1, eq. 6.3.1-6.3.3;
 -- kEmergencyConditions): alerted runs with r_V < max_vertical_range_m,

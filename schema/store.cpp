@@ -213,15 +213,17 @@ void Store::migrate_from_v1() {
   }
 }
 
-std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& sampler) {
+std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
+                                    std::optional<int> local_workers) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   exec("BEGIN IMMEDIATE");
   try {
     Stmt c(db_,
-           "INSERT INTO campaigns (name, token, sweep_json, seed, encounter_count, job_count, step_s) "
-           "VALUES (?, ?, ?, ?, ?, ?, ?)");
+           "INSERT INTO campaigns (name, token, sweep_json, seed, encounter_count, job_count, step_s, local_workers) "
+           "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
     c.bind(1, sweep.name).bind(2, random_token()).bind(3, sweep_to_json(sweep)).bind(4, sweep.seed);
     c.bind(5, sweep.encounter_count).bind(6, sweep.job_count()).bind(7, sweep.step_s);
+    if (local_workers) c.bind(8, static_cast<std::int64_t>(*local_workers));
     c.run();
     const std::int64_t id = sqlite3_last_insert_rowid(db_);
 
@@ -280,10 +282,17 @@ std::optional<std::int64_t> Store::latest_unfinished_campaign() const {
   return s.i64(0);
 }
 
+std::optional<std::int64_t> Store::unfinished_campaign_of(const Sweep& sweep) const {
+  Stmt s(db_, "SELECT max(campaign_id) FROM campaigns WHERE finished_at IS NULL AND sweep_json = ?");
+  s.bind(1, sweep_to_json(sweep));
+  if (!s.step() || s.null(0)) return std::nullopt;
+  return s.i64(0);
+}
+
 CampaignInfo Store::campaign(std::int64_t id) const {
   Stmt s(db_,
-         "SELECT name, token, sweep_json, job_count, finished_at IS NOT NULL, duplicates, rejected, created_at "
-         "FROM campaigns WHERE campaign_id = ?");
+         "SELECT name, token, sweep_json, job_count, finished_at IS NOT NULL, duplicates, rejected, created_at, "
+         "local_workers FROM campaigns WHERE campaign_id = ?");
   s.bind(1, id);
   if (!s.step()) throw StoreError(path_ + ": no campaign " + std::to_string(id));
   CampaignInfo c;
@@ -296,6 +305,7 @@ CampaignInfo Store::campaign(std::int64_t id) const {
   c.duplicates = static_cast<std::uint64_t>(s.i64(5));
   c.rejected = static_cast<std::uint64_t>(s.i64(6));
   c.created_at = s.text(7);
+  if (!s.null(8)) c.local_workers = static_cast<int>(s.i64(8));
   try {
     c.sweep = sweep_from_json(c.sweep_json);
   } catch (const std::exception& e) {

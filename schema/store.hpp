@@ -58,6 +58,7 @@ struct CampaignInfo {
   std::uint64_t duplicates = 0;
   std::uint64_t rejected = 0;
   std::string created_at;
+  std::optional<int> local_workers;  // `cafarm run`'s local worker processes; empty: a standalone coordinator
 };
 
 // One result as the coordinator records it.
@@ -129,7 +130,12 @@ class Store {
 
   // Expands a (validated) sweep into a new campaign: campaigns, encounters,
   // conditions, logics and jobs, in one transaction. Returns the campaign id.
-  std::int64_t create_campaign(const Sweep& sweep, const EncounterSampler& sampler);
+  // `local_workers`: the local worker processes `cafarm run` starts beside its
+  // coordinator (empty for a standalone coordinator), for `resume`.
+  std::int64_t create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
+                               std::optional<int> local_workers = std::nullopt);
+  // The latest unfinished campaign of exactly this sweep, if any (run refuses to start a second one).
+  std::optional<std::int64_t> unfinished_campaign_of(const Sweep& sweep) const;
   std::optional<std::int64_t> latest_campaign() const;
   std::optional<std::int64_t> latest_unfinished_campaign() const;
   CampaignInfo campaign(std::int64_t id) const;  // throws StoreError if absent

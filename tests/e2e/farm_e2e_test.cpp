@@ -218,6 +218,33 @@ TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
   EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 5);
 }
 
+// `run` interrupted by Ctrl-C exits 130 with a hint; a second `run` of the same
+// sweep refuses and points to resume; the hint's command, as printed, starts
+// the local workers `run` had and completes with the in-process digest.
+TEST_F(FarmE2E, RunInterruptedThenResumedAsItsHintSaysCompletes) {
+  const std::string s = sweep("hint", 60, "\"CAS-30-500-TP\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("hint.db");
+  Process& run = start({"run", s, "--db", db, "--workers", "2", "--progress", "log"}, "run");
+  ASSERT_TRUE(eventually([&] { return value(db, "SELECT count(*) FROM results") >= 5; }, 60.0)) << run.err();
+  ASSERT_LT(value(db, "SELECT count(*) FROM results"), 60) << "the campaign ended before the interrupt";
+  kill(run.pid, SIGINT);
+  ASSERT_EQ(wait_exit(run, 30.0), 130) << run.err();
+  const std::string hint = "cafarm resume --db " + db;
+  EXPECT_NE(run.err().find("continue with: " + hint), std::string::npos) << run.err();
+
+  const Outcome again = cmd({"run", s, "--db", db, "--workers", "2"}, true);
+  EXPECT_EQ(again.status, 1);
+  EXPECT_NE(again.err.find("already holds campaign 1 of this sweep, unfinished"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find(hint), std::string::npos) << again.err;
+
+  const Outcome resumed = cmd({"resume", "--db", db}, true, 150.0);  // the hint, on this test's domain
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("starting 2 local worker(s) as it did"), std::string::npos) << resumed.err;
+  EXPECT_EQ(digest(db), expected);
+  expect_exactly_one_result_per_job(db, 60);
+}
+
 TEST_F(FarmE2E, WorkerKilledMidCampaignStillCompletesWithTheSameDigest) {
   const std::string s = sweep("kill-worker", 60, "\"none\"");
   const std::string expected = sim_digest(s);
