@@ -183,8 +183,23 @@ int Store::check_header() const {
 }
 
 void Store::init_schema() {
+  // Under the write lock: another process creating the same new file at the
+  // same moment has either made the schema already (then this one only
+  // checks it) or waits for this transaction (issue 12: two `cafarm run` on
+  // one new store).
   exec("BEGIN IMMEDIATE");
   try {
+    bool exists = false;
+    {
+      Stmt tables(db_, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'campaigns'");
+      tables.step();
+      exists = tables.i64(0) > 0;
+    }
+    if (exists) {
+      exec("COMMIT");
+      if (check_header() == 1) migrate_from_v1();
+      return;
+    }
     exec(detail::kSchemaV1Sql);
     exec(detail::kSchemaV2Sql);
     exec("COMMIT");

@@ -4,10 +4,12 @@
 
 #include <sqlite3.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -290,6 +292,38 @@ TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) 
   EXPECT_EQ(upgraded.metrics(id), metrics_before);
   Store again(path_, Store::Mode::read_write);
   EXPECT_FALSE(again.migrated());
+}
+
+}  // namespace
+}  // namespace cafarm::store
+
+namespace cafarm::store {
+namespace {
+
+// Issue 12, item 7: two processes creating the same new store at once used to
+// fail with "table campaigns already exists"; now the second adds its campaign.
+TEST_F(StoreTest, TwoCreatorsOfOneNewStoreBothAddTheirCampaign) {
+  for (int trial = 0; trial < 8; ++trial) {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+    std::vector<std::thread> creators;
+    std::atomic<int> created{0};
+    std::vector<std::string> errors(2);
+    for (int k = 0; k < 2; ++k) {
+      creators.emplace_back([&, k] {
+        try {
+          Store s(path_, Store::Mode::create);
+          s.create_campaign(sweep_, {});
+          ++created;
+        } catch (const std::exception& e) {
+          errors[k] = e.what();
+        }
+      });
+    }
+    for (auto& t : creators) t.join();
+    EXPECT_EQ(created.load(), 2) << "trial " << trial << ": " << errors[0] << " | " << errors[1];
+    Store check(path_, Store::Mode::read_only);
+    EXPECT_EQ(*check.latest_campaign(), 2) << "trial " << trial;
+  }
 }
 
 }  // namespace
