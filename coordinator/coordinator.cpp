@@ -73,6 +73,10 @@ class Coordinator {
       if (states[j] == store::JobState::failed) ++failed_;
     }
     done_at_start_ = done_;
+    // One live coordinator per campaign: a second one refuses, naming the first.
+    char host[256] = {};
+    if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
+    lock_token_ = store_.acquire_coordinator(id, host, static_cast<std::int64_t>(getpid()), kLockStaleAfterS);
     // Leases of an earlier coordinator are unknown here: those jobs are pending again.
     store_.reset_leases(id);
     // Batch ids of earlier runs must not be mistaken for ours.
@@ -85,6 +89,10 @@ class Coordinator {
     }
   }
 
+  ~Coordinator() { store_.release_coordinator(id_, lock_token_); }
+  Coordinator(const Coordinator&) = delete;
+  Coordinator& operator=(const Coordinator&) = delete;
+
   CampaignSummary run() {
     const auto start = Clock::now();
     start_ = start;
@@ -92,6 +100,7 @@ class Coordinator {
         " jobs, " + std::to_string(done_) + " already recorded");
     auto last_flush = Clock::now();
     auto last_lease_check = Clock::now();
+    auto last_heartbeat = Clock::now();
     auto last_progress = Clock::now() - std::chrono::hours(1);
     while (done_ < states_.size()) {
       if (options_.stop != nullptr && options_.stop->load()) break;
@@ -102,6 +111,10 @@ class Coordinator {
       if (since(last_lease_check) >= 0.5) {
         check_leases();
         last_lease_check = Clock::now();
+      }
+      if (since(last_heartbeat) >= kLockHeartbeatS) {
+        store_.heartbeat_coordinator(id_, lock_token_);  // throws if another coordinator took the campaign over
+        last_heartbeat = Clock::now();
       }
       if (pending_write_.results.size() >= options_.flush_results || since(last_flush) >= options_.flush_interval_s) {
         flush();
@@ -137,6 +150,13 @@ class Coordinator {
 
  private:
   static constexpr std::uint8_t kPending = 0, kLeased = 1, kDone = 2;
+  // The campaign lock (store::Store::acquire_coordinator): refreshed every
+  // 2 s, taken over by another coordinator only after 30 s of silence (a
+  // stalled coordinator, SIGSTOP or swapping, keeps its campaign for that
+  // long) or at once when its process is gone on this host.
+  static constexpr double kLockHeartbeatS = 2.0;
+  static constexpr double kLockStaleAfterS = 30.0;
+  std::string lock_token_;
 
   void log(const std::string& line) {
     if (style_ == ProgressStyle::none) return;

@@ -17,6 +17,17 @@ DROP VIEW IF EXISTS outcome_counts;
 -- coordinator (NULL: a standalone coordinator, or a version-1 campaign).
 ALTER TABLE campaigns ADD COLUMN local_workers INTEGER CHECK (local_workers IS NULL OR local_workers >= 0);
 
+-- One live coordinator per campaign: the holder's host, pid and a random
+-- token, refreshed every few seconds; a second coordinator refuses while the
+-- heartbeat is fresh (or the holder's process is alive on this host).
+CREATE TABLE coordinator_locks (
+  campaign_id  INTEGER PRIMARY KEY REFERENCES campaigns (campaign_id),
+  host         TEXT    NOT NULL,
+  pid          INTEGER NOT NULL,
+  token        TEXT    NOT NULL,
+  heartbeat_at REAL    NOT NULL   -- unix time [s]
+);
+
 -- The emergency conditions at the first alert (§6.3.1, eq. 6.3.1-6.3.3;
 -- kEmergencyConditions): alerted runs with r_V < max_vertical_range_m,
 -- r_H < max_horizontal_range_m and t_lin < max_time_to_cpa_s (1e300: no bound).

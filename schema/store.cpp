@@ -1,8 +1,11 @@
 #include "store.hpp"
 
+#include <signal.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +14,7 @@
 #include <ostream>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "evaluation/digest.hpp"
 #include "schema_sql.hpp"
@@ -123,8 +127,17 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
   }
   sqlite3_busy_timeout(db_, 10000);
   try {
-    if (fresh) {
-      exec("PRAGMA journal_mode = WAL");
+    // A file with no table yet (another process creating the same store has
+    // just made it) is created here too; init_schema sorts out who goes first.
+    auto holds_no_table = [&] {
+      try {
+        return table_count() == 0;
+      } catch (const StoreError& e) {
+        throw StoreError(path + ": database is corrupt or truncated (" + e.what() + ")");
+      }
+    };
+    if (fresh || (mode == Mode::create && holds_no_table())) {
+      set_wal_mode();
       init_schema();
     } else if (check_header() == 1) {
       // An older store: upgraded when opened for writing; a read-only command says how.
@@ -180,6 +193,30 @@ int Store::check_header() const {
     if (what.rfind(path_, 0) == 0) throw;
     throw StoreError(path_ + ": database is corrupt or truncated (" + what + ")");
   }
+}
+
+void Store::set_wal_mode() {
+  // Two creators of one new file may both try to switch it to WAL; SQLite
+  // refuses the loser as "locked" without waiting, so it looks again.
+  for (int attempt = 0;; ++attempt) {
+    {
+      Stmt journal(db_, "PRAGMA journal_mode");
+      if (journal.step() && journal.text(0) == "wal") return;
+    }
+    try {
+      exec("PRAGMA journal_mode = WAL");
+      return;
+    } catch (const StoreError&) {
+      if (attempt >= 200) throw;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+}
+
+std::int64_t Store::table_count() const {
+  Stmt s(db_, "SELECT count(*) FROM sqlite_master");
+  s.step();
+  return s.i64(0);
 }
 
 void Store::init_schema() {
@@ -295,6 +332,60 @@ std::optional<std::int64_t> Store::latest_unfinished_campaign() const {
   Stmt s(db_, "SELECT max(campaign_id) FROM campaigns WHERE finished_at IS NULL");
   if (!s.step() || s.null(0)) return std::nullopt;
   return s.i64(0);
+}
+
+std::string Store::acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid,
+                                       double stale_after_s) {
+  if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
+  const std::string token = random_token();
+  exec("BEGIN IMMEDIATE");
+  try {
+    {
+      Stmt held(db_, "SELECT host, pid, token, heartbeat_at FROM coordinator_locks WHERE campaign_id = ?");
+      held.bind(1, id);
+      if (held.step() && held.text(2) != token) {
+        const std::string other_host = held.text(0);
+        const std::int64_t other_pid = held.i64(1);
+        const double age = unix_now() - held.f64(3);
+        // On this host a holder whose process is gone (killed, crashed) is not waited for.
+        const bool gone = other_host == host && kill(static_cast<pid_t>(other_pid), 0) != 0 && errno == ESRCH;
+        if (age < stale_after_s && !gone) {
+          std::ostringstream m;
+          m << path_ << ": campaign " << id << " is being coordinated by " << other_host << " pid " << other_pid
+            << " (heard from " << std::fixed << std::setprecision(1) << std::max(0.0, age)
+            << " s ago): stop that coordinator first, or wait " << stale_after_s << " s if it is gone";
+          throw StoreError(m.str());
+        }
+      }
+    }
+    Stmt put(db_, "INSERT OR REPLACE INTO coordinator_locks (campaign_id, host, pid, token, heartbeat_at) VALUES (?, ?, ?, ?, ?)");
+    put.bind(1, id).bind(2, host).bind(3, pid).bind(4, token).bind(5, unix_now());
+    put.run();
+    exec("COMMIT");
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+  return token;
+}
+
+void Store::heartbeat_coordinator(std::int64_t id, const std::string& token) {
+  Stmt s(db_, "UPDATE coordinator_locks SET heartbeat_at = ? WHERE campaign_id = ? AND token = ?");
+  s.bind(1, unix_now()).bind(2, id).bind(3, token);
+  s.run();
+  if (sqlite3_changes(db_) == 0)
+    throw StoreError(path_ + ": campaign " + std::to_string(id) +
+                     ": another coordinator has taken it over (this one stalled past the lock's heartbeat)");
+}
+
+void Store::release_coordinator(std::int64_t id, const std::string& token) noexcept {
+  try {
+    Stmt s(db_, "DELETE FROM coordinator_locks WHERE campaign_id = ? AND token = ?");
+    s.bind(1, id).bind(2, token);
+    s.run();
+  } catch (...) {
+    // Leaving the row costs only the next coordinator's wait for staleness.
+  }
 }
 
 std::optional<std::int64_t> Store::unfinished_campaign_of(const Sweep& sweep) const {

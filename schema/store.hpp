@@ -134,6 +134,15 @@ class Store {
   // coordinator (empty for a standalone coordinator), for `resume`.
   std::int64_t create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
                                std::optional<int> local_workers = std::nullopt);
+  // One live coordinator per campaign (table coordinator_locks). acquire
+  // takes the lock for (host, pid) and returns its token, unless another holder's heartbeat is
+  // younger than stale_after_s and its process is not known to be gone (same
+  // host, pid not running); then StoreError names the holder. heartbeat
+  // refreshes it and throws StoreError when another coordinator has taken it
+  // over; release drops it (only the holder's).
+  std::string acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid, double stale_after_s);
+  void heartbeat_coordinator(std::int64_t id, const std::string& token);
+  void release_coordinator(std::int64_t id, const std::string& token) noexcept;
   // The latest unfinished campaign of exactly this sweep, if any (run refuses to start a second one).
   std::optional<std::int64_t> unfinished_campaign_of(const Sweep& sweep) const;
   std::optional<std::int64_t> latest_campaign() const;
@@ -168,6 +177,8 @@ class Store {
   // Returns the schema version (after the checks that need no write).
   int check_header() const;
   void init_schema();
+  std::int64_t table_count() const;  // entries of sqlite_master
+  void set_wal_mode();
   // Version 1 -> 2 in one transaction (schema_v2.sql: views only, results kept).
   void migrate_from_v1();
   std::string path_;

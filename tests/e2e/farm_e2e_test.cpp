@@ -245,6 +245,28 @@ TEST_F(FarmE2E, RunInterruptedThenResumedAsItsHintSaysCompletes) {
   expect_exactly_one_result_per_job(db, 60);
 }
 
+// One live coordinator per campaign: `resume` while a coordinator runs the
+// campaign refuses, naming it (it used to double the work); once that
+// coordinator is killed, resume takes over at once and completes.
+TEST_F(FarmE2E, ASecondCoordinatorOnALiveCampaignRefusesAndTakesOverWhenItIsGone) {
+  const std::string s = sweep("lock", 30, "\"CAS-30-500\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("lock.db");
+  Process& first = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  ASSERT_TRUE(eventually([&] { return value(db, "SELECT count(*) FROM coordinator_locks") == 1; }, 30.0)) << first.err();
+  const Outcome second = cmd({"resume", "--db", db, "--workers", "1"}, true, 60.0);
+  EXPECT_EQ(second.status, 1) << second.err;
+  EXPECT_NE(second.err.find("is being coordinated by"), std::string::npos) << second.err;
+  EXPECT_NE(second.err.find("pid " + std::to_string(first.pid)), std::string::npos) << second.err;
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results"), 0) << "the refused coordinator ran nothing";
+  kill(first.pid, SIGKILL);
+  ASSERT_EQ(wait_exit(first, 10.0), -SIGKILL);
+  const Outcome takeover = cmd({"resume", "--db", db, "--workers", "1"}, true, 120.0);
+  ASSERT_EQ(takeover.status, 0) << takeover.err;
+  EXPECT_EQ(digest(db), expected);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM coordinator_locks"), 0) << "the lock is released at the end";
+}
+
 TEST_F(FarmE2E, WorkerKilledMidCampaignStillCompletesWithTheSameDigest) {
   const std::string s = sweep("kill-worker", 60, "\"none\"");
   const std::string expected = sim_digest(s);

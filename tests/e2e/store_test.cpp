@@ -273,7 +273,7 @@ TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) 
     const std::string views = sql.substr(sql.find("CREATE VIEW outcome_counts"));
     const std::string downgrade = "DROP VIEW emergencies; DROP VIEW metrics; DROP VIEW wilson; DROP VIEW rates; "
                                   "DROP VIEW emergency_counts; DROP VIEW outcome_counts; DROP TABLE emergency_conditions; "
-                                  "ALTER TABLE campaigns DROP COLUMN local_workers; " +
+                                  "ALTER TABLE campaigns DROP COLUMN local_workers; DROP TABLE coordinator_locks; " +
                                   views;
     char* error = nullptr;
     ASSERT_EQ(sqlite3_exec(h, downgrade.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
