@@ -358,7 +358,10 @@ void add_farm_commands(CLI::App& app) {
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
     cmd->add_option("--db", *db, "SQLite store")->required();
-    cmd->add_option("--campaign", *campaign, "campaign id (default: the latest unfinished)")->check(CLI::PositiveNumber);
+    cmd->add_option("--campaign", *campaign, "campaign id (default: the latest unfinished; with --retry-failed the latest)")
+        ->check(CLI::PositiveNumber);
+    auto retry = std::make_shared<bool>(false);
+    cmd->add_flag("--retry-failed", *retry, "run the failed jobs of the campaign again (their errors are dropped)");
     cmd->add_option("--workers", *workers,
                     "also start this many local worker processes (default: as many as the `cafarm run` that started the "
                     "campaign did; 0 for a campaign of a standalone coordinator: the workers on the domain)")
@@ -367,7 +370,11 @@ void add_farm_commands(CLI::App& app) {
     coord->add(cmd);
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_write);
-      const std::int64_t id = pick_campaign(s, *campaign, *campaign == 0);
+      const std::int64_t id = pick_campaign(s, *campaign, *campaign == 0 && !*retry);
+      if (*retry) {
+        const std::uint64_t again = s.retry_failed(id);
+        std::cerr << "cafarm: campaign " << id << ": " << again << " failed job(s) to run again" << std::endl;
+      }
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();

@@ -446,6 +446,30 @@ void Store::reset_leases(std::int64_t id) {
   s.run();
 }
 
+std::uint64_t Store::retry_failed(std::int64_t id) {
+  if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
+  exec("BEGIN IMMEDIATE");
+  try {
+    Stmt drop(db_, "DELETE FROM results WHERE campaign_id = ? AND error IS NOT NULL");
+    drop.bind(1, id);
+    drop.run();
+    const auto removed = static_cast<std::uint64_t>(sqlite3_changes(db_));
+    Stmt pend(db_, "UPDATE jobs SET state = 'pending' WHERE campaign_id = ? AND state = 'failed'");
+    pend.bind(1, id);
+    pend.run();
+    if (removed > 0) {
+      Stmt reopen(db_, "UPDATE campaigns SET finished_at = NULL WHERE campaign_id = ?");
+      reopen.bind(1, id);
+      reopen.run();
+    }
+    exec("COMMIT");
+    return removed;
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
 std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
   if (batch.empty()) return 0;
   const double now = unix_now();

@@ -152,6 +152,9 @@ class Store {
   std::vector<JobState> job_states(std::int64_t id) const;
   // Sets every leased job back to pending (a restarted coordinator knows no lease).
   void reset_leases(std::int64_t id);
+  // `resume --retry-failed`: the failed jobs' error results are removed and
+  // the jobs are pending again (the campaign unfinished); returns how many.
+  std::uint64_t retry_failed(std::int64_t id);
   // Writes one batch in one transaction. Results are inserted with OR IGNORE;
   // returns the number that were already present (also added to the duplicates).
   std::uint64_t write(std::int64_t id, const WriteBatch& batch);

@@ -206,7 +206,7 @@ TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
   const std::string s = sweep("failing", 20, "\"CAS-30-500\"");
   const std::string db = path("failing.db");
   Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
-  start({"worker", "--fail-every", "4", "--idle-exit", "5"}, "worker");
+  Process& failing = start({"worker", "--fail-every", "4", "--idle-exit", "5"}, "worker");
   EXPECT_EQ(wait_exit(coordinator, 120.0), 3) << coordinator.err();
   EXPECT_NE(coordinator.err().find("finished with 5 failed job(s) of 20"), std::string::npos) << coordinator.err();
   const Outcome report = cmd({"report", "--db", db});
@@ -216,6 +216,15 @@ TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
   EXPECT_EQ(status.status, 0) << status.err;
   EXPECT_NE(status.out.find("deliberate failure"), std::string::npos) << status.out;
   EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 5);
+
+  // resume --retry-failed runs them again on a healthy worker: complete, nothing failed.
+  kill(failing.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(failing, 10.0), 0);
+  const Outcome retried = cmd({"resume", "--db", db, "--retry-failed", "--workers", "1"}, true, 120.0);
+  ASSERT_EQ(retried.status, 0) << retried.err;
+  EXPECT_NE(retried.err.find("5 failed job(s) to run again"), std::string::npos) << retried.err;
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 0);
+  EXPECT_EQ(digest(db), sim_digest(s));
 }
 
 // `run` interrupted by Ctrl-C exits 130 with a hint; a second `run` of the same
