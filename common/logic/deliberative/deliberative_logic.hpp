@@ -14,7 +14,10 @@
 // manager updates the plan and the planner is asked for the next resolution
 // trajectory from the state projected one planning period ahead; its answer
 // is used at the next planning update (the 0.5 s response time of §6.2.1).
-// Every update runs the tracker while resolving.
+// Every update runs the tracker while resolving. With the +detect10 extra
+// (Improvements::fast_detection) the state machine steps at every update;
+// a conflict opened between planning updates makes that update a planning
+// update and restarts the planning cadence from it.
 //
 // Inputs (LogicInput): host navigation (position, inertial velocity @frame N),
 // the track, the nominal command. Outputs (LogicOutput), by state-machine mode:
