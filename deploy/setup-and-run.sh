@@ -11,7 +11,9 @@ deploy/build.sh
 export CYCLONEDDS_URI="${CYCLONEDDS_URI:-file://$PWD/deploy/dds/loopback.xml}"
 db=cafarm-default.db
 if [ -f "$db" ]; then
-  # A second run finishes an interrupted campaign, or reports a finished one.
+  # A second run finishes an interrupted campaign, or reports a finished one
+  # (a store of an older schema version is upgraded first).
+  build/bin/cafarm migrate --db "$db" || exit 1
   status=$(build/bin/cafarm status --db "$db") || exit 1   # the store was refused: cafarm said why
   if printf '%s\n' "$status" | head -n 1 | grep -q ': finished$'; then
     build/bin/cafarm report --db "$db"
