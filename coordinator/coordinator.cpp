@@ -110,6 +110,7 @@ class Coordinator {
       if (since(start) >= options_.settle_s) assign();
       if (since(last_lease_check) >= 0.5) {
         check_leases();
+        record_unrunnable_failures();
         last_lease_check = Clock::now();
       }
       if (since(last_heartbeat) >= kLockHeartbeatS) {
@@ -307,22 +308,97 @@ class Coordinator {
       }
       leases_.erase(it);
     }
+    if (!r.ok) {
+      ++failures_of_[worker];
+      std::set<std::string>& tried = failed_on_[job];
+      tried.insert(worker);
+      const bool another = tried.size() < options_.max_attempts && eligible_worker_for(job);
+      if (failed_logged_ < 20) {
+        ++failed_logged_;
+        log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(tried.size()) + " of " +
+            std::to_string(options_.max_attempts) + "): " + r.error + (another ? "; re-issuing it to another worker" : ""));
+      }
+      quarantine_if_failing(worker);
+      if (another) {
+        states_[job] = kPending;
+        retry_.push_back(job);
+        pending_write_.requeued.push_back(job);
+        ++reissued_;
+        last_failure_[job] = std::move(stored);
+        return;
+      }
+      last_failure_.erase(job);
+      if (tried.size() > 1) {
+        std::string on;
+        for (const std::string& w : tried) on += (on.empty() ? "" : ", ") + w;
+        stored.error += " (failed on " + std::to_string(tried.size()) + " workers: " + on + ")";
+      }
+    } else {
+      ++successes_of_[worker];
+      last_failure_.erase(job);
+    }
     states_[job] = kDone;
     ++done_;
-    if (!r.ok) {
-      ++failed_;
-      if (++failed_logged_ <= 20) log("job " + std::to_string(job) + " failed on " + worker + ": " + r.error);
-    }
+    if (!r.ok) ++failed_;
     // Mean job time drives the batch size (exponential average).
     mean_job_s_ = mean_job_s_ < 0 ? r.elapsed_s : 0.98 * mean_job_s_ + 0.02 * r.elapsed_s;
     pending_write_.results.push_back(std::move(stored));
   }
 
-  bool next_pending(std::uint64_t& job) {
-    while (!retry_.empty()) {
-      job = retry_.front();
-      retry_.pop_front();
-      if (states_[job] == kPending) return true;
+  // A re-issued failed job that no live worker may run any more (the others
+  // left, failed it too or were quarantined) is recorded with its last error
+  // instead of waiting for ever.
+  void record_unrunnable_failures() {
+    for (auto it = last_failure_.begin(); it != last_failure_.end();) {
+      const std::uint64_t job = it->first;
+      if (states_[job] != kPending || eligible_worker_for(job)) {
+        ++it;
+        continue;
+      }
+      store::StoredResult stored = std::move(it->second);
+      it = last_failure_.erase(it);
+      stored.error += " (no other worker could run it)";
+      states_[job] = kDone;
+      ++done_;
+      ++failed_;
+      pending_write_.results.push_back(std::move(stored));
+    }
+  }
+
+  // May `worker` run `job`? Not if it failed it before, nor while quarantined.
+  bool may_run(const std::string& worker, std::uint64_t job) const {
+    if (quarantined_.count(worker)) return false;
+    const auto it = failed_on_.find(job);
+    return it == failed_on_.end() || it->second.count(worker) == 0;
+  }
+
+  bool eligible_worker_for(std::uint64_t job) const {
+    for (const auto& [id, w] : workers_)
+      if (w.alive && may_run(id, job)) return true;
+    return false;
+  }
+
+  void quarantine_if_failing(const std::string& worker) {
+    const std::uint64_t failures = failures_of_[worker];
+    if (quarantined_.count(worker) || failures < options_.quarantine_after || failures <= successes_of_[worker]) return;
+    quarantined_.insert(worker);
+    log("worker " + worker + " quarantined for this campaign: " + std::to_string(failures) + " of its jobs failed, " +
+        std::to_string(successes_of_[worker]) + " succeeded");
+  }
+
+  // The next job for `worker`: re-issued ones first (those it may run), then new ones.
+  bool next_pending(std::uint64_t& job, const std::string& worker) {
+    for (auto it = retry_.begin(); it != retry_.end();) {
+      if (states_[*it] != kPending) {
+        it = retry_.erase(it);
+        continue;
+      }
+      if (may_run(worker, *it)) {
+        job = *it;
+        retry_.erase(it);
+        return true;
+      }
+      ++it;
     }
     while (cursor_ < states_.size()) {
       job = cursor_++;
@@ -344,7 +420,8 @@ class Coordinator {
   void assign() {
     std::vector<std::string> ready;
     for (auto& [id, w] : workers_)
-      if (w.alive && !w.suspect && w.status.capacity > 0 && w.status.state != bus::WorkerState::stopping)
+      if (w.alive && !w.suspect && w.status.capacity > 0 && w.status.state != bus::WorkerState::stopping &&
+          quarantined_.count(id) == 0)
         ready.push_back(id);
     if (ready.empty()) return;
     // Batch size: about target_batch_s of work, small enough to share the tail among all workers.
@@ -368,8 +445,8 @@ class Coordinator {
         batch.campaign = campaign_.token;
         batch.batch_id = next_batch_++;
         std::uint64_t job = 0;
-        while (batch.jobs.size() < limit && next_pending(job)) batch.jobs.push_back({job, expected_spec(job)});
-        if (batch.jobs.empty()) return;
+        while (batch.jobs.size() < limit && next_pending(job, id)) batch.jobs.push_back({job, expected_spec(job)});
+        if (batch.jobs.empty()) continue;  // nothing this worker may run (another may)
         const auto deadline =
             Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.lease_s));
         std::set<std::uint64_t>& outstanding = w.batches[batch.batch_id];
@@ -451,6 +528,11 @@ class Coordinator {
   std::map<std::string, WorkerInfo> workers_;
   std::map<std::string, store::WorkerRow> worker_rows_;
   std::set<std::string> ignored_;
+  // Failed jobs and failing workers of this campaign (CoordinatorOptions::max_attempts, quarantine_after).
+  std::unordered_map<std::uint64_t, std::set<std::string>> failed_on_;
+  std::map<std::string, std::uint64_t> failures_of_, successes_of_;
+  std::set<std::string> quarantined_;
+  std::unordered_map<std::uint64_t, store::StoredResult> last_failure_;  // re-issued failed jobs: their latest error
   store::WriteBatch pending_write_;
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
   std::uint64_t next_batch_ = 1;

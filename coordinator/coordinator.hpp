@@ -31,6 +31,13 @@ struct CoordinatorOptions {
   double log_interval_s = 5.0;       // period of plain progress lines [s]
   std::ostream* out = nullptr;       // progress and events (nullptr: std::cerr)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT) to flush and return early
+  // A job that fails is handed to another worker (one that has not failed it)
+  // while one is on the domain, up to this many attempts in all, before its
+  // error is recorded: a broken host cannot fail a campaign's jobs alone.
+  std::uint32_t max_attempts = 3;
+  // A worker with at least this many failed jobs in this campaign, and more
+  // failures than successes, gets no more jobs of it (quarantine).
+  std::uint32_t quarantine_after = 5;
 };
 
 struct CampaignSummary {

@@ -276,6 +276,24 @@ TEST_F(FarmE2E, ASecondCoordinatorOnALiveCampaignRefusesAndTakesOverWhenItIsGone
   EXPECT_EQ(value(db, "SELECT count(*) FROM coordinator_locks"), 0) << "the lock is released at the end";
 }
 
+// A worker whose every job fails cannot fail the campaign: its failed jobs go
+// to the healthy worker, it is quarantined, and the campaign completes with
+// nothing failed and the in-process digest.
+TEST_F(FarmE2E, FailedJobsGoToAnotherWorkerAndAFailingWorkerIsQuarantined) {
+  const std::string s = sweep("quarantine", 40, "\"CAS-30-500\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("quarantine.db");
+  start({"worker", "--fail-every", "1", "--idle-exit", "8"}, "broken-worker");
+  start({"worker", "--idle-exit", "8", "--throttle", "0.02"}, "worker");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  ASSERT_EQ(wait_exit(coordinator, 120.0), 0) << coordinator.err();
+  const std::string log = coordinator.err();
+  EXPECT_NE(log.find("re-issuing it to another worker"), std::string::npos) << log;
+  EXPECT_NE(log.find("quarantined for this campaign"), std::string::npos) << log;
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 0);
+  EXPECT_EQ(digest(db), expected);
+}
+
 TEST_F(FarmE2E, WorkerKilledMidCampaignStillCompletesWithTheSameDigest) {
   const std::string s = sweep("kill-worker", 60, "\"none\"");
   const std::string expected = sim_digest(s);
