@@ -52,6 +52,11 @@ struct ManoeuvreCounts {
 };
 
 Sweep sweep_from_flags(const SimulateOptions& o) {
+  try {
+    check_logic_name_length(o.logic);  // before it is spliced into a TOML line
+  } catch (const std::invalid_argument& e) {
+    throw SweepError(std::string("--logic: ") + e.what());
+  }
   std::string toml = "name = \"simulate\"\n[encounters]\ncount = " + std::to_string(o.encounters) +
                      "\nseed = " + std::to_string(o.seed) + "\n[[conditions]]\nname = \"command-line\"\n" +
                      "field_of_regard = " + (o.field_of_regard ? "true" : "false") + "\nnoise_level = " +

@@ -108,6 +108,43 @@ JobSpec Sweep::job(std::uint64_t job) const {
 }
 
 Sweep parse_sweep(std::string_view toml_text, std::string_view origin) {
+  // The TOML parser recurses into dotted keys and nested tables: a
+  // 50,000-component header overflowed its stack (issue 13). Sweep files are
+  // small and shallow; refuse what no sweep needs before parsing.
+  constexpr std::size_t kMaxBytes = 1 << 20, kMaxLine = 4096, kMaxDepth = 32;
+  if (toml_text.size() > kMaxBytes)
+    fail(origin, std::to_string(toml_text.size()) + " bytes: a sweep file may have at most " + std::to_string(kMaxBytes));
+  std::size_t line = 1, line_start = 0;
+  for (std::size_t i = 0; i <= toml_text.size(); ++i) {
+    if (i < toml_text.size() && toml_text[i] != '\n') continue;
+    const std::string_view text = toml_text.substr(line_start, i - line_start);
+    if (text.size() > kMaxLine)
+      fail(origin, "line " + std::to_string(line) + " has " + std::to_string(text.size()) +
+                       " characters: allowed at most " + std::to_string(kMaxLine));
+    // Brackets and braces outside strings, and the dots of the key (before
+    // the '='; a number's decimal point is not a key), bound how deep the parser goes.
+    std::size_t depth = 0;
+    char quote = 0;
+    bool in_value = false;
+    for (char c : text) {
+      if (quote != 0) {
+        if (c == quote) quote = 0;
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '#') {
+        break;
+      } else if (c == '=') {
+        in_value = true;
+      } else if (c == '[' || c == '{' || (c == '.' && !in_value)) {
+        ++depth;
+      }
+    }
+    if (depth > kMaxDepth)
+      fail(origin, "line " + std::to_string(line) + " nests " + std::to_string(depth) +
+                       " keys or tables deep: allowed at most " + std::to_string(kMaxDepth));
+    ++line;
+    line_start = i + 1;
+  }
   toml::table root;
   try {
     root = toml::parse(toml_text, origin);

@@ -168,3 +168,31 @@ TEST(Sweep, RefusesStepsRatesAndSizesThatCannotMeanAnything) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// Issue 13: a 50,000-component dotted table header crashed the TOML parser.
+TEST(Sweep, RefusesHugeOrDeeplyNestedFilesBeforeParsing) {
+  std::string dotted = "[a";
+  for (int i = 0; i < 50000; ++i) dotted += ".b";
+  dotted += "]\n";
+  const std::string e = error_of(std::string(kValid) + dotted);
+  EXPECT_NE(e.find("characters: allowed at most 4096"), std::string::npos) << e.substr(0, 200);
+  std::string deep = "[a";
+  for (int i = 0; i < 40; ++i) deep += ".b";
+  deep += "]\n";
+  EXPECT_NE(error_of(std::string(kValid) + deep).find("nests 41 keys or tables deep: allowed at most 32"),
+            std::string::npos)
+      << error_of(std::string(kValid) + deep);
+  std::string nested = "x = ";
+  for (int i = 0; i < 40; ++i) nested += "{a = ";
+  nested += "1" + std::string(40, '}') + "\n";
+  EXPECT_NE(error_of(nested + kValid).find("keys or tables deep"), std::string::npos);
+  EXPECT_NE(error_of(std::string(2 << 20, '#')).find("bytes: a sweep file may have at most 1048576"), std::string::npos);
+  // Numbers, strings and comments do not count.
+  EXPECT_EQ(error_of(std::string(kValid) + "# a.b.c.d.e.f.g.h.i.j.k.l.m.n.o.p.q.r.s.t.u.v.w.x.y.z.a.b.c.d.e.f.g.h.i\n"), "");
+}
+
+}  // namespace
+}  // namespace cafarm
