@@ -7,9 +7,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -406,14 +408,38 @@ void add_farm_commands(CLI::App& app) {
       const store::Progress p = s.progress(id);
       std::cout << "campaign " << id << " '" << c.name << "' created " << c.created_at << ": "
                 << (c.finished ? "finished" : "not finished") << "\n";
-      std::cout << "jobs: " << p.total << " total, " << p.done << " done, " << p.failed << " failed, " << p.leased
-                << " running, " << p.pending << " pending; " << p.duplicates << " duplicates ignored, " << p.rejected
-                << " results rejected; mean job time " << p.mean_elapsed_s << " s\n";
+      // Is a coordinator running it now? (its lock's heartbeat, coordinator.cpp: every 2 s)
+      const auto lock = s.coordinator_lock(id);
+      char host[256] = {};
+      if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+      const bool holder_gone = lock && lock->host == host && kill(static_cast<pid_t>(lock->pid), 0) != 0 && errno == ESRCH;
+      const bool live = lock && !holder_gone && lock->heartbeat_age_s < 30.0;
+      if (live) {
+        std::cout << "coordinator: " << lock->host << " pid " << lock->pid << " (heard from " << std::fixed
+                  << std::setprecision(1) << lock->heartbeat_age_s << " s ago)\n";
+        std::cout.unsetf(std::ios::fixed);
+      } else if (!c.finished) {
+        std::cout << "coordinator: none running (continue with: cafarm resume --db " << *db << ")\n";
+      }
+      // Without a live coordinator nothing runs: its leased jobs wait for resume.
+      const std::uint64_t running = live ? p.leased : 0;
+      const std::uint64_t pending = live ? p.pending : p.pending + p.leased;
+      std::cout << "jobs: " << p.total << " total, " << p.done << " done, " << p.failed << " failed, " << running
+                << " running, " << pending << " pending" << (live || p.leased == 0 ? "" : " (handed out again on resume)")
+                << "; " << p.duplicates << " duplicates ignored, " << p.rejected << " results rejected; mean job time "
+                << std::setprecision(3) << p.mean_elapsed_s << " s\n";
       const auto workers = s.workers();
+      const double now =
+          std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
       std::cout << "workers: " << workers.size() << "\n";
-      for (const auto& w : workers)
-        std::cout << "  " << w.worker_id << "  host " << w.host << "  pid " << w.pid << "  " << w.state << "  jobs "
-                  << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << w.busy_s << " s\n";
+      for (const auto& w : workers) {
+        // A worker is only as current as the coordinator that heard it: without one, or unheard for a lease, it is gone.
+        const bool active_state = w.state == "idle" || w.state == "busy";
+        const std::string state = active_state && (!live || now - w.last_seen > 60.0) ? "gone (was " + w.state + ")" : w.state;
+        std::cout << "  " << w.worker_id << "  host " << w.host << "  pid " << w.pid << "  " << state << "  jobs "
+                  << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << std::setprecision(3) << w.busy_s
+                  << " s\n";
+      }
       const auto failed = s.failed_jobs(id, 50);
       std::cout << "failed jobs: " << p.failed << (p.failed > failed.size() ? " (first 50 shown)" : "") << "\n";
       for (const auto& f : failed)

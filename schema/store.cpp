@@ -378,6 +378,13 @@ void Store::heartbeat_coordinator(std::int64_t id, const std::string& token) {
                      ": another coordinator has taken it over (this one stalled past the lock's heartbeat)");
 }
 
+std::optional<CoordinatorLock> Store::coordinator_lock(std::int64_t id) const {
+  Stmt s(db_, "SELECT host, pid, heartbeat_at FROM coordinator_locks WHERE campaign_id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return CoordinatorLock{s.text(0), s.i64(1), unix_now() - s.f64(2)};
+}
+
 void Store::release_coordinator(std::int64_t id, const std::string& token) noexcept {
   try {
     Stmt s(db_, "DELETE FROM coordinator_locks WHERE campaign_id = ? AND token = ?");
@@ -589,7 +596,7 @@ Progress Store::progress(std::int64_t id) const {
 std::vector<WorkerRow> Store::workers() const {
   std::vector<WorkerRow> out;
   Stmt s(db_,
-         "SELECT worker_id, host, pid, state, jobs_done, jobs_failed, busy_s FROM workers ORDER BY last_seen DESC");
+         "SELECT worker_id, host, pid, state, jobs_done, jobs_failed, busy_s, last_seen FROM workers ORDER BY last_seen DESC");
   while (s.step()) {
     WorkerRow w;
     w.worker_id = s.text(0);
@@ -599,6 +606,7 @@ std::vector<WorkerRow> Store::workers() const {
     w.jobs_done = static_cast<std::uint64_t>(s.i64(4));
     w.jobs_failed = static_cast<std::uint64_t>(s.i64(5));
     w.busy_s = s.f64(6);
+    w.last_seen = s.f64(7);
     out.push_back(std::move(w));
   }
   return out;

@@ -83,6 +83,14 @@ struct WorkerRow {
   std::string state;  // idle, busy, stopping, left, lost
   std::uint64_t jobs_done = 0, jobs_failed = 0;
   double busy_s = 0.0;
+  double last_seen = 0.0;  // unix time the coordinator last heard of it [s] (read back; the writer sets it)
+};
+
+// The holder of a campaign's coordinator lock (coordinator_locks).
+struct CoordinatorLock {
+  std::string host;
+  std::int64_t pid = 0;
+  double heartbeat_age_s = 0.0;  // seconds since its last heartbeat
 };
 
 // Everything the coordinator writes in one transaction.
@@ -142,6 +150,7 @@ class Store {
   // over; release drops it (only the holder's).
   std::string acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid, double stale_after_s);
   void heartbeat_coordinator(std::int64_t id, const std::string& token);
+  std::optional<CoordinatorLock> coordinator_lock(std::int64_t id) const;
   void release_coordinator(std::int64_t id, const std::string& token) noexcept;
   // The latest unfinished campaign of exactly this sweep, if any (run refuses to start a second one).
   std::optional<std::int64_t> unfinished_campaign_of(const Sweep& sweep) const;

@@ -242,6 +242,14 @@ TEST_F(FarmE2E, RunInterruptedThenResumedAsItsHintSaysCompletes) {
   const std::string hint = "cafarm resume --db " + db;
   EXPECT_NE(run.err().find("continue with: " + hint), std::string::npos) << run.err();
 
+  // status tells the truth: no coordinator, nothing running, the workers gone.
+  const Outcome status = cmd({"status", "--db", db});
+  ASSERT_EQ(status.status, 0) << status.err;
+  EXPECT_NE(status.out.find("coordinator: none running (continue with: " + hint + ")"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find(" 0 running, "), std::string::npos) << status.out;
+  EXPECT_EQ(status.out.find("  idle  "), std::string::npos) << "an exited worker shown as idle:\n" << status.out;
+  EXPECT_EQ(status.out.find("  busy  "), std::string::npos) << "an exited worker shown as busy:\n" << status.out;
+
   const Outcome again = cmd({"run", s, "--db", db, "--workers", "2"}, true);
   EXPECT_EQ(again.status, 1);
   EXPECT_NE(again.err.find("already holds campaign 1 of this sweep, unfinished"), std::string::npos) << again.err;
@@ -268,6 +276,9 @@ TEST_F(FarmE2E, ASecondCoordinatorOnALiveCampaignRefusesAndTakesOverWhenItIsGone
   EXPECT_NE(second.err.find("is being coordinated by"), std::string::npos) << second.err;
   EXPECT_NE(second.err.find("pid " + std::to_string(first.pid)), std::string::npos) << second.err;
   EXPECT_EQ(value(db, "SELECT count(*) FROM results"), 0) << "the refused coordinator ran nothing";
+  const Outcome status = cmd({"status", "--db", db});
+  EXPECT_NE(status.out.find("coordinator: "), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find(" pid " + std::to_string(first.pid) + " (heard from"), std::string::npos) << status.out;
   kill(first.pid, SIGKILL);
   ASSERT_EQ(wait_exit(first, 10.0), -SIGKILL);
   const Outcome takeover = cmd({"resume", "--db", db, "--workers", "1"}, true, 120.0);
