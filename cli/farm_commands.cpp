@@ -184,6 +184,15 @@ constexpr int kExitFailedJobs = 3;
 constexpr int kExitIncomplete = 4;
 constexpr int kExitInterrupted = 130;
 
+// A store edited or damaged outside cafarm: say what is wrong, exit 1 (digest, report).
+void fail_if_inconsistent(const store::Store& s, std::int64_t id) {
+  const std::vector<std::string> problems = s.inconsistencies(id);
+  if (problems.empty()) return;
+  std::string message = s.path() + ": campaign " + std::to_string(id) + " is inconsistent:";
+  for (const std::string& p : problems) message += "\n  " + p;
+  throw std::runtime_error(message);
+}
+
 // A finished campaign with failed jobs is not a success: say so, exit 3.
 void fail_if_jobs_failed(const store::Store& s, std::int64_t id) {
   const store::Progress p = s.progress(id);
@@ -486,6 +495,7 @@ void add_farm_commands(CLI::App& app) {
       if (p.done + p.failed != p.total)
         throw std::runtime_error("campaign " + std::to_string(id) + " is incomplete: " + std::to_string(p.done + p.failed) +
                                  " of " + std::to_string(p.total) + " jobs recorded (cafarm resume --db " + *db + ")");
+      fail_if_inconsistent(s, id);
       std::cout << s.digest(id) << "\n";
     });
   }
@@ -504,6 +514,7 @@ void add_farm_commands(CLI::App& app) {
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::Progress p = s.progress(id);
       print_report(s, id, *json);
+      fail_if_inconsistent(s, id);
       if (p.done + p.failed != p.total) {
         std::cerr << "cafarm: campaign " << id << " is incomplete (" << p.done + p.failed << " of " << p.total
                   << " jobs): the table covers the recorded ones; cafarm resume --db " << *db << std::endl;

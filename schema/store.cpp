@@ -642,6 +642,44 @@ std::string Store::digest(std::int64_t id) const {
   return digest.hex();
 }
 
+std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
+  const CampaignInfo c = campaign(id);
+  std::vector<std::string> out;
+  // Each check: how many rows and the first job, in one statement.
+  auto check = [&](const char* sql, const std::string& what) {
+    Stmt s(db_, sql);
+    s.bind(1, id);
+    if (s.step() && s.i64(0) > 0)
+      out.push_back(std::to_string(s.i64(0)) + " " + what + " (first: job " + std::to_string(s.i64(1)) + ")");
+  };
+  {
+    Stmt n(db_, "SELECT count(*) FROM jobs WHERE campaign_id = ?");
+    n.bind(1, id);
+    n.step();
+    if (static_cast<std::uint64_t>(n.i64(0)) != c.job_count)
+      out.push_back("the job table has " + std::to_string(n.i64(0)) + " rows for " + std::to_string(c.job_count) +
+                    " jobs");
+  }
+  check("SELECT count(*), min(j.job) FROM jobs j LEFT JOIN results r ON r.campaign_id = j.campaign_id AND r.job = j.job "
+        "WHERE j.campaign_id = ? AND j.state IN ('done', 'failed') AND r.job IS NULL",
+        "job(s) recorded as done or failed have no result");
+  check("SELECT count(*), min(r.job) FROM results r LEFT JOIN jobs j ON j.campaign_id = r.campaign_id AND j.job = r.job "
+        "WHERE r.campaign_id = ? AND (j.job IS NULL OR (r.error IS NULL AND j.state <> 'done') "
+        "OR (r.error IS NOT NULL AND j.state <> 'failed'))",
+        "result(s) disagree with their job's state");
+  // Table 4.1 (classify_outcome): the outcome follows from NA, A and NM.
+  check("SELECT count(*), min(job) FROM results WHERE campaign_id = ? AND error IS NULL AND outcome IS NOT "
+        "CASE WHEN NOT alert THEN (CASE WHEN nmac THEN 'MD' ELSE 'CR' END) "
+        "WHEN nmac_unequipped THEN (CASE WHEN nmac THEN 'LA' ELSE 'CD' END) "
+        "ELSE (CASE WHEN nmac THEN 'IN' ELSE 'FA' END) END",
+        "result(s) whose outcome disagrees with their NMAC and alert flags");
+  check("SELECT count(*), min(job) FROM results WHERE campaign_id = ? AND error IS NULL AND (conflicts < 0 "
+        "OR feedback_availability < 0 OR feedback_availability > 1 OR feedback_error < 0 OR min_horizontal_m < 0 "
+        "OR min_vertical_m < 0 OR (alert AND conflicts < 1) OR (NOT alert AND conflicts <> 0))",
+        "result(s) with values out of their range (conflicts, feedback availability in [0, 1], separations >= 0)");
+  return out;
+}
+
 std::optional<StoredResult> Store::stored_result(std::int64_t id, std::uint64_t job) const {
   Stmt s(db_, "SELECT worker_id, elapsed_s, canonical, error FROM results WHERE campaign_id = ? AND job = ?");
   s.bind(1, id).bind(2, static_cast<std::int64_t>(job));

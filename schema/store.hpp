@@ -174,6 +174,11 @@ class Store {
   std::vector<FailedJob> failed_jobs(std::int64_t id, std::size_t limit) const;
   // SHA-256 over "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order.
   std::string digest(std::int64_t id) const;
+  // What is missing or wrong in a campaign's rows (a store edited or damaged
+  // outside cafarm): job rows against the campaign, recorded jobs without a
+  // result, results against their job's state, outcomes that disagree with
+  // their flags (Table 4.1), values out of their range. Empty when consistent.
+  std::vector<std::string> inconsistencies(std::int64_t id) const;
   // The stored result of one job (worker, elapsed, canonical text or error), or nothing when not stored yet.
   // `result` is left default: the canonical text is what identifies a result.
   std::optional<StoredResult> stored_result(std::int64_t id, std::uint64_t job) const;

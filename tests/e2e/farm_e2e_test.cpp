@@ -688,3 +688,39 @@ TEST_F(FarmE2E, SeveralHostsInNetworkNamespacesSurviveALinkCut) {
 
 }  // namespace
 }  // namespace cafarm::e2e
+
+namespace cafarm::e2e {
+namespace {
+
+void sql(const std::string& db, const std::string& statement) {
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  char* error = nullptr;
+  ASSERT_EQ(sqlite3_exec(h, statement.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
+  sqlite3_close(h);
+}
+
+// Issue 12, item 8: a store that was tampered with says so. With results
+// deleted, digest used to hash what was left as if complete; rows breaking
+// Table 4.1 passed report.
+TEST_F(FarmBadInput, DigestAndReportRefuseAStoreWithMissingOrInconsistentResults) {
+  ASSERT_EQ(cmd({"digest", "--db", db_}).status, 0);
+  const std::string deleted = path("deleted.db");
+  std::filesystem::copy_file(db_, deleted);
+  sql(deleted, "DELETE FROM results WHERE job IN (3, 4, 5)");
+  const Outcome d = cmd({"digest", "--db", deleted});
+  expect_refused(d, "3 job(s) recorded as done or failed have no result (first: job 3)");
+  EXPECT_TRUE(d.out.empty()) << "no digest of an incomplete store: " << d.out;
+  expect_refused(cmd({"report", "--db", deleted}), "have no result");
+
+  const std::string forged = path("forged.db");
+  std::filesystem::copy_file(db_, forged);
+  sql(forged, "UPDATE results SET outcome = 'CR', nmac = 1, alert = 1 WHERE job = 7; "
+              "UPDATE results SET feedback_availability = 7.5 WHERE job = 9");
+  const Outcome r = cmd({"report", "--db", forged});
+  expect_refused(r, "outcome disagrees with their NMAC and alert flags (first: job 7)");
+  EXPECT_NE(r.err.find("values out of their range"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace cafarm::e2e
