@@ -419,10 +419,7 @@ void add_farm_commands(CLI::App& app) {
                 << (c.finished ? "finished" : "not finished") << "\n";
       // Is a coordinator running it now? (its lock's heartbeat, coordinator.cpp: every 2 s)
       const auto lock = s.coordinator_lock(id);
-      char host[256] = {};
-      if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
-      const bool holder_gone = lock && lock->host == host && kill(static_cast<pid_t>(lock->pid), 0) != 0 && errno == ESRCH;
-      const bool live = lock && !holder_gone && lock->heartbeat_age_s < 30.0;
+      const bool live = lock && lock->live();
       if (live) {
         std::cout << "coordinator: " << lock->host << " pid " << lock->pid << " (heard from " << std::fixed
                   << std::setprecision(1) << lock->heartbeat_age_s << " s ago)\n";

@@ -74,9 +74,7 @@ class Coordinator {
     }
     done_at_start_ = done_;
     // One live coordinator per campaign: a second one refuses, naming the first.
-    char host[256] = {};
-    if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
-    lock_token_ = store_.acquire_coordinator(id, host, static_cast<std::int64_t>(getpid()), kLockStaleAfterS);
+    lock_token_ = store_.acquire_coordinator(id, store::local_host_name(), static_cast<std::int64_t>(getpid()));
     // Leases of an earlier coordinator are unknown here: those jobs are pending again.
     store_.reset_leases(id);
     // Batch ids of earlier runs must not be mistaken for ours.
@@ -152,11 +150,11 @@ class Coordinator {
  private:
   static constexpr std::uint8_t kPending = 0, kLeased = 1, kDone = 2;
   // The campaign lock (store::Store::acquire_coordinator): refreshed every
-  // 2 s, taken over by another coordinator only after 30 s of silence (a
-  // stalled coordinator, SIGSTOP or swapping, keeps its campaign for that
-  // long) or at once when its process is gone on this host.
+  // 2 s, taken over by another coordinator only after
+  // store::kCoordinatorLockStaleS of silence (a stalled coordinator, SIGSTOP
+  // or swapping, keeps its campaign that long) or at once when its process is
+  // gone on this host.
   static constexpr double kLockHeartbeatS = 2.0;
-  static constexpr double kLockStaleAfterS = 30.0;
   std::string lock_token_;
 
   void log(const std::string& line) {

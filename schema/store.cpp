@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -334,29 +335,28 @@ std::optional<std::int64_t> Store::latest_unfinished_campaign() const {
   return s.i64(0);
 }
 
-std::string Store::acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid,
-                                       double stale_after_s) {
+std::string local_host_name() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) return "host";
+  return host;
+}
+
+bool CoordinatorLock::live() const {
+  const bool gone_here = host == local_host_name() && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  return !gone_here && heartbeat_age_s < kCoordinatorLockStaleS;
+}
+
+std::string Store::acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   const std::string token = random_token();
   exec("BEGIN IMMEDIATE");
   try {
-    {
-      Stmt held(db_, "SELECT host, pid, token, heartbeat_at FROM coordinator_locks WHERE campaign_id = ?");
-      held.bind(1, id);
-      if (held.step() && held.text(2) != token) {
-        const std::string other_host = held.text(0);
-        const std::int64_t other_pid = held.i64(1);
-        const double age = unix_now() - held.f64(3);
-        // On this host a holder whose process is gone (killed, crashed) is not waited for.
-        const bool gone = other_host == host && kill(static_cast<pid_t>(other_pid), 0) != 0 && errno == ESRCH;
-        if (age < stale_after_s && !gone) {
-          std::ostringstream m;
-          m << path_ << ": campaign " << id << " is being coordinated by " << other_host << " pid " << other_pid
-            << " (heard from " << std::fixed << std::setprecision(1) << std::max(0.0, age)
-            << " s ago): stop that coordinator first, or wait " << stale_after_s << " s if it is gone";
-          throw StoreError(m.str());
-        }
-      }
+    if (const auto held = coordinator_lock(id); held && held->live()) {
+      std::ostringstream m;
+      m << path_ << ": campaign " << id << " is being coordinated by " << held->host << " pid " << held->pid
+        << " (heard from " << std::fixed << std::setprecision(1) << std::max(0.0, held->heartbeat_age_s)
+        << " s ago): stop that coordinator first, or wait " << kCoordinatorLockStaleS << " s if it is gone";
+      throw StoreError(m.str());
     }
     Stmt put(db_, "INSERT OR REPLACE INTO coordinator_locks (campaign_id, host, pid, token, heartbeat_at) VALUES (?, ?, ?, ?, ?)");
     put.bind(1, id).bind(2, host).bind(3, pid).bind(4, token).bind(5, unix_now());

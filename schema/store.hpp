@@ -86,11 +86,20 @@ struct WorkerRow {
   double last_seen = 0.0;  // unix time the coordinator last heard of it [s] (read back; the writer sets it)
 };
 
+// A coordinator lock whose holder has been silent this long may be taken over [s].
+inline constexpr double kCoordinatorLockStaleS = 30.0;
+
+// This machine's host name, as locks and worker ids record it.
+std::string local_host_name();
+
 // The holder of a campaign's coordinator lock (coordinator_locks).
 struct CoordinatorLock {
   std::string host;
   std::int64_t pid = 0;
   double heartbeat_age_s = 0.0;  // seconds since its last heartbeat
+  // Still coordinating: heard within kCoordinatorLockStaleS, and not a
+  // process of this host that is gone (killed, crashed).
+  bool live() const;
 };
 
 // Everything the coordinator writes in one transaction.
@@ -143,12 +152,11 @@ class Store {
   std::int64_t create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
                                std::optional<int> local_workers = std::nullopt);
   // One live coordinator per campaign (table coordinator_locks). acquire
-  // takes the lock for (host, pid) and returns its token, unless another holder's heartbeat is
-  // younger than stale_after_s and its process is not known to be gone (same
-  // host, pid not running); then StoreError names the holder. heartbeat
+  // takes the lock for (host, pid) and returns its token, unless another
+  // holder is still live (CoordinatorLock::live); then StoreError names it. heartbeat
   // refreshes it and throws StoreError when another coordinator has taken it
   // over; release drops it (only the holder's).
-  std::string acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid, double stale_after_s);
+  std::string acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid);
   void heartbeat_coordinator(std::int64_t id, const std::string& token);
   std::optional<CoordinatorLock> coordinator_lock(std::int64_t id) const;
   void release_coordinator(std::int64_t id, const std::string& token) noexcept;
