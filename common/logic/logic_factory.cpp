@@ -14,7 +14,8 @@ const char* logic_name_forms() {
          "optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz); "
          "\"CAS-<time threshold s>-<distance threshold ft>-TPX\", the improved deliberative logic "
          "(docs/deliberative.md), with the same rate suffix and ingredient forms such as CAS-30-500-TP+volume "
-         "or CAS-30-500-TPX~reactive, and +detect10 on either (detection at 10 Hz)";
+         "or CAS-30-500-TPX~reactive, and the extras +detect10 (detection at 10 Hz) and +blind (track-loss-aware "
+         "clearance) on either";
 }
 
 LogicOutput NoLogic::update(const LogicInput& input) {

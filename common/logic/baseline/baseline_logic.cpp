@@ -1,6 +1,7 @@
 #include "logic/baseline/baseline_logic.hpp"
 #include "core/validation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -23,9 +24,15 @@ namespace {
 // Clock comparisons on times built from k * period.
 constexpr double kTimeEps = 1e-9;
 
-bool conflict_resolved(const CpaGeometry& g, const BaselineParams& p) {
-  // Table 3.6 "Conflict Resolved".
-  return !conflict_detected(g, p.detection) && g.range_rate_mps > 0.0 && g.range_m > p.clear_range_m;
+bool conflict_resolved(const CpaGeometry& g, const BaselineParams& p, const IntruderEstimate& est) {
+  // Table 3.6 "Conflict Resolved"; on an extrapolated estimate the thresholds
+  // widen by the extrapolation's error (zero as printed).
+  const double widen = est.extrapolated ? extrapolation_error_m(p, est.age_s) : 0.0;
+  if (widen <= 0.0)
+    return !conflict_detected(g, p.detection) && g.range_rate_mps > 0.0 && g.range_m > p.clear_range_m;
+  ConflictDetectionParams wide = p.detection;
+  wide.distance_threshold_m += widen;
+  return !conflict_detected(g, wide) && g.range_rate_mps > 0.0 && g.range_m > p.clear_range_m + widen;
 }
 
 void open_conflict(BaselineState& s, const LogicInput& in) {
@@ -39,6 +46,11 @@ void open_conflict(BaselineState& s, const LogicInput& in) {
 
 }  // namespace
 
+double extrapolation_error_m(const BaselineParams& params, double age_s) {
+  const double t_accel = std::min(age_s, params.extrapolation_error_accel_time_max_s);
+  return params.extrapolation_error_rate_mps * age_s + 0.5 * params.extrapolation_error_accel_mps2 * t_accel * t_accel;
+}
+
 IntruderEstimate conflict_picture_estimate(const BaselineParams& params, const BaselineState& state,
                                            const LogicInput& input) {
   if (track_valid(input.track, params)) {
@@ -46,7 +58,7 @@ IntruderEstimate conflict_picture_estimate(const BaselineParams& params, const B
             .velocity_mps = input.track.velocity_mps};
   }
   if (state.has_last_valid_track && state.mode != LogicMode::conflict_detection) {
-    return {.available = true, .extrapolated = true,
+    return {.available = true, .extrapolated = true, .age_s = input.time_s - state.last_valid_time_s,
             .position_m = state.last_valid_position_m +
                           (input.time_s - state.last_valid_time_s) * state.last_valid_velocity_mps,
             .velocity_mps = state.last_valid_velocity_mps};
@@ -112,7 +124,7 @@ BaselineStep baseline_step(const BaselineParams& params, const BaselineState& st
         command = s.last_resolution_command;
         break;
       }
-      if (conflict_resolved(geometry(), params)) {
+      if (conflict_resolved(geometry(), params, est)) {
         s.mode = LogicMode::conflict_clearance;
         s.resolved_holding = true;
         s.resolved_since_s = t;
@@ -138,7 +150,7 @@ BaselineStep baseline_step(const BaselineParams& params, const BaselineState& st
         }
         s.mode = valid ? LogicMode::conflict_resolution : LogicMode::estimated_conflict_resolution;
         command = resolution_command();
-      } else if (conflict_resolved(g, params)) {
+      } else if (conflict_resolved(g, params, est)) {
         if (!s.resolved_holding) {
           s.resolved_holding = true;
           s.resolved_since_s = t;

@@ -80,12 +80,17 @@ struct BaselineState {
 struct IntruderEstimate {
   bool available = false;
   bool extrapolated = false;  // from the last valid track, not the current one
+  double age_s = 0.0;         // extrapolated: time since that track
   Vec3 position_m = Vec3::Zero();
   Vec3 velocity_mps = Vec3::Zero();
 };
 
 // Whether the tracker output counts as valid (Table 3.6 "Beyond FOR").
 bool track_valid(const Track& track, const BaselineParams& params);
+
+// The error of an estimate extrapolated for age_s
+// (BaselineParams::extrapolation_error_*; 0 with the thesis's values).
+double extrapolation_error_m(const BaselineParams& params, double age_s);
 
 // The intruder of the conflict picture (§3.6.3, Figure 3.21): the track when
 // valid, else, while a conflict is open, the last valid track (kept in `state`)

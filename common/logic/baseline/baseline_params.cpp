@@ -48,6 +48,14 @@ std::vector<std::string> BaselineParams::validate() const {
         "clear_range_m = " + number_text(clear_range_m / units::ft) + " ft: allowed >= 0");
   check(errors, std::isfinite(clear_confirm_time_s) && clear_confirm_time_s >= 0.0,
         "clear_confirm_time_s = " + number_text(clear_confirm_time_s) + " s: allowed >= 0");
+  check(errors, std::isfinite(extrapolation_error_rate_mps) && extrapolation_error_rate_mps >= 0.0,
+        "extrapolation_error_rate_mps = " + number_text(extrapolation_error_rate_mps) + " m/s: allowed >= 0");
+  check(errors, std::isfinite(extrapolation_error_accel_mps2) && extrapolation_error_accel_mps2 >= 0.0,
+        "extrapolation_error_accel_mps2 = " + number_text(extrapolation_error_accel_mps2) + " m/s^2: allowed >= 0");
+  check(errors,
+        std::isfinite(extrapolation_error_accel_time_max_s) && extrapolation_error_accel_time_max_s >= 0.0,
+        "extrapolation_error_accel_time_max_s = " + number_text(extrapolation_error_accel_time_max_s) +
+            " s: allowed >= 0");
   check(errors, std::isfinite(indeterminate_xi_rad) && indeterminate_xi_rad >= 0.0 && indeterminate_xi_rad < 0.1,
         "indeterminate_xi_rad = " + number_text(indeterminate_xi_rad) + ": allowed [0, 0.1) rad");
   check(errors, fallback_heading_samples >= 8 && fallback_heading_samples <= 100000,

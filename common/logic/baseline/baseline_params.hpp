@@ -44,6 +44,15 @@ struct BaselineParams {
   // 2 s: calibrated on E(lambda_ava) of §4.4.3 (docs/calibration.md); no
   // outcome count of Table 4.5 depends on it.
   double clear_confirm_time_s = 2.0;
+  // Not in the thesis (0: Table 3.6 as printed; the improved deliberative
+  // logic's "blind" extra sets them): "Conflict Resolved" on an extrapolated
+  // intruder (the picture beyond the FOR, §3.6.3) needs the distance threshold
+  // and the clear range widened by the extrapolation's error,
+  //   rate * age + accel * min(age, accel_time_max)^2 / 2,
+  // age = the time since the last valid track.
+  double extrapolation_error_rate_mps = 0.0;
+  double extrapolation_error_accel_mps2 = 0.0;
+  double extrapolation_error_accel_time_max_s = 10.0;
   // Below this angle xi between r and V_AB [rad] (eq. 3.6.14) the tangential
   // solution is indeterminate (§3.6.2: "when xi is equal to zero") and the
   // constrained solution is used instead.

@@ -41,6 +41,46 @@ EstimatedIntruder DeliberativeLogic::intruder_estimate(const LogicOutput& machin
   return e;
 }
 
+LogicInput DeliberativeLogic::machine_input(const LogicInput& input) {
+  DeliberativeState& s = state_;
+  if (!params_.improvements.track_loss_clearance) return input;
+  if (input.track.status == TrackStatus::predicted_track) {
+    s.seen_predicted_track = true;
+    s.last_predicted_track_s = input.time_s;
+  }
+  LogicInput seen = input;
+  const bool window_open = s.machine.mode != LogicMode::conflict_detection;
+  const bool settling = input.track.status == TrackStatus::updated_track && s.seen_predicted_track &&
+                        input.time_s - s.last_predicted_track_s < params_.error_budget.reacquisition_settle_s - 1e-9;
+  // Not a measurement the logic trusts yet: the picture extrapolates the last settled track.
+  if (window_open && settling) seen.track.status = TrackStatus::no_track;
+  return seen;
+}
+
+BaselineParams DeliberativeLogic::machine_params() const {
+  BaselineParams b = params_.baseline;
+  if (!params_.improvements.track_loss_clearance) return b;
+  const ErrorBudget& e = params_.error_budget;
+  b.extrapolation_error_rate_mps = e.sigma_multiplier * state_.track_velocity_sigma_mps.maxCoeff();
+  b.extrapolation_error_accel_mps2 = e.intruder_vertical_accel_mps2;
+  b.extrapolation_error_accel_time_max_s = e.accel_time_max_s;
+  return b;
+}
+
+std::pair<double, double> DeliberativeLogic::extrapolation_margins_m(double now_s) const {
+  const DeliberativeState& s = state_;
+  if (!params_.improvements.track_loss_clearance || !s.intruder_extrapolated) return {0.0, 0.0};
+  // The velocity error (k sigma_v) over the extrapolation's age, and the
+  // unpredicted acceleration (ErrorBudget, capped in time) on both axes.
+  const ErrorBudget& e = params_.error_budget;
+  const double age = std::max(0.0, now_s - s.machine.last_valid_time_s);
+  const double t_accel = std::min(age, e.accel_time_max_s);
+  const double accel = 0.5 * e.intruder_vertical_accel_mps2 * t_accel * t_accel;
+  const Vec3& sv = s.track_velocity_sigma_mps;
+  const double k = e.sigma_multiplier;
+  return {k * std::max(sv.x(), sv.y()) * age + accel, k * sv.z() * age + accel};
+}
+
 planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const {
   planner::PlannerParams p = params_.planner;
   if (!params_.improvements.error_budget_volume) return p;
@@ -52,9 +92,10 @@ planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const
   const double k = b.sigma_multiplier;
   const Vec3& sp = s.track_position_sigma_m;
   const Vec3& sv = s.track_velocity_sigma_mps;
-  p.volume_margin_horizontal_m = k * std::max(sp.x(), sp.y());
+  const auto [blind_h, blind_v] = extrapolation_margins_m(now_s);
+  p.volume_margin_horizontal_m = k * std::max(sp.x(), sp.y()) + blind_h;
   p.volume_margin_vertical_m =
-      k * sp.z() + 0.5 * b.intruder_vertical_accel_mps2 * b.host_vertical_lag_s * b.host_vertical_lag_s;
+      k * sp.z() + 0.5 * b.intruder_vertical_accel_mps2 * b.host_vertical_lag_s * b.host_vertical_lag_s + blind_v;
   p.volume_margin_rate_mps = k * sv.maxCoeff();
   p.volume_growth_offset_s = std::clamp(now_s - s.conflict_opened_s, 0.0, b.growth_offset_max_s);
   p.volume_margin_vertical_accel_mps2 = b.intruder_vertical_accel_mps2;
@@ -202,8 +243,9 @@ void DeliberativeLogic::fallback_select(const LogicInput& input, const LogicOutp
   // The NMAC cylinder (R, H of eq. 5.2.9: 500 ft, 100 ft) widened by the track's reported error.
   const double k = params_.error_budget.sigma_multiplier;
   const Vec3& sp = s.track_position_sigma_m;
-  const double radius = params_.planner.separation_horizontal_m + k * std::max(sp.x(), sp.y());
-  const double height = params_.planner.separation_vertical_m + k * sp.z();
+  const auto [blind_h, blind_v] = extrapolation_margins_m(now);
+  const double radius = params_.planner.separation_horizontal_m + k * std::max(sp.x(), sp.y()) + blind_h;
+  const double height = params_.planner.separation_vertical_m + k * sp.z() + blind_v;
   std::vector<ManoeuvreCommand> commands = fallback_commands(input.host, intruder, machine.command, f);
   // The command being held competes too, and keeps its place unless another
   // is better by the switch margin (no flip-flopping on a noisy estimate).
@@ -296,8 +338,9 @@ bool DeliberativeLogic::last_plan(PlanSnapshot& out) const {
   return true;
 }
 
-LogicOutput DeliberativeLogic::update(const LogicInput& input) {
+LogicOutput DeliberativeLogic::update(const LogicInput& raw_input) {
   DeliberativeState& s = state_;
+  const LogicInput input = machine_input(raw_input);
   const long this_update = s.updates++;
   bool planning_update = this_update >= s.next_planning_update;
   if (planning_update) s.next_planning_update = this_update + params_.tracker_steps_per_plan();
@@ -322,9 +365,11 @@ LogicOutput DeliberativeLogic::update(const LogicInput& input) {
   // every update with fast detection (Improvements::fast_detection).
   if (planning_update || params_.improvements.fast_detection) {
     const int conflicts_before = s.machine.conflicts_detected;
-    BaselineStep step = baseline_step(params_.baseline, s.machine, input);
+    BaselineStep step = baseline_step(params_.improvements.track_loss_clearance ? machine_params() : params_.baseline,
+                                      s.machine, input);
     s.machine = std::move(step.state);
     s.machine_output = step.output;
+    s.intruder_extrapolated = step.output.has_intruder_estimate && !track_valid(input.track, params_.baseline);
     const LogicOutput& m = s.machine_output;
     const bool opens = !s.plan_active || m.conflicts_detected != conflicts_before;
     if (resolving_mode(m.mode) && m.has_intruder_estimate && !planning_update && opens) {

@@ -91,6 +91,11 @@ struct DeliberativeState {
   std::deque<std::pair<double, Vec3>> track_velocities;
   Vec3 track_position_sigma_m = Vec3::Zero();    // the latest valid track's reported accuracy
   Vec3 track_velocity_sigma_mps = Vec3::Zero();
+  // "+blind" (Improvements::track_loss_clearance): the last Predicted_Track
+  // sample, and whether the state machine's intruder is an extrapolation.
+  bool seen_predicted_track = false;
+  double last_predicted_track_s = 0.0;
+  bool intruder_extrapolated = false;
   // The last planning update that selected what to fly (for traces, last_plan()).
   bool selected_at_last_update = false;
   double host_at_selection_time_s = 0.0;
@@ -127,6 +132,14 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
   ManoeuvreCommand track(const LogicInput& input);
   // The command of the current update, by what is flown.
   ManoeuvreCommand resolution_command(const LogicInput& input);
+  // "+blind": the track as the state machine sees it (a re-acquired track
+  // that has not settled counts as beyond the FOR) and the baseline
+  // parameters with the extrapolation's error; the raw ones otherwise.
+  LogicInput machine_input(const LogicInput& input);
+  BaselineParams machine_params() const;
+  // "+blind": the extrapolated intruder's position error at now_s [m]
+  // (horizontal, vertical); zero while the track is valid or without +blind.
+  std::pair<double, double> extrapolation_margins_m(double now_s) const;
   // The planner parameters of this update: the error-budget volume when on.
   planner::PlannerParams planner_params_now(double now_s) const;
   // The intruder estimate of the machine's output, with the acceleration estimate when on.

@@ -18,13 +18,20 @@ namespace {
 constexpr const char* kNameForm =
     "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" (the thesis's logic) or \"...-TPX\" (the "
     "improved logic), optionally \"-TP+<ingredient>...\" or \"-TPX~<ingredient>...\" with ingredients of "
-    "volume, reactive, hysteresis, dense, envelope, fallback, accel, and \"+detect10\" on either (detection at 10 Hz), "
+    "volume, reactive, hysteresis, dense, envelope, fallback, accel, and the extras \"+detect10\" (detection at 10 Hz) "
+    "and \"+blind\" (track-loss-aware clearance) on either, "
     "then an optional \"@<planning rate>Hz\", numbers > 0 "
     "(e.g. CAS-30-500-TP, CAS-30-500-TPX@2Hz, CAS-30-500-TP+volume, CAS-30-500-TPX~reactive, CAS-30-500-TPX+detect10)";
 
+// The extras: added with + to TP or TPX, never ingredients of TPX.
+struct Extra {
+  const char* name;
+  bool Improvements::*flag;
+};
+constexpr Extra kExtras[] = {{"detect10", &Improvements::fast_detection},
+                             {"blind", &Improvements::track_loss_clearance}};
+
 // The ingredient flags in ingredient_names() order.
-// The extra of Improvements::fast_detection (not one of the TPX ingredients).
-constexpr const char* kFastDetection = "detect10";
 
 std::vector<bool*> ingredient_flags(Improvements& i) {
   return {&i.error_budget_volume, &i.reactive_candidate, &i.sense_hysteresis,
@@ -93,6 +100,7 @@ std::vector<std::string> DeliberativeParams::validate() const {
   check_range(errors, "error_budget.accel_time_max_s", b.accel_time_max_s, 0.0, 60.0, false, "s");
   check_range(errors, "error_budget.accel_window_s", b.accel_window_s, 0.0, 30.0, true, "s");
   check_range(errors, "error_budget.accel_projection_max_s", b.accel_projection_max_s, 0.0, 60.0, false, "s");
+  check_range(errors, "error_budget.reacquisition_settle_s", b.reacquisition_settle_s, 0.0, 60.0, false, "s");
   check_range(errors, "error_budget.tracking_tolerance_m", b.tracking_tolerance_m, 0.0, 1e5, true, "m");
   const ResponseModel& r = fallback.response;
   for (const auto& [value, field] : {std::pair{r.tau_track_s, "tau_track_s"}, {r.tau_flight_path_s, "tau_flight_path_s"},
@@ -154,11 +162,14 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
     const std::size_t end = list.find_first_of("+~", at + 1);
     const std::string ingredient = list.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
     at = end == std::string::npos ? list.size() : end;
-    if (ingredient == kFastDetection) {
-      if (op != '+') throw std::invalid_argument("logic name \"" + name + "\": detect10 is added with +, never removed");
-      if (p.improvements.fast_detection)
-        throw std::invalid_argument("logic name \"" + name + "\": ingredient \"detect10\" named twice");
-      p.improvements.fast_detection = true;
+    const auto extra = std::find_if(std::begin(kExtras), std::end(kExtras),
+                                    [&](const Extra& e) { return ingredient == e.name; });
+    if (extra != std::end(kExtras)) {
+      if (op != '+')
+        throw std::invalid_argument("logic name \"" + name + "\": " + extra->name + " is added with +, never removed");
+      bool& flag = p.improvements.*(extra->flag);
+      if (flag) throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\" named twice");
+      flag = true;
       continue;
     }
     if ((op == '+') == improved) {
@@ -169,7 +180,7 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
     const auto it = std::find(names.begin(), names.end(), ingredient);
     if (it == names.end()) {
       throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient +
-                                  "\": allowed volume, reactive, hysteresis, dense, envelope, fallback, accel, detect10");
+                                  "\": allowed volume, reactive, hysteresis, dense, envelope, fallback, accel, detect10, blind");
     }
     const auto k = static_cast<std::size_t>(it - names.begin());
     if (named[k]) throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\" named twice");
@@ -204,7 +215,8 @@ std::string DeliberativeParams::name() const {
   }
   const auto on = static_cast<std::size_t>(std::count_if(flags.begin(), flags.end(), [](bool* f) { return *f; }));
   s += on * 2 <= flags.size() ? added : "X" + removed;
-  if (improvements.fast_detection) s += std::string("+") + kFastDetection;
+  for (const Extra& e : kExtras)
+    if (improvements.*(e.flag)) s += std::string("+") + e.name;
   if (std::abs(baseline.update_rate_hz - 2.0) > 1e-12) s += "@" + number_text(baseline.update_rate_hz) + "Hz";
   return s;
 }

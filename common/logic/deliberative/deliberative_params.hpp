@@ -133,6 +133,17 @@ struct Improvements {
   // the alerts (Pr(UA) becomes the 10 Hz reactive logic's), so it is the
   // logic to compare with CAS-30-500 at equal detection.
   bool fast_detection = false;
+  // Not an ingredient of TPX either (added with "+blind"): track-loss-aware
+  // clearance. While a conflict is open, (1) a track coming out of a
+  // Predicted_Track spell counts as beyond the FOR until it has been
+  // Updated_Track for ErrorBudget::reacquisition_settle_s (the
+  // alpha-beta-gamma filter's output after a prediction spell can be off by
+  // tens of m/s); (2) on an extrapolated intruder "Conflict Resolved" needs
+  // the thresholds widened by the extrapolation's error
+  // (BaselineParams::extrapolation_error_*), and the protected volume and the
+  // fallback's cylinder widen by it too. So the host does not return to its
+  // route on a guess while it cannot see the intruder.
+  bool track_loss_clearance = false;
 
   bool operator==(const Improvements&) const = default;
 };
@@ -164,6 +175,9 @@ struct ErrorBudget {
   // (so that noise alone gives zero), applied for at most accel_projection_max_s.
   double accel_window_s = 2.0;
   double accel_projection_max_s = 10.0;
+  // "+blind": a re-acquired track counts only after this long in
+  // Updated_Track [s] (three tracker updates of 1 s).
+  double reacquisition_settle_s = 3.0;
   // A candidate is safe only while the host is this close to it [m] (100 ft).
   double tracking_tolerance_m = 100.0 * units::ft;
 };
@@ -242,7 +256,8 @@ struct DeliberativeParams {
   // Parses "CAS-<t s>-<d ft>-TP" or "CAS-<t s>-<d ft>-TP@<rate>Hz" (numbers:
   // digits with an optional decimal part, > 0), the improved "-TPX" and the
   // ingredient forms "-TP+<ingredient>..." / "-TPX~<ingredient>..."
-  // (ingredient_names()), and "+detect10" (Improvements::fast_detection) on
+  // (ingredient_names()), and the extras "+detect10"
+  // (Improvements::fast_detection) and "+blind" (track_loss_clearance) on
   // either; other fields from `base`.
   // Throws std::invalid_argument naming the form for a malformed name and
   // the field with its range for a value out of range.

@@ -239,6 +239,43 @@ TEST(FastDetection, AlertsExactlyWhenTheTenHertzReactiveLogicDoes) {
 namespace cafarm {
 namespace {
 
+// Improvements::track_loss_clearance ("+blind") only acts on a lost or
+// re-acquired track: without a field of regard (every measurement valid, no
+// Predicted_Track) every job equals the logic without it, bit for bit; with
+// one it changes some jobs of a noisy set.
+TEST(TrackLossClearance, ChangesNothingWithoutAFieldOfRegardAndSomethingWithOne) {
+  ConditionSpec cooperative;
+  cooperative.name = "cooperative-3";
+  cooperative.noise = true;
+  cooperative.noise_level = 3.0;
+  ConditionSpec non_cooperative = cooperative;
+  non_cooperative.name = "non-cooperative-3";
+  non_cooperative.field_of_regard = true;
+  int changed = 0;
+  for (std::uint64_t e = 0; e < 30; ++e) {
+    JobSpec spec;
+    spec.encounter_index = e;
+    spec.condition = cooperative;
+    spec.logic = "CAS-30-500-TPX+detect10";
+    const JobResult plain = run_job(spec);
+    spec.logic = "CAS-30-500-TPX+detect10+blind";
+    const JobResult blind = run_job(spec);
+    EXPECT_EQ(blind, plain) << "encounter " << e;  // JobResult compares every field exactly
+    spec.condition = non_cooperative;
+    const JobResult blind_for = run_job(spec);
+    spec.logic = "CAS-30-500-TPX+detect10";
+    const JobResult plain_for = run_job(spec);
+    changed += !(blind_for == plain_for);
+  }
+  EXPECT_GT(changed, 0) << "+blind changed no job with a field of regard";
+}
+
+}  // namespace
+}  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
 RunSample sample_at(double t, const Vec3& host_m, bool alert) {
   RunSample s{};
   s.time_s = t;

@@ -250,6 +250,33 @@ TEST_F(StateMachine, EstimatedResolutionCanResolve) {
   EXPECT_LT(r.norm(), 600.0 * units::ft + 11.0);  // at the first update past the guard (10 m per update)
 }
 
+// Not in the thesis (the improved deliberative logic's "+blind"): on an
+// extrapolated intruder the "Conflict Resolved" guard's clear range and
+// distance threshold widen by rate * age + accel * min(age, cap)^2 / 2.
+TEST_F(StateMachine, ExtrapolatedResolutionWaitsForTheWidenedRange) {
+  EXPECT_DOUBLE_EQ(extrapolation_error_m(params, 7.0), 0.0);  // the thesis's values: no widening
+  params.extrapolation_error_rate_mps = 5.0;
+  params.extrapolation_error_accel_mps2 = 2.0;
+  params.extrapolation_error_accel_time_max_s = 3.0;
+  EXPECT_DOUBLE_EQ(extrapolation_error_m(params, 2.0), 5.0 * 2.0 + 0.5 * 2.0 * 4.0);
+  EXPECT_DOUBLE_EQ(extrapolation_error_m(params, 7.0), 5.0 * 7.0 + 0.5 * 2.0 * 9.0);  // the acceleration capped at 3 s
+  enter_resolution();
+  seen(Vec3(200, 30, 0));
+  const double last_valid_s = state.last_valid_time_s;
+  LogicOutput o = lost();
+  double age = 0.0;
+  for (int i = 0; i < 100 && o.mode == Mode::estimated_conflict_resolution; ++i) {
+    age = t - last_valid_s;  // the time of the next step
+    o = lost();
+  }
+  ASSERT_EQ(o.mode, Mode::conflict_clearance);
+  const double widened = 600.0 * units::ft + extrapolation_error_m(params, age);
+  const double r = (o.intruder_position_m - Vec3(0, 0, -3000)).norm();
+  EXPECT_GT(r, widened);
+  EXPECT_LT(r, widened + 11.0);  // at the first update past the widened guard
+  EXPECT_GT(r, 600.0 * units::ft + 30.0);  // later than the printed guard resolves (see above)
+}
+
 TEST(BaselineLogic, ClassWrapsTheStepAndValidates) {
   BaselineParams p = BaselineParams::cas(30.0, 500.0);
   p.update_rate_hz = 2.0;

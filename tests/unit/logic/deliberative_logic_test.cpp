@@ -102,6 +102,51 @@ TEST(DeliberativeParams, ImprovedNamesSetTheIngredients) {
   EXPECT_EQ(DeliberativeParams::from_name("CAS-30-500-TPX+detect10").improvements.fallback, true);
   EXPECT_NE(error_of("CAS-30-500-TPX~detect10").find("detect10 is added with +"), std::string::npos);
   EXPECT_NE(error_of("CAS-30-500-TPX+detect10+detect10").find("named twice"), std::string::npos);
+
+  // blind is the other extra, in the same way.
+  EXPECT_FALSE(x.improvements.track_loss_clearance);
+  for (const char* n : {"CAS-30-500-TPX+blind", "CAS-30-500-TPX+detect10+blind", "CAS-30-500-TP+blind@5Hz"}) {
+    const DeliberativeParams p = DeliberativeParams::from_name(n);
+    EXPECT_TRUE(p.improvements.track_loss_clearance) << n;
+    EXPECT_EQ(p.name(), n);
+  }
+  EXPECT_NE(error_of("CAS-30-500-TPX~blind").find("blind is added with +"), std::string::npos);
+  EXPECT_NE(error_of("CAS-30-500-TP+blind+blind").find("named twice"), std::string::npos);
+}
+
+// "+blind": a track re-acquired after a Predicted_Track spell counts as
+// beyond the FOR (EstimatedConflictResolution) until it has been updated for
+// ErrorBudget::reacquisition_settle_s (3 s); without +blind it counts at once.
+TEST(DeliberativeLogic, BlindWaitsForAReacquiredTrackToSettle) {
+  for (const bool blind : {false, true}) {
+    auto logic = make_logic(std::string("CAS-30-500-TPX+detect10") + (blind ? "+blind" : ""));
+    double first_resolution_after_loss_s = -1.0;
+    for (int k = 0; k <= 80; ++k) {
+      const double t = 0.1 * k;
+      LogicInput in;
+      in.time_s = t;
+      in.host.position_m = Vec3(100.0 * t, 0, -3000);
+      in.host.velocity_mps = Vec3(100, 0, 0);
+      // Head-on, 30 m offset, CPA at 25 s; coasting (Predicted_Track) from 1.0 s to 2.0 s.
+      in.track.status = t >= 1.0 - 1e-9 && t < 2.0 - 1e-9 ? TrackStatus::predicted_track : TrackStatus::updated_track;
+      in.track.in_field_of_regard = in.track.status == TrackStatus::updated_track;
+      in.track.position_m = Vec3(5000.0 - 100.0 * t, 30, -3000);
+      in.track.velocity_mps = Vec3(-100, 0, 0);
+      in.track.velocity_sigma_mps = Vec3(3, 3, 3);
+      in.nominal = ManoeuvreCommand{100.0, 0.0, 0.0};
+      const LogicOutput o = logic->update(in);
+      if (k == 0) {
+        EXPECT_EQ(o.mode, LogicMode::conflict_resolution);
+      }
+      if (t > 1.5 && t < 2.0) {
+        EXPECT_EQ(o.mode, LogicMode::estimated_conflict_resolution);
+      }
+      if (t >= 2.0 - 1e-9 && first_resolution_after_loss_s < 0.0 && o.mode == LogicMode::conflict_resolution)
+        first_resolution_after_loss_s = t;
+    }
+    // The last Predicted_Track sample is at 1.9 s: settled from 4.9 s on.
+    EXPECT_NEAR(first_resolution_after_loss_s, blind ? 4.9 : 2.0, 1e-9) << (blind ? "+blind" : "without +blind");
+  }
 }
 
 TEST(DeliberativeParams, MalformedNamesAreRefusedNamingTheFormOrField) {
