@@ -61,6 +61,8 @@ endif()
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm)
 install(FILES ${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml ${CMAKE_SOURCE_DIR}/deploy/dds/lan.xml
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm/dds)
+install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/report/report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm/tools/report)
+install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/trace/plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm/tools/trace)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 include(CMakePackageConfigHelpers)

@@ -20,6 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "coordinator.hpp"
 #include "core/data_dir.hpp"
 #include "store.hpp"
@@ -194,6 +196,44 @@ void fail_if_inconsistent(const store::Store& s, std::int64_t id) {
 }
 
 // A finished campaign with failed jobs is not a success: say so, exit 3.
+// Runs tools/report/report.py (the figures and the HTML report, docs/report.md)
+// with python3 ($CAFARM_PYTHON, else Debian's /usr/bin/python3, which has
+// python3-matplotlib); its messages go to the terminal. Throws when it cannot
+// be run or fails.
+void run_report_script(const std::vector<std::string>& args) {
+  const std::string& tools = data_location().tools_dir;
+  const std::string script = tools.empty() ? std::string() : tools + "/report/report.py";
+  struct stat st {};
+  if (script.empty() || stat(script.c_str(), &st) != 0)
+    throw std::runtime_error("cannot find tools/report/report.py (" +
+                             (tools.empty() ? std::string("no tools directory found") : "not in " + tools) +
+                             "); install cafarm (cmake --install) or set CAFARM_DATA_DIR to a directory with tools/");
+  const char* env = std::getenv("CAFARM_PYTHON");
+  const std::string python = env != nullptr && *env != '\0' ? env
+                             : stat("/usr/bin/python3", &st) == 0 ? "/usr/bin/python3"
+                                                                  : "python3";
+  std::vector<std::string> argv_text = {python, script};
+  argv_text.insert(argv_text.end(), args.begin(), args.end());
+  std::cout.flush();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("cannot run " + script + ": fork failed");
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (auto& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execvp(python.c_str(), argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+    throw std::runtime_error("cannot run " + python + " (python3 with python3-matplotlib: deploy/install-deps.sh; or set CAFARM_PYTHON)");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error(script + " " + args.front() + " failed (exit status " +
+                             std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status)) + ")");
+}
+
 void fail_if_jobs_failed(const store::Store& s, std::int64_t id) {
   const store::Progress p = s.progress(id);
   if (p.failed == 0) return;
@@ -498,21 +538,47 @@ void add_farm_commands(CLI::App& app) {
   }
   // ---------------------------------------------------------------- report
   {
-    auto* cmd = app.add_subcommand("report", "Print a campaign's metric table (outcome counts, RR, Pr(NMAC), Pr(UA), Pr(SC), Pr(CoC), E(ava), E(err) with Wilson 95% intervals)");
-    cmd->footer("Example:\n  cafarm report --db campaign.db --json");
+    auto* cmd = app.add_subcommand("report", "Print a campaign's metric table (outcome counts, RR, Pr(NMAC), Pr(UA), Pr(SC), Pr(CoC), E(ava), E(err) with Wilson 95% intervals); --html writes the whole report, --figures the thesis's figures");
+    cmd->footer("Examples:\n  cafarm report --db campaign.db --json\n  cafarm report --db campaign.db --html report.html --figures plots/\n"
+                "The figures and the HTML: tools/report/report.py (python3-matplotlib; docs/report.md).");
     auto db = std::make_shared<std::string>();
     auto campaign = std::make_shared<std::int64_t>(0);
     auto json = std::make_shared<bool>(false);
+    auto html = std::make_shared<std::string>();
+    auto figures = std::make_shared<std::string>();
+    auto planner_cases = std::make_shared<std::string>();
     cmd->add_option("--db", *db, "SQLite store")->required();
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->add_flag("--json", *json, "one JSON object per (condition, logic) row, the columns of the view `metrics`");
+    cmd->add_option("--html", *html, "also write one self-contained HTML report (provenance, metrics, figures, failed jobs) to FILE");
+    cmd->add_option("--figures", *figures, "also write the figures the campaign supports as PNG and SVG into DIR");
+    cmd->add_option("--planner-cases", *planner_cases,
+                    "CSV of `cafarm bench planner --per-case`: add the planner's histograms to the figures")
+        ->check(CLI::ExistingFile);
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::Progress p = s.progress(id);
       print_report(s, id, *json);
       fail_if_inconsistent(s, id);
-      if (p.done + p.failed != p.total) {
+      const bool complete = p.done + p.failed == p.total;
+      if (!html->empty() || !figures->empty()) {
+        std::vector<std::string> common = {"--db", *db, "--campaign", std::to_string(id)};
+        if (!planner_cases->empty()) common.insert(common.end(), {"--planner-cases", *planner_cases});
+        if (!figures->empty()) {
+          std::vector<std::string> args = {"figures", "--out", *figures};
+          args.insert(args.end(), common.begin(), common.end());
+          run_report_script(args);
+        }
+        if (!html->empty()) {
+          const nlohmann::json provenance = {{"version", CAFARM_VERSION}, {"commit", CAFARM_GIT_COMMIT},
+                                             {"digest", complete ? nlohmann::json(s.digest(id)) : nlohmann::json()}};
+          std::vector<std::string> args = {"html", "--out", *html, "--provenance", provenance.dump()};
+          args.insert(args.end(), common.begin(), common.end());
+          run_report_script(args);
+        }
+      }
+      if (!complete) {
         std::cerr << "cafarm: campaign " << id << " is incomplete (" << p.done + p.failed << " of " << p.total
                   << " jobs): the table covers the recorded ones; cafarm resume --db " << *db << std::endl;
         throw CLI::RuntimeError(kExitIncomplete);

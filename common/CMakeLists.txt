@@ -10,7 +10,7 @@ add_library(cafarm::sim ALIAS cafarm_sim)
 target_link_libraries(cafarm_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenSSL::Crypto)
 # Run-time files (core/data_dir.hpp): the source tree's, for binaries in this build tree only.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/data_dir.cpp PROPERTIES COMPILE_DEFINITIONS
-  "CAFARM_SOURCE_DATA_DIR=\"${CMAKE_SOURCE_DIR}/data\";CAFARM_SOURCE_DDS_DIR=\"${CMAKE_SOURCE_DIR}/deploy/dds\";CAFARM_BUILD_BIN_DIR=\"${CMAKE_RUNTIME_OUTPUT_DIRECTORY}\";CAFARM_CONFIGURED_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/cafarm\"")
+  "CAFARM_SOURCE_DATA_DIR=\"${CMAKE_SOURCE_DIR}/data\";CAFARM_SOURCE_DDS_DIR=\"${CMAKE_SOURCE_DIR}/deploy/dds\";CAFARM_SOURCE_TOOLS_DIR=\"${CMAKE_SOURCE_DIR}/tools\";CAFARM_BUILD_BIN_DIR=\"${CMAKE_RUNTIME_OUTPUT_DIRECTORY}\";CAFARM_CONFIGURED_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/cafarm\"")
 # Planner solvers (common/planner/): Ipopt through pkg-config (its cflags carry
 # -DHAVE_CSTDDEF) and NLopt's CMake package.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)

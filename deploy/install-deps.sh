@@ -17,8 +17,8 @@ packages=(
   libbenchmark-dev                   # bench/
   iproute2 util-linux                # network namespaces for the farm tests (ip, unshare)
   openssl                            # deploy/security/make-certs.sh (DDS Security CAs, certificates; farm e2e test)
-  gnuplot-nox                        # the thesis's plots
-  python3-matplotlib                 # tools/trace/plot.py: the picture of one encounter
+  python3-matplotlib                 # every figure: cafarm report --figures/--html, tools/trace/plot.py
+  chromium                           # the test that opens the HTML report in headless Chromium
 )
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

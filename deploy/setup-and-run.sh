@@ -3,7 +3,7 @@
 # it, and runs the default campaign (examples/default.toml) on the embedded
 # local setup: one coordinator and local worker processes over DDS on
 # loopback, results in ./cafarm-default.db, the metric table on the terminal,
-# the plots in ./cafarm-plots/.
+# the HTML report in ./cafarm-report.html and the figures in ./cafarm-plots/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/install-deps.sh
@@ -24,5 +24,6 @@ if [ -f "$db" ]; then
 else
   build/bin/cafarm run examples/default.toml --db "$db"
 fi
-# The thesis's plots of this campaign (PNG, gnuplot) into ./cafarm-plots/.
-tools/plots.sh "$db" cafarm-plots build/bin/cafarm
+# The campaign's HTML report and its figures (PNG and SVG; docs/report.md).
+build/bin/cafarm report --db "$db" --html cafarm-report.html --figures cafarm-plots > /dev/null
+echo "deploy/setup-and-run.sh: the report is $PWD/cafarm-report.html, the figures are in $PWD/cafarm-plots/"

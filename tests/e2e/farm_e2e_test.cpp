@@ -209,9 +209,13 @@ TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
   Process& failing = start({"worker", "--fail-every", "4", "--idle-exit", "5"}, "worker");
   EXPECT_EQ(wait_exit(coordinator, 120.0), 3) << coordinator.err();
   EXPECT_NE(coordinator.err().find("finished with 5 failed job(s) of 20"), std::string::npos) << coordinator.err();
-  const Outcome report = cmd({"report", "--db", db});
+  const Outcome report = cmd({"report", "--db", db, "--html", path("failing.html")});
   EXPECT_EQ(report.status, 3) << report.err;
   EXPECT_NE(report.out.find("CAS-30-500"), std::string::npos) << "the table is still printed:\n" << report.out;
+  // The HTML report is written all the same and lists the failed jobs with their errors.
+  const std::string html = read_file(path("failing.html"));
+  EXPECT_NE(html.find("5 jobs failed"), std::string::npos);
+  EXPECT_NE(html.find("deliberate failure"), std::string::npos);
   const Outcome status = cmd({"status", "--db", db});
   EXPECT_EQ(status.status, 0) << status.err;
   EXPECT_NE(status.out.find("deliberate failure"), std::string::npos) << status.out;
@@ -225,6 +229,53 @@ TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
   EXPECT_NE(retried.err.find("5 failed job(s) to run again"), std::string::npos) << retried.err;
   EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE error IS NOT NULL"), 0);
   EXPECT_EQ(digest(db), sim_digest(s));
+}
+
+// `report --html` writes one self-contained file (no external resource) with
+// the provenance (the digest equal to `cafarm digest`), the metric table and
+// the figures the sweep supports; `--figures` the same figures as PNG and SVG;
+// headless Chromium opens the HTML with no console message and draws a
+// non-blank page. Skipped, saying so, where Chromium is not installed.
+TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
+  const std::string s = sweep("report", 40, "\"none\", \"CAS-30-500\", \"CAS-15-500\"",
+                              "[[conditions]]\nname = \"cooperative-2\"\nnoise_level = 2.0\n"
+                              "[[conditions]]\nname = \"cooperative-4\"\nnoise_level = 4.0\n");
+  const std::string db = path("report.db");
+  const Outcome run = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "none"}, true, 150.0);
+  ASSERT_EQ(run.status, 0) << run.err;
+  const Outcome report = cmd({"report", "--db", db, "--html", path("report.html"), "--figures", path("figures")});
+  ASSERT_EQ(report.status, 0) << report.err << report.out;
+  const std::string html = read_file(path("report.html"));
+  for (const char* part : {"<!DOCTYPE html>", "id=\"provenance\"", "id=\"metric-table\"", "CAS-15-500",
+                           "cooperative-4", "id=\"figure-nmac-composition\"", "id=\"figure-soc\"",
+                           "id=\"figure-noise\"", "No job failed."}) {
+    EXPECT_NE(html.find(part), std::string::npos) << part;
+  }
+  EXPECT_NE(html.find(digest(db)), std::string::npos) << "the results digest is in the provenance";
+  // Self-contained: every src is inline data, nothing refers to the network.
+  for (std::size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1))
+    EXPECT_EQ(html.compare(at, 10, "src=\"data:"), 0) << html.substr(at, 60);
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+  EXPECT_EQ(html.find("https://"), std::string::npos);
+  for (const char* f : {"nmac-composition", "soc", "noise", "feedback", "coc-sc"}) {
+    for (const char* ext : {".png", ".svg"}) {
+      struct stat st {};
+      EXPECT_EQ(stat(path(std::string("figures/") + f + ext).c_str(), &st), 0) << f << ext;
+      EXPECT_GT(st.st_size, 1000) << f << ext;
+    }
+  }
+
+  if (shell("command -v chromium").exit_code != 0) GTEST_SKIP() << "chromium is not installed (deploy/install-deps.sh installs it)";
+  const std::string shot = path("report.png");
+  const CliRun browser = shell("chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 "
+                               "--window-size=1280,1600 --screenshot=" + shot + " file://" + path("report.html"));
+  ASSERT_EQ(browser.exit_code, 0) << browser.out;
+  EXPECT_EQ(browser.out.find("CONSOLE"), std::string::npos) << "console messages:\n" << browser.out;
+  // Non-blank: the screenshot has more than one colour.
+  const CliRun pixels = shell("/usr/bin/python3 -c \"import matplotlib.image as m, sys; a = m.imread(sys.argv[1]); "
+                              "print(float(a[..., :3].std()))\" " + shot);
+  ASSERT_EQ(pixels.exit_code, 0) << pixels.out;
+  EXPECT_GT(std::stod(pixels.out), 0.05) << "the screenshot is blank";
 }
 
 // `run` interrupted by Ctrl-C exits 130 with a hint; a second `run` of the same
