@@ -9,7 +9,8 @@
 #   3. a program built out of tree against the installed package
 #      (find_package(cafarm), examples/out-of-tree/) computes the same result
 #      for a job as the farm stored;
-#   4. a CAFARM_DATA_DIR without data is refused naming the variable.
+#   4. a CAFARM_DATA_DIR without data is refused naming the variable;
+#   and the installed `cafarm report --html` runs its installed script.
 # Usage: install_test.sh BUILD_DIR SOURCE_DIR (ctest passes both).
 set -euo pipefail
 build=$1
@@ -47,6 +48,11 @@ expected=$("$build/bin/cafarm" simulate --sweep "$work/sweep.toml" --digest)
 got=$("$cafarm" digest --db "$work/campaign.db")
 [ "$got" = "$expected" ] || fail "installed farm digest $got, in-process digest $expected"
 echo "digest $got: installed farm = in-process"
+# The report's script is installed beside the data (share/cafarm/tools), not read from the source tree.
+"$cafarm" report --db "$work/campaign.db" --html "$work/report.html" > "$work/report.out" 2>&1 ||
+  { cat "$work/report.out"; fail "cafarm report --html from the installed binary"; }
+grep -qF "$got" "$work/report.html" || fail "the installed binary's HTML report lacks the digest"
+echo "installed report: $work/report.html"
 
 cmake -S "$source/examples/out-of-tree" -B "$work/oot" -DCMAKE_PREFIX_PATH="$work/moved" > "$work/oot.log" 2>&1 &&
   cmake --build "$work/oot" >> "$work/oot.log" 2>&1 || { cat "$work/oot.log"; fail "building against the installed package"; }
