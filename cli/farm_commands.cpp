@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "coordinator.hpp"
+#include "evaluation/subsets.hpp"
 #include "core/data_dir.hpp"
 #include "store.hpp"
 #include "sweep/sweep.hpp"
@@ -196,6 +197,25 @@ void fail_if_inconsistent(const store::Store& s, std::int64_t id) {
 }
 
 // A finished campaign with failed jobs is not a success: say so, exit 3.
+// The thesis's 4 subsets of the encounters (§4.4.2), as `simulate --json` splits them.
+constexpr int kReportSubsets = 4;
+
+// Writes `value` to a new file under $TMPDIR (or /tmp) and returns its path.
+std::string write_temporary_json(const nlohmann::json& value) {
+  const char* tmp = std::getenv("TMPDIR");
+  std::string path = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/cafarm-report-XXXXXX";
+  const int fd = mkstemp(path.data());
+  if (fd < 0) throw std::runtime_error("cannot create a temporary file in " + path.substr(0, path.rfind('/')));
+  const std::string text = value.dump();
+  const bool ok = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  close(fd);
+  if (!ok) {
+    std::remove(path.c_str());
+    throw std::runtime_error("cannot write the temporary file " + path);
+  }
+  return path;
+}
+
 // Runs tools/report/report.py (the figures and the HTML report, docs/report.md)
 // with python3 ($CAFARM_PYTHON, else Debian's /usr/bin/python3, which has
 // python3-matplotlib); its messages go to the terminal. Throws when it cannot
@@ -563,7 +583,16 @@ void add_farm_commands(CLI::App& app) {
       fail_if_inconsistent(s, id);
       const bool complete = p.done + p.failed == p.total;
       if (!html->empty() || !figures->empty()) {
-        std::vector<std::string> common = {"--db", *db, "--campaign", std::to_string(id)};
+        // The thesis's error bars (SD over 4 random subsets of the encounters,
+        // evaluation/subsets.hpp): the campaign's partition, as simulate --json uses it.
+        const store::CampaignInfo info = s.campaign(id);
+        const std::string subsets_file = write_temporary_json(
+            nlohmann::json(random_subsets(info.sweep.seed, info.sweep.encounter_count, kReportSubsets)));
+        struct Remove {
+          std::string path;
+          ~Remove() { std::remove(path.c_str()); }
+        } remove_subsets{subsets_file};
+        std::vector<std::string> common = {"--db", *db, "--campaign", std::to_string(id), "--subsets", subsets_file};
         if (!planner_cases->empty()) common.insert(common.end(), {"--planner-cases", *planner_cases});
         if (!figures->empty()) {
           std::vector<std::string> args = {"figures", "--out", *figures};

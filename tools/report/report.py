@@ -28,9 +28,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-# The thesis's error bars on the curves against the noise level: the
-# standard deviation of the metric over 4 subsets of the encounter set
-# (950 encounters each for the standard 3800; docs/report.md).
+# The thesis's error bars on the curves against the noise level (§4.4.2):
+# the standard deviation of the metric over 4 random subsets of the
+# encounter set (950 encounters each for the standard 3800). The partition is
+# the campaign's (evaluation/subsets.hpp, from its seed): `cafarm report`
+# passes it with --subsets; without it the figures have no SD bars.
 SUBSETS = 4
 OUTCOMES = ("CR", "CD", "FA", "MD", "IN", "LA")
 
@@ -55,7 +57,7 @@ def open_store(path):
 class Campaign:
     """Everything the figures and the report read of one campaign."""
 
-    def __init__(self, db, campaign_id):
+    def __init__(self, db, campaign_id, subset_of=None):
         if campaign_id is None:
             row = db.execute("SELECT max(campaign_id) FROM campaigns").fetchone()
             if row[0] is None:
@@ -83,22 +85,26 @@ class Campaign:
             "JOIN logics AS l USING (campaign_id, logic_id) "
             "LEFT JOIN results AS r ON r.campaign_id = j.campaign_id AND r.job = j.job "
             "WHERE j.campaign_id = ? AND j.state = 'failed' ORDER BY j.job LIMIT 200", (campaign_id,))]
-        self.subsets = self._subset_metrics(db)
+        self.has_subsets = subset_of is not None
+        if subset_of is not None and len(subset_of) != self.row["encounter_count"]:
+            raise ReportError(f"--subsets: {len(subset_of)} entries for {self.row['encounter_count']} encounters")
+        self.subsets = self._subset_metrics(db, subset_of) if subset_of is not None else {}
 
-    def _subset_metrics(self, db):
-        """{(condition, logic): {metric: [value per subset]}} over SUBSETS subsets of encounters."""
+    def _subset_metrics(self, db, subset_of):
+        """{(condition, logic): {metric: [value per subset]}} over the subsets of the encounters."""
+        db.execute("CREATE TEMP TABLE subset_of (encounter_index INTEGER PRIMARY KEY, subset INTEGER)")
+        db.executemany("INSERT INTO subset_of VALUES (?, ?)", enumerate(subset_of))
         rows = db.execute(
-            f"SELECT c.name AS condition, l.name AS logic, "
-            f"(j.encounter_index * {SUBSETS}) / k.encounter_count AS subset, count(r.job) AS n, "
+            "SELECT c.name AS condition, l.name AS logic, s.subset AS subset, count(r.job) AS n, "
             "sum(r.outcome IN ('MD', 'IN', 'LA')) AS nmac, sum(r.outcome IN ('CD', 'FA', 'IN', 'LA')) AS alerts, "
             "sum(r.outcome IN ('CD', 'MD', 'LA')) AS necessary, sum(r.outcome IN ('FA', 'IN')) AS unnecessary, "
             "sum(r.alert AND r.conflicts > 1) AS sc, sum(r.alert AND r.clear_of_conflict) AS coc, "
             "sum(CASE WHEN r.alert THEN r.feedback_availability END) AS ava, "
             "sum(CASE WHEN r.alert THEN r.feedback_error END) AS err "
-            "FROM jobs AS j JOIN campaigns AS k USING (campaign_id) "
+            "FROM jobs AS j JOIN subset_of AS s USING (encounter_index) "
             "JOIN conditions AS c USING (campaign_id, condition_id) JOIN logics AS l USING (campaign_id, logic_id) "
             "JOIN results AS r ON r.campaign_id = j.campaign_id AND r.job = j.job AND r.error IS NULL "
-            "WHERE j.campaign_id = ? GROUP BY j.condition_id, j.logic_id, subset", (self.id,))
+            "WHERE j.campaign_id = ? GROUP BY j.condition_id, j.logic_id, s.subset", (self.id,))
         out = {}
         for r in rows:
             d = out.setdefault((r["condition"], r["logic"]), {})
@@ -215,7 +221,8 @@ def figure_feedback(campaign):
         sds = [campaign.subset_sd(c, l, key) or 0.0 for c, l, _ in rows]
         ax.barh(range(len(rows)), [m[key] for _, _, m in rows], xerr=sds, color="#8172b2", ecolor="0.2", capsize=2)
         ax.set_title(title, fontsize=10)
-        ax.set_xlabel(f"mean over alerted runs (bars: SD over {SUBSETS} subsets)")
+        ax.set_xlabel(f"mean over alerted runs (bars: SD over {SUBSETS} subsets)" if campaign.has_subsets
+                      else "mean over alerted runs")
     axes[0].set_xlim(0, 1.05)
     label_rows(axes[0], rows)
     return fig
@@ -326,7 +333,8 @@ def figure_noise(campaign):
     if not handles:
         plt.close(fig)
         return None
-    fig.suptitle(f"Metrics against the noise level (bars: SD over {SUBSETS} subsets of the encounters)")
+    fig.suptitle(f"Metrics against the noise level (bars: SD over {SUBSETS} random subsets of the encounters)"
+                 if campaign.has_subsets else "Metrics against the noise level (no subsets given: no error bars)")
     fig.legend(list(handles.values()), [wrap(k, 34) for k in handles], loc="center left", bbox_to_anchor=(1.0, 0.5),
                frameon=False, fontsize=8)
     fig.tight_layout()
@@ -533,13 +541,18 @@ def main(argv):
         p.add_argument("--campaign", type=int)
         p.add_argument("--out", required=True)
         p.add_argument("--planner-cases", help="CSV of cafarm bench planner --per-case")
+        p.add_argument("--subsets", help="JSON list: the subset of each encounter (cafarm report passes the campaign's)")
         if name == "figures":
             p.add_argument("--format", default="png,svg", help="comma-separated: png, svg")
         else:
             p.add_argument("--provenance", default="{}", help="JSON: version, commit, digest")
     args = ap.parse_args(argv)
     try:
-        campaign = Campaign(open_store(args.db), args.campaign)
+        subset_of = None
+        if args.subsets:
+            with open(args.subsets) as f:
+                subset_of = json.load(f)
+        campaign = Campaign(open_store(args.db), args.campaign, subset_of)
         figures = draw_all(campaign, args.planner_cases)
         if args.command == "figures":
             formats = [f.strip() for f in args.format.split(",") if f.strip()]
@@ -558,7 +571,7 @@ def main(argv):
         else:
             write_html(campaign, figures, json.loads(args.provenance), args.out)
             print(f"wrote {args.out}")
-    except (ReportError, sqlite3.Error, OSError) as e:
+    except (ReportError, sqlite3.Error, OSError, ValueError) as e:
         print(f"report.py: {e}", file=sys.stderr)
         return 1
     return 0
