@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "progress.hpp"
 #include "planner/cases.hpp"
 #include "planner/solver.hpp"
 #include "sim/planner_cases.hpp"
@@ -63,6 +64,7 @@ void add_planner_commands(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto cold_only = std::make_shared<bool>(false);
   auto per_case_file = std::make_shared<std::string>();
+  auto quiet = std::make_shared<bool>(false);
   auto budget = std::make_shared<planner::SolverBudget>();
   CLI::App* bench_planner = bench->add_subcommand(
       "planner",
@@ -75,6 +77,8 @@ void add_planner_commands(CLI::App& app) {
   bench_planner->add_option("--solver", *solvers, "Solver(s) to run (default: all)");
   bench_planner->add_flag("--json", *json, "Print {\"solvers\": [...]}");
   bench_planner->add_flag("--cold-only", *cold_only, "Skip the warm re-plans");
+  bench_planner->add_flag("--quiet", *quiet,
+                          "No progress line on stderr (otherwise: updated in place on a terminal, a line every 10 s elsewhere)");
   bench_planner->add_option("--per-case", *per_case_file,
                             "Also write one CSV row per case and solver (class, evaluations, times) to FILE");
   bench_planner
@@ -85,7 +89,7 @@ void add_planner_commands(CLI::App& app) {
       ->add_option("--max-iterations", budget->max_iterations,
                    "Iteration budget per solve; for slsqp / sqp the evaluations per start (default: the solver's own)")
       ->check(CLI::Range(1, 1000000));
-  bench_planner->callback([cases_file, solvers, json, cold_only, per_case_file, budget] {
+  bench_planner->callback([cases_file, solvers, json, cold_only, per_case_file, quiet, budget] {
     if (cases_file->empty()) *cases_file = planner::default_case_set_path();
     const auto cases = planner::load_case_set(*cases_file);
     const std::vector<std::string> names = solvers->empty() ? planner::solver_names() : *solvers;
@@ -98,7 +102,11 @@ void add_planner_commands(CLI::App& app) {
     bool header = true;
     for (const auto& name : names) {
       const auto solver = planner::make_solver(name);
-      const planner::SolverStats stats = planner::run_case_set(cases, *solver, planner::PlannerParams{}, *budget, !*cold_only);
+      ProgressLine progress("bench planner " + name, "cases", *quiet);
+      const planner::SolverStats stats =
+          planner::run_case_set(cases, *solver, planner::PlannerParams{}, *budget, !*cold_only, 0.5,
+                                [&progress](std::size_t done, std::size_t total) { progress.update(done, total); });
+      progress.finish(cases.size());
       if (per_case.is_open()) {
         std::string csv = stats.per_case_csv();
         if (!header) csv.erase(0, csv.find('\n') + 1);

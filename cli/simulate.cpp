@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "progress.hpp"
 #include "core/data_dir.hpp"
 #include "evaluation/subsets.hpp"
 #include "logic/logic_factory.hpp"
@@ -31,6 +32,7 @@ struct SimulateOptions {
   int threads = 1;
   bool json = false;
   bool digest = false;
+  bool quiet = false;
   std::string results_file;  // --results: one JSON line per job (spec and result or error)
 };
 
@@ -83,12 +85,6 @@ std::string number_or_null(const nlohmann::json& v) {
   return buffer;
 }
 
-void print_progress(std::uint64_t done, std::uint64_t total) {
-  std::fprintf(stderr, "\rsimulated %llu / %llu", static_cast<unsigned long long>(done),
-               static_cast<unsigned long long>(total));
-  if (done == total) std::fprintf(stderr, "\n");
-}
-
 // --results: one line per job in job order, {"job", "spec", "result", "route_deviation"} or {"job", "spec", "error"},
 // for analyses the metric table does not give (miss-distance quantiles, first-alert geometry).
 void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes, const std::string& path) {
@@ -117,8 +113,13 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   InProcessOptions run_options;
   run_options.threads = o.threads;
   run_options.route_deviation = !o.results_file.empty();
-  if (!o.json && !o.digest && isatty(fileno(stderr))) run_options.progress = print_progress;
+  // Progress on stderr (progress.hpp); stdout keeps only the result.
+  ProgressLine progress("simulate", "jobs", o.quiet);
+  run_options.progress = [&progress](std::uint64_t done, std::uint64_t total) {
+    if (done < total) progress.update(done, total);
+  };
   const std::vector<JobOutcome> outcomes = run_sweep_in_process(sweep, run_options);
+  progress.finish(outcomes.size());
 
   std::uint64_t failed = 0;
   for (const auto& outcome : outcomes) failed += !outcome.error.empty();
@@ -219,6 +220,8 @@ void add_simulate_command(CLI::App& app) {
   sim->add_option("--threads", options->threads, "Worker threads, 1..256 (default 1)")->check(CLI::Range(1, 256));
   sim->add_flag("--json", options->json, "Print one JSON object");
   sim->add_flag("--digest", options->digest, "Print only the SHA-256 digest of the results");
+  sim->add_flag("--quiet", options->quiet,
+                "No progress line on stderr (otherwise: updated in place on a terminal, a line every 10 s elsewhere)");
   sim->add_option("--results", options->results_file,
                   "Also write every job's spec and result (or error) and its route deviation to FILE, one JSON object per line, in job order");
   sim->callback([options, sim] {

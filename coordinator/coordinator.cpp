@@ -1,4 +1,5 @@
 #include "coordinator.hpp"
+#include "job_cost.hpp"
 
 #include <unistd.h>
 
@@ -62,14 +63,19 @@ const char* state_text(bus::WorkerState s) {
 class Coordinator {
  public:
   Coordinator(store::Store& store, std::int64_t id, const CoordinatorOptions& options)
-      : store_(store), id_(id), options_(options), out_(options.out ? *options.out : std::cerr) {
-    campaign_ = store_.campaign(id);
+      : store_(store),
+        id_(id),
+        options_(options),
+        out_(options.out ? *options.out : std::cerr),
+        campaign_(store_.campaign(id)),
+        cost_(campaign_.sweep.conditions.size(), campaign_.sweep.logics.size(), campaign_.sweep.encounter_count) {
     const std::vector<store::JobState> states = store_.job_states(id);
     states_.resize(states.size());
     for (std::size_t j = 0; j < states.size(); ++j) {
       const bool finished = states[j] == store::JobState::done || states[j] == store::JobState::failed;
       states_[j] = finished ? kDone : kPending;
       if (finished) ++done_;
+      if (!finished) cost_.add_remaining(j);
       if (states[j] == store::JobState::failed) ++failed_;
     }
     done_at_start_ = done_;
@@ -338,6 +344,7 @@ class Coordinator {
     states_[job] = kDone;
     ++done_;
     if (!r.ok) ++failed_;
+    cost_.observe(job, r.elapsed_s);
     // Mean job time drives the batch size (exponential average).
     mean_job_s_ = mean_job_s_ < 0 ? r.elapsed_s : 0.98 * mean_job_s_ + 0.02 * r.elapsed_s;
     pending_write_.results.push_back(std::move(stored));
@@ -356,6 +363,7 @@ class Coordinator {
       store::StoredResult stored = std::move(it->second);
       it = last_failure_.erase(it);
       stored.error += " (no other worker could run it)";
+      cost_.forget(job);
       states_[job] = kDone;
       ++done_;
       ++failed_;
@@ -489,6 +497,14 @@ class Coordinator {
     pending_write_ = store::WriteBatch{};
   }
 
+  // The remaining time from the observed cost of each (condition, logic)
+  // (JobCostModel), so it does not swing when cheap jobs end and dear ones begin.
+  std::string eta_text(std::uint64_t remaining, double elapsed_s) const {
+    if (remaining == 0) return "0 s";
+    const std::optional<double> eta = cost_.eta_s(elapsed_s);
+    return eta ? format_duration(*eta) : "?";
+  }
+
   void print_progress(bool final_line) {
     const double elapsed = since(start_);
     const std::uint64_t done_now = done_ - done_at_start_;
@@ -499,8 +515,7 @@ class Coordinator {
     const double pct = states_.empty() ? 100.0 : 100.0 * static_cast<double>(done_) / static_cast<double>(states_.size());
     line << "done " << done_ << "/" << states_.size() << " (" << std::fixed << std::setprecision(1) << pct
          << "%), running " << leases_.size() << ", pending " << pending_count() << ", failed " << failed_ << " | "
-         << std::setprecision(1) << rate << " jobs/s | ETA "
-         << (remaining == 0 ? std::string("0 s") : rate > 0 ? format_duration(static_cast<double>(remaining) / rate) : "?")
+         << std::setprecision(1) << rate << " jobs/s | ETA " << eta_text(remaining, elapsed)
          << " | workers " << alive;
     if (duplicates_ > 0) line << " | duplicates " << duplicates_;
     if (style_ == ProgressStyle::tty) {
@@ -518,6 +533,7 @@ class Coordinator {
   std::ostream& out_;
   ProgressStyle style_;
   store::CampaignInfo campaign_;
+  JobCostModel cost_;
   bus::CoordinatorEndpoint endpoint_{options_.bus};
   std::vector<std::uint8_t> states_;
   std::deque<std::uint64_t> retry_;

@@ -276,7 +276,8 @@ std::string SolverStats::to_json() const {
 }
 
 SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& solver, const PlannerParams& params,
-                         const SolverBudget& budget, bool warm, double warm_dt_s) {
+                         const SolverBudget& budget, bool warm, double warm_dt_s,
+                         const std::function<void(std::size_t, std::size_t)>& on_case) {
   SolverStats s;
   s.solver = solver.name();
   std::vector<double> ms, warm_ms, cpu, warm_cpu;
@@ -319,6 +320,7 @@ SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& so
       rec.warm_cpu_ms = w.cpu_ms;
     }
     s.per_case.push_back(rec);
+    if (on_case) on_case(s.per_case.size(), cases.size());
   }
   if (s.cases > 0) {
     s.feasible_rate = static_cast<double>(feasible) / s.cases;

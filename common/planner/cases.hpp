@@ -6,6 +6,7 @@
 // file and the generator agree.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -90,8 +91,10 @@ struct SolverStats {
 };
 
 // Runs every case cold, then (warm) re-plans dt later. Single-threaded.
+// on_case, when given, is called after each case with (cases done, cases).
 SolverStats run_case_set(const std::vector<PlannerCase>& cases, const Solver& solver, const PlannerParams& params,
-                         const SolverBudget& budget = {}, bool warm = true, double warm_dt_s = 0.5);
+                         const SolverBudget& budget = {}, bool warm = true, double warm_dt_s = 0.5,
+                         const std::function<void(std::size_t, std::size_t)>& on_case = {});
 
 // One case as JSON in, the plan as JSON out (for `cafarm plan`). Input keys:
 //   host {position_m[3], velocity_mps[3], acceleration_mps2[3] (optional: from bank_deg,

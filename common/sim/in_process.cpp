@@ -36,7 +36,7 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
     for (int i = 0; i < threads; ++i) pool.emplace_back(work);
     while (done.load() < total) {
       options.progress(done.load(), total);
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     options.progress(total, total);
   } else {
