@@ -80,8 +80,13 @@ struct BusFlags {
   int domain = -1;
   double liveliness_s = 1.0;
   std::string dds_config;
+  std::string farm;  // BusOptions::farm
   void add(CLI::App* app) {
     app->add_option("--domain", domain, "DDS domain id (default: the configuration's, else 0)")->check(CLI::Range(0, 230));
+    app->add_option("--farm", farm,
+                    "farm name: only coordinators and workers of the same farm meet (default: the shared farm; "
+                    "`run` and `resume` with local workers use a farm of their own)")
+        ->check([](const std::string& v) { return v.empty() ? std::string("--farm: allowed 1 to 40 characters of A-Z a-z 0-9 _ -") : bus::farm_name_error(v); });
     app->add_option("--liveliness", liveliness_s, "worker liveliness lease [s]: a dead worker is noticed after about this long")
         ->check(CLI::Range(0.1, 600.0));
     app->add_option("--dds-config", dds_config,
@@ -91,6 +96,7 @@ struct BusFlags {
     bus::BusOptions o;
     if (domain >= 0) o.domain = static_cast<std::uint32_t>(domain);
     o.liveliness_lease_s = liveliness_s;
+    o.farm = farm;
     return o;
   }
 };
@@ -129,6 +135,10 @@ class LocalWorkers {
       if (bus.domain >= 0) {
         args.push_back("--domain");
         args.push_back(std::to_string(bus.domain));
+      }
+      if (!bus.farm.empty()) {
+        args.push_back("--farm");
+        args.push_back(bus.farm);
       }
       const pid_t pid = fork();
       if (pid < 0) throw std::runtime_error("cannot start a worker process: fork failed");
@@ -303,8 +313,12 @@ std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int
 // run and resume: coordinate with `local_workers` worker processes of this
 // binary beside the coordinator (0: only the workers already on the domain),
 // stop them when the campaign is done, then print the metric table.
-void coordinate_and_report(store::Store& s, std::int64_t id, int local_workers, const BusFlags& bus,
+void coordinate_and_report(store::Store& s, std::int64_t id, int local_workers, const BusFlags& shared_bus,
                            const CoordinatorFlags& coord) {
+  // With local workers and no --farm: a farm of this campaign's own, so two
+  // runs on one machine never use each other's workers (issue 12).
+  BusFlags bus = shared_bus;
+  if (local_workers > 0 && bus.farm.empty()) bus.farm = "run-" + s.campaign(id).token;
   {
     LocalWorkers local(local_workers, bus);
     coordinate(s, id, coord.options(bus));

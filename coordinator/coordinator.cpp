@@ -426,8 +426,9 @@ class Coordinator {
   void assign() {
     std::vector<std::string> ready;
     for (auto& [id, w] : workers_)
+      // Never a worker that works for another campaign (WorkerStatus::campaign).
       if (w.alive && !w.suspect && w.status.capacity > 0 && w.status.state != bus::WorkerState::stopping &&
-          quarantined_.count(id) == 0)
+          quarantined_.count(id) == 0 && (w.status.campaign.empty() || w.status.campaign == campaign_.token))
         ready.push_back(id);
     if (ready.empty()) return;
     // Batch size: about target_batch_s of work, small enough to share the tail among all workers.

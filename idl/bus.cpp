@@ -69,7 +69,21 @@ constexpr const char* kStatusTopic = "cafarm_WorkerStatus";
 constexpr const char* kJobTopic = "cafarm_JobBatch";
 constexpr const char* kResultTopic = "cafarm_ResultBatch";
 
-std::string job_partition(const std::string& worker_id) { return "cafarm.jobs." + worker_id; }
+// BusOptions::farm: the partitions of one farm (empty: the shared default farm).
+std::string farm_partition(const std::string& farm) { return farm.empty() ? std::string() : "cafarm.farm." + farm; }
+std::string job_partition(const std::string& farm, const std::string& worker_id) {
+  return (farm.empty() ? std::string("cafarm") : farm_partition(farm)) + ".jobs." + worker_id;
+}
+// The publisher or subscriber of a farm's status and result topics: the
+// participant itself for the default farm (default partition).
+dds_entity_t farm_entity(dds_entity_t participant, const std::string& farm, bool publisher) {
+  if (farm.empty()) return participant;
+  Qos q;
+  const std::string partition = farm_partition(farm);
+  dds_qset_partition1(q.get(), partition.c_str());
+  return publisher ? check(dds_create_publisher(participant, q.get(), nullptr), "dds_create_publisher(farm)")
+                   : check(dds_create_subscriber(participant, q.get(), nullptr), "dds_create_subscriber(farm)");
+}
 
 void fill(cafarm_bus_WorkerStatus& c, const WorkerStatus& s) {
   copy_id(c.worker_id, s.worker_id, "worker id");
@@ -81,6 +95,7 @@ void fill(cafarm_bus_WorkerStatus& c, const WorkerStatus& s) {
   c.jobs_failed = s.jobs_failed;
   c.busy_s = s.busy_s;
   c.state = static_cast<uint8_t>(s.state);
+  copy_id(c.campaign, s.campaign, "campaign token");
 }
 
 WorkerStatus convert(const cafarm_bus_WorkerStatus& c) {
@@ -94,6 +109,7 @@ WorkerStatus convert(const cafarm_bus_WorkerStatus& c) {
   s.jobs_failed = c.jobs_failed;
   s.busy_s = c.busy_s;
   s.state = static_cast<WorkerState>(c.state);
+  s.campaign = from_id(c.campaign);
   return s;
 }
 
@@ -120,29 +136,40 @@ class Participant {
   dds_entity_t handle = 0, status_topic = 0, job_topic = 0, result_topic = 0;
 };
 
+std::string farm_name_error(const std::string& farm) {
+  if (farm.size() > 40) return "farm name \"" + farm.substr(0, 40) + "...\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -";
+  for (const char ch : farm) {
+    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
+    if (!ok) return "farm name \"" + farm + "\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -";
+  }
+  return "";
+}
+
 // ---------------------------------------------------------------- worker side
 
 WorkerEndpoint::WorkerEndpoint(const std::string& worker_id, const BusOptions& options)
     : worker_id_(worker_id), p_(std::make_unique<Participant>(options.domain)) {
   if (worker_id.empty() || worker_id.size() > kMaxIdLength)
     throw DdsError("DDS: worker id must have 1 to 63 characters");
+  if (const std::string e = farm_name_error(options.farm); !e.empty()) throw DdsError("DDS: " + e);
+  const dds_entity_t publisher = farm_entity(p_->handle, options.farm, true);
   {
     Qos q;
     q.reliable().keep_last(1).transient_local();
     dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, to_duration(options.liveliness_lease_s));
     // Dispose explicitly on a clean exit: then "no writers" means crashed or cut off.
     dds_qset_writer_data_lifecycle(q.get(), false);
-    status_writer_ = check(dds_create_writer(p_->handle, p_->status_topic, q.get(), nullptr), "dds_create_writer(status)");
+    status_writer_ = check(dds_create_writer(publisher, p_->status_topic, q.get(), nullptr), "dds_create_writer(status)");
   }
   {
     Qos q;
     q.reliable().keep_last(options.history_depth).transient_local();
-    result_writer_ = check(dds_create_writer(p_->handle, p_->result_topic, q.get(), nullptr), "dds_create_writer(results)");
+    result_writer_ = check(dds_create_writer(publisher, p_->result_topic, q.get(), nullptr), "dds_create_writer(results)");
   }
   dds_entity_t subscriber = 0;
   {
     Qos q;
-    const std::string partition = job_partition(worker_id);
+    const std::string partition = job_partition(options.farm, worker_id);
     dds_qset_partition1(q.get(), partition.c_str());
     subscriber = check(dds_create_subscriber(p_->handle, q.get(), nullptr), "dds_create_subscriber(jobs)");
   }
@@ -235,17 +262,19 @@ void WorkerEndpoint::wake() { (void)dds_set_guardcondition(guard_, true); }
 
 CoordinatorEndpoint::CoordinatorEndpoint(const BusOptions& options)
     : options_(options), p_(std::make_unique<Participant>(options.domain)) {
+  if (const std::string e = farm_name_error(options.farm); !e.empty()) throw DdsError("DDS: " + e);
+  const dds_entity_t subscriber = farm_entity(p_->handle, options.farm, false);
   {
     Qos q;
     q.reliable().keep_last(1).transient_local();
-    status_reader_ = check(dds_create_reader(p_->handle, p_->status_topic, q.get(), nullptr), "dds_create_reader(status)");
+    status_reader_ = check(dds_create_reader(subscriber, p_->status_topic, q.get(), nullptr), "dds_create_reader(status)");
   }
   {
     // KEEP_ALL on the reader: the coordinator takes results promptly, and
     // nothing a worker sent may be overwritten before it is stored.
     Qos q;
     q.reliable().keep_all().transient_local();
-    result_reader_ = check(dds_create_reader(p_->handle, p_->result_topic, q.get(), nullptr), "dds_create_reader(results)");
+    result_reader_ = check(dds_create_reader(subscriber, p_->result_topic, q.get(), nullptr), "dds_create_reader(results)");
   }
   job_topic_ = p_->job_topic;
   status_condition_ = check(dds_create_readcondition(status_reader_, DDS_ANY_STATE), "dds_create_readcondition(status)");
@@ -327,7 +356,7 @@ std::int32_t CoordinatorEndpoint::writer_for(const std::string& worker_id) {
   dds_entity_t publisher = 0;
   {
     Qos q;
-    const std::string partition = job_partition(worker_id);
+    const std::string partition = job_partition(options_.farm, worker_id);
     dds_qset_partition1(q.get(), partition.c_str());
     publisher = check(dds_create_publisher(p_->handle, q.get(), nullptr), "dds_create_publisher(jobs)");
   }

@@ -20,7 +20,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline constexpr std::int32_t kProtocolVersion = 1;  // = PROTOCOL_VERSION in farm.idl
+inline constexpr std::int32_t kProtocolVersion = 2;  // = PROTOCOL_VERSION in farm.idl
 
 enum class WorkerState : std::uint8_t { idle = 0, busy = 1, stopping = 2 };
 
@@ -34,6 +34,7 @@ struct WorkerStatus {
   std::uint64_t jobs_failed = 0;
   double busy_s = 0.0;          // time inside run_job since start [s]
   WorkerState state = WorkerState::idle;
+  std::string campaign;         // token of the campaign it works for; empty when free
 };
 
 struct Job {
@@ -75,7 +76,16 @@ struct BusOptions {
   std::uint32_t domain = 0xFFFFFFFFu;  // DDS_DOMAIN_DEFAULT: the id in the Cyclone configuration (or 0)
   double liveliness_lease_s = 1.0;     // status writer lease: a dead worker is noticed after about this long
   std::int32_t history_depth = 64;     // KEEP_LAST depth of job and result batches per worker
+  // The farm: a name that keeps coordinators and workers of different farms on
+  // one domain apart (every topic in the partitions "cafarm.farm.<farm>" and
+  // "cafarm.farm.<farm>.jobs.<worker id>"). Empty: the shared default farm
+  // (the default partition and "cafarm.jobs.<worker id>"). `cafarm run` with
+  // local workers uses a farm of its own, from the campaign token.
+  std::string farm;
 };
+
+// Empty when `farm` can name a farm (1..40 of [A-Za-z0-9_-]), else why not.
+std::string farm_name_error(const std::string& farm);
 
 // Maximum length of ids and campaign tokens on the wire (string<63>).
 inline constexpr std::size_t kMaxIdLength = 63;

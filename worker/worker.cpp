@@ -76,11 +76,17 @@ int Worker::run() {
     std::vector<bus::JobBatch> batches = endpoint.wait_jobs(0.1);
     if (batches.empty()) {
       if (options_.idle_exit_s > 0 && seconds_since(last_job) > options_.idle_exit_s) break;
+      // Free for any campaign again once its coordinator has sent nothing for a while.
+      if (!status.campaign.empty() && seconds_since(last_job) > options_.release_after_s) {
+        status.campaign.clear();
+        endpoint.publish_status(status);
+      }
       continue;
     }
     for (const bus::JobBatch& batch : batches) {
       if (stopping()) break;
       status.state = bus::WorkerState::busy;
+      status.campaign = batch.campaign;
       endpoint.publish_status(status);
       bus::ResultBatch results;
       results.worker_id = options_.worker_id;

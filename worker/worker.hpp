@@ -25,6 +25,9 @@ struct WorkerOptions {
   std::string worker_id;             // empty: "<host>-<pid>-<random hex>"
   std::uint32_t capacity = 1024;     // announced queue room [jobs]; 0 would take no work
   double idle_exit_s = 0.0;          // exit after this long without a job [s]; 0: never
+  // The worker announces the campaign of its last batch (WorkerStatus::campaign:
+  // other coordinators leave it alone) until it has had no job this long [s].
+  double release_after_s = 5.0;
   std::ostream* log = nullptr;       // one line per start/stop (nullptr: silent)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by a SIGTERM handler) to stop like request_stop()
 };

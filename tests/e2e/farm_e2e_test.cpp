@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <deque>
 #include <functional>
+#include <tuple>
 
 #include "bus.hpp"
 #include "e2e_support.hpp"
@@ -276,6 +277,50 @@ TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
                               "print(float(a[..., :3].std()))\" " + shot);
   ASSERT_EQ(pixels.exit_code, 0) << pixels.out;
   EXPECT_GT(std::stod(pixels.out), 0.05) << "the screenshot is blank";
+}
+
+// Issue 12, item 2: two `cafarm run` on one machine and one domain each get a
+// farm of their own (BusOptions::farm, from the campaign token): neither sees
+// the other's workers or results, both give the in-process digest.
+TEST_F(FarmE2E, TwoRunsOnOneDomainNeverShareWorkers) {
+  const std::string a = sweep("run-a", 60, "\"CAS-30-500\", \"none\"");
+  const std::string b = sweep("run-b", 60, "\"CAS-30-500@2Hz\", \"none\"");
+  Process& run_a = start({"run", a, "--db", path("a.db"), "--workers", "1", "--progress", "log"}, "run-a");
+  Process& run_b = start({"run", b, "--db", path("b.db"), "--workers", "1", "--progress", "log"}, "run-b");
+  ASSERT_EQ(wait_exit(run_a, 120.0), 0) << run_a.err();
+  ASSERT_EQ(wait_exit(run_b, 120.0), 0) << run_b.err();
+  for (const auto& [db, file, run] : {std::tuple{path("a.db"), a, &run_a}, std::tuple{path("b.db"), b, &run_b}}) {
+    EXPECT_EQ(run->err().find("another campaign"), std::string::npos) << run->err();
+    EXPECT_EQ(value(db, "SELECT count(*) FROM workers"), 1) << "only its own worker: " << db;
+    EXPECT_EQ(value(db, "SELECT rejected FROM campaigns"), 0) << db;
+    EXPECT_EQ(digest(db), sim_digest(file));
+  }
+}
+
+// Two standalone coordinators on the shared farm and one worker: the worker
+// announces the campaign it works for (WorkerStatus::campaign), and the
+// second coordinator hands it nothing until the first is done with it.
+TEST_F(FarmE2E, ACoordinatorNeverUsesAWorkerOfAnotherCampaign) {
+  const std::string a = sweep("busy-a", 300, "\"CAS-30-500\"");
+  const std::string b = sweep("busy-b", 20, "\"none\"");
+  Process& coordinator_a = start({"coordinator", a, "--db", path("a.db"), "--progress", "none"}, "coord-a");
+  Process& worker = start({"worker", "--idle-exit", "30"}, "worker");
+  // Once the worker works for A, B starts on its own store.
+  ASSERT_TRUE(eventually([&] { return value(path("a.db"), "SELECT count(*) FROM results") > 0; }, 60.0));
+  Process& coordinator_b = start({"coordinator", b, "--db", path("b.db"), "--progress", "none"}, "coord-b");
+  ASSERT_EQ(wait_exit(coordinator_a, 120.0), 0) << coordinator_a.err();
+  ASSERT_EQ(wait_exit(coordinator_b, 120.0), 0) << coordinator_b.err();
+  // Every result of B came after A's last one (the same worker, only once it was free).
+  const Outcome a_last = cmd({"query", "--db", path("a.db"), "SELECT max(finished_at) FROM results"});
+  const Outcome b_first = cmd({"query", "--db", path("b.db"), "SELECT min(finished_at) FROM results"});
+  ASSERT_EQ(a_last.status, 0);
+  ASSERT_EQ(b_first.status, 0);
+  const double a_done = std::stod(a_last.out.substr(a_last.out.find('\n') + 1));
+  const double b_start = std::stod(b_first.out.substr(b_first.out.find('\n') + 1));
+  EXPECT_GT(b_start, a_done) << "B got the worker while it worked for A";
+  EXPECT_EQ(digest(path("a.db")), sim_digest(a));
+  EXPECT_EQ(digest(path("b.db")), sim_digest(b));
+  stop(worker);
 }
 
 // `run` interrupted by Ctrl-C exits 130 with a hint; a second `run` of the same
