@@ -72,6 +72,11 @@ int Worker::run() {
   if (options_.log) *options_.log << "cafarm worker " << options_.worker_id << ": ready" << std::endl;
 
   auto last_job = Clock::now();
+  auto last_status = Clock::now();
+  auto publish = [&] {
+    endpoint.publish_status(status);
+    last_status = Clock::now();
+  };
   while (!stopping()) {
     std::vector<bus::JobBatch> batches = endpoint.wait_jobs(0.1);
     if (batches.empty()) {
@@ -79,15 +84,18 @@ int Worker::run() {
       // Free for any campaign again once its coordinator has sent nothing for a while.
       if (!status.campaign.empty() && seconds_since(last_job) > options_.release_after_s) {
         status.campaign.clear();
-        endpoint.publish_status(status);
+        publish();
       }
+      // An idle worker is heard now and then, so a coordinator that declared
+      // it lost (its own stall: Ctrl-Z, a VM pause) takes it back (issue 12).
+      if (seconds_since(last_status) > options_.heartbeat_s) publish();
       continue;
     }
     for (const bus::JobBatch& batch : batches) {
       if (stopping()) break;
       status.state = bus::WorkerState::busy;
       status.campaign = batch.campaign;
-      endpoint.publish_status(status);
+      publish();
       bus::ResultBatch results;
       results.worker_id = options_.worker_id;
       results.campaign = batch.campaign;
@@ -107,7 +115,7 @@ int Worker::run() {
       last_job = Clock::now();
     }
     status.state = stopping() ? bus::WorkerState::stopping : bus::WorkerState::idle;
-    endpoint.publish_status(status);
+    publish();
   }
   status.state = bus::WorkerState::stopping;
   endpoint.flush(2.0);

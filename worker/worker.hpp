@@ -28,6 +28,9 @@ struct WorkerOptions {
   // The worker announces the campaign of its last batch (WorkerStatus::campaign:
   // other coordinators leave it alone) until it has had no job this long [s].
   double release_after_s = 5.0;
+  // An idle worker republishes its status this often [s] (a heartbeat), so a
+  // coordinator that declared it lost during its own stall re-admits it.
+  double heartbeat_s = 1.0;
   std::ostream* log = nullptr;       // one line per start/stop (nullptr: silent)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by a SIGTERM handler) to stop like request_stop()
 };

@@ -323,6 +323,30 @@ TEST_F(FarmE2E, ACoordinatorNeverUsesAWorkerOfAnotherCampaign) {
   stop(worker);
 }
 
+// Issue 12, item 6: a coordinator stalled (SIGSTOP: Ctrl-Z, a VM pause) for
+// longer than the workers' liveliness lease declares them lost; their
+// heartbeats bring them back, and the campaign finishes with the in-process
+// digest. Five stalls of each length (the hang was intermittent).
+class CoordinatorStall : public FarmE2E, public ::testing::WithParamInterface<int> {};
+
+TEST_P(CoordinatorStall, FinishesWithTheInProcessDigest) {
+  const int stall_s = GetParam();
+  const std::string s = sweep("stall", 120, "\"CAS-30-500-TP\"");
+  const std::string expected = sim_digest(s);
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const std::string db = path("stall-" + std::to_string(attempt) + ".db");
+    Process& run = start({"run", s, "--db", db, "--workers", "2", "--progress", "log"}, "run");
+    ASSERT_TRUE(eventually([&] { return value(db, "SELECT count(*) FROM results") > 0; }, 60.0)) << run.err();
+    kill(run.pid, SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::seconds(stall_s));
+    kill(run.pid, SIGCONT);
+    ASSERT_EQ(wait_exit(run, 120.0), 0) << "stall of " << stall_s << " s, attempt " << attempt << ":\n" << run.err();
+    EXPECT_EQ(digest(db), expected) << "attempt " << attempt;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seconds, CoordinatorStall, ::testing::Values(2, 5, 12));
+
 // `run` interrupted by Ctrl-C exits 130 with a hint; a second `run` of the same
 // sweep refuses and points to resume; the hint's command, as printed, starts
 // the local workers `run` had and completes with the in-process digest.
