@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -272,12 +273,20 @@ void fail_if_jobs_failed(const store::Store& s, std::int64_t id) {
   throw CLI::RuntimeError(kExitFailedJobs);
 }
 
+// A number for people: `digits` decimals, never an exponent.
+std::string fixed_text(double value, int digits) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << value;
+  return o.str();
+}
+
 // Runs the coordinator on a campaign; returns normally only when complete.
 void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions& options) {
   const farm::CampaignSummary summary = farm::run_coordinator(s, id, options);
   std::cerr << "cafarm: campaign " << id << ": " << summary.done << "/" << summary.jobs << " jobs recorded ("
             << summary.failed << " failed), " << summary.duplicates << " duplicates ignored, " << summary.rejected
-            << " results rejected, " << summary.reissued << " re-issued, " << summary.wall_s << " s" << std::endl;
+            << " results rejected, " << summary.reissued << " re-issued, " << fixed_text(summary.wall_s, 1) << " s"
+            << std::endl;
   if (!summary.complete && g_stop.load()) {
     std::cerr << "cafarm: interrupted before the campaign finished; continue with: cafarm resume --db " << s.path()
               << std::endl;
@@ -489,7 +498,8 @@ void add_farm_commands(CLI::App& app) {
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::CampaignInfo c = s.campaign(id);
       const store::Progress p = s.progress(id);
-      std::cout << "campaign " << id << " '" << c.name << "' created " << c.created_at << ": "
+      std::cout << "campaign " << id << " '" << c.name << "' created " << c.created_at
+                << (c.cafarm_version.empty() ? std::string() : " by cafarm " + c.cafarm_version) << ": "
                 << (c.finished ? "finished" : "not finished") << "\n";
       // Is a coordinator running it now? (its lock's heartbeat, coordinator.cpp: every 2 s)
       const auto lock = s.coordinator_lock(id);
@@ -507,7 +517,7 @@ void add_farm_commands(CLI::App& app) {
       std::cout << "jobs: " << p.total << " total, " << p.done << " done, " << p.failed << " failed, " << running
                 << " running, " << pending << " pending" << (live || p.leased == 0 ? "" : " (handed out again on resume)")
                 << "; " << p.duplicates << " duplicates ignored, " << p.rejected << " results rejected; mean job time "
-                << std::setprecision(3) << p.mean_elapsed_s << " s\n";
+                << fixed_text(1000.0 * p.mean_elapsed_s, 2) << " ms\n";
       const auto workers = s.workers();
       const double now =
           std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -517,8 +527,7 @@ void add_farm_commands(CLI::App& app) {
         const bool active_state = w.state == "idle" || w.state == "busy";
         const std::string state = active_state && (!live || now - w.last_seen > 60.0) ? "gone (was " + w.state + ")" : w.state;
         std::cout << "  " << w.worker_id << "  host " << w.host << "  pid " << w.pid << "  " << state << "  jobs "
-                  << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << std::setprecision(3) << w.busy_s
-                  << " s\n";
+                  << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << fixed_text(w.busy_s, 1) << " s\n";
       }
       const auto failed = s.failed_jobs(id, 50);
       std::cout << "failed jobs: " << p.failed << (p.failed > failed.size() ? " (first 50 shown)" : "") << "\n";

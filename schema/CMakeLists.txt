@@ -1,12 +1,16 @@
-# cafarm_store: the versioned SQLite schema (schema_v1.sql and the upgrade to
-# version 2, schema_v2.sql, embedded at build time) and the campaign store
+# cafarm_store: the versioned SQLite schema (schema_v1.sql and the upgrades to
+# version 2 and 3, schema_v2.sql and schema_v3.sql, embedded at build time) and the campaign store
 # library used by the coordinator and the CLI.
 find_package(SQLite3 REQUIRED)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v1.sql CAFARM_SCHEMA_V1_SQL)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v2.sql CAFARM_SCHEMA_V2_SQL)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v3.sql CAFARM_SCHEMA_V3_SQL)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/schema_v1.sql
-                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v2.sql)
+                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v2.sql
+                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v3.sql)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/schema_sql.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/schema_sql.hpp @ONLY)
 add_library(cafarm_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp)
 target_include_directories(cafarm_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(cafarm_store PUBLIC cafarm_sim SQLite::SQLite3)
+# campaigns.cafarm_version (schema_v3.sql): the cafarm that created a campaign.
+target_compile_definitions(cafarm_store PRIVATE CAFARM_VERSION="${PROJECT_VERSION}" CAFARM_GIT_COMMIT="${CAFARM_GIT_COMMIT}")

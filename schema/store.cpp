@@ -22,6 +22,15 @@
 
 namespace cafarm::store {
 
+#ifndef CAFARM_VERSION
+#define CAFARM_VERSION "unknown"
+#endif
+#ifndef CAFARM_GIT_COMMIT
+#define CAFARM_GIT_COMMIT "unknown"
+#endif
+// campaigns.cafarm_version: as `cafarm --version` prints it.
+constexpr const char* kCafarmVersionText = CAFARM_VERSION " (git " CAFARM_GIT_COMMIT ")";
+
 namespace {
 
 double unix_now() {
@@ -140,13 +149,13 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
     if (fresh || (mode == Mode::create && holds_no_table())) {
       set_wal_mode();
       init_schema();
-    } else if (check_header() == 1) {
+    } else if (const int version = check_header(); version < kSchemaVersion) {
       // An older store: upgraded when opened for writing; a read-only command says how.
       if (mode == Mode::read_only)
-        throw StoreError(path + ": database schema version 1, this cafarm reads version " +
+        throw StoreError(path + ": database schema version " + std::to_string(version) + ", this cafarm reads version " +
                          std::to_string(kSchemaVersion) + ": upgrade it with `cafarm migrate --db " + path +
-                         "` (its results are kept; only the views change)");
-      migrate_from_v1();
+                         "` (its results are kept; views and columns are added)");
+      migrate_older();
     }
     if (mode != Mode::read_only) exec("PRAGMA synchronous = NORMAL");
   } catch (...) {
@@ -178,9 +187,10 @@ int Store::check_header() const {
     const std::int64_t user_version = version.i64(0);
     if (application_id != kApplicationId)
       throw StoreError(path_ + ": not a cafarm database (application_id " + std::to_string(application_id) + ")");
-    if (user_version != kSchemaVersion && user_version != 1)
+    if (user_version < 1 || user_version > kSchemaVersion)
       throw StoreError(path_ + ": database schema version " + std::to_string(user_version) +
-                       ", but this cafarm reads version " + std::to_string(kSchemaVersion) + " (and upgrades version 1)");
+                       ", but this cafarm reads version " + std::to_string(kSchemaVersion) +
+                       " (and upgrades versions 1 to " + std::to_string(kSchemaVersion - 1) + ")");
     Stmt check(db_, "PRAGMA quick_check");
     std::string first;
     int rows = 0;
@@ -235,11 +245,12 @@ void Store::init_schema() {
     }
     if (exists) {
       exec("COMMIT");
-      if (check_header() == 1) migrate_from_v1();
+      if (check_header() < kSchemaVersion) migrate_older();
       return;
     }
     exec(detail::kSchemaV1Sql);
     exec(detail::kSchemaV2Sql);
+    exec(detail::kSchemaV3Sql);
     exec("COMMIT");
   } catch (...) {
     sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
@@ -247,19 +258,20 @@ void Store::init_schema() {
   }
 }
 
-void Store::migrate_from_v1() {
+void Store::migrate_older() {
   exec("BEGIN IMMEDIATE");
   try {
     // Another process may have upgraded it between the check and the lock.
-    bool old = false;
+    std::int64_t version = 0;
     {
-      Stmt version(db_, "PRAGMA user_version");
-      version.step();
-      old = version.i64(0) == 1;
+      Stmt v(db_, "PRAGMA user_version");
+      v.step();
+      version = v.i64(0);
     }
-    if (old) exec(detail::kSchemaV2Sql);
+    if (version < 2) exec(detail::kSchemaV2Sql);
+    if (version < 3) exec(detail::kSchemaV3Sql);
     exec("COMMIT");
-    migrated_ = old;
+    migrated_ = version < kSchemaVersion;
   } catch (...) {
     sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;
@@ -272,11 +284,12 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
   exec("BEGIN IMMEDIATE");
   try {
     Stmt c(db_,
-           "INSERT INTO campaigns (name, token, sweep_json, seed, encounter_count, job_count, step_s, local_workers) "
-           "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+           "INSERT INTO campaigns (name, token, sweep_json, seed, encounter_count, job_count, step_s, local_workers, "
+           "cafarm_version) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
     c.bind(1, sweep.name).bind(2, random_token()).bind(3, sweep_to_json(sweep)).bind(4, sweep.seed);
     c.bind(5, sweep.encounter_count).bind(6, sweep.job_count()).bind(7, sweep.step_s);
     if (local_workers) c.bind(8, static_cast<std::int64_t>(*local_workers));
+    c.bind(9, std::string(kCafarmVersionText));
     c.run();
     const std::int64_t id = sqlite3_last_insert_rowid(db_);
 
@@ -405,7 +418,7 @@ std::optional<std::int64_t> Store::unfinished_campaign_of(const Sweep& sweep) co
 CampaignInfo Store::campaign(std::int64_t id) const {
   Stmt s(db_,
          "SELECT name, token, sweep_json, job_count, finished_at IS NOT NULL, duplicates, rejected, created_at, "
-         "local_workers FROM campaigns WHERE campaign_id = ?");
+         "local_workers, cafarm_version FROM campaigns WHERE campaign_id = ?");
   s.bind(1, id);
   if (!s.step()) throw StoreError(path_ + ": no campaign " + std::to_string(id));
   CampaignInfo c;
@@ -419,6 +432,7 @@ CampaignInfo Store::campaign(std::int64_t id) const {
   c.rejected = static_cast<std::uint64_t>(s.i64(6));
   c.created_at = s.text(7);
   if (!s.null(8)) c.local_workers = static_cast<int>(s.i64(8));
+  if (!s.null(9)) c.cafarm_version = s.text(9);
   try {
     c.sweep = sweep_from_json(c.sweep_json);
   } catch (const std::exception& e) {

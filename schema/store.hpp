@@ -25,7 +25,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 
 class StoreError : public std::runtime_error {
@@ -59,6 +59,7 @@ struct CampaignInfo {
   std::uint64_t rejected = 0;
   std::string created_at;
   std::optional<int> local_workers;  // `cafarm run`'s local worker processes; empty: a standalone coordinator
+  std::string cafarm_version;        // the cafarm that created it ("<version> (git <commit>)"); empty before schema 3
 };
 
 // One result as the coordinator records it.
@@ -205,7 +206,8 @@ class Store {
   std::int64_t table_count() const;  // entries of sqlite_master
   void set_wal_mode();
   // Version 1 -> 2 in one transaction (schema_v2.sql: views only, results kept).
-  void migrate_from_v1();
+  // Runs the upgrades an older store lacks (schema_v2.sql, schema_v3.sql), in one transaction.
+  void migrate_older();
   std::string path_;
   Mode mode_;
   sqlite3* db_ = nullptr;

@@ -126,9 +126,39 @@ PlannerCase make_case(std::uint64_t seed, int i, const PlannerParams& p) {
 
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
+// The magnitude a planner input may have: positions within 1000 km, speeds
+// below 1000 m/s, accelerations below 100 m/s^2 (a JSON number can be 1e308).
+double magnitude_limit(const std::string& what) {
+  if (what.find("position") != std::string::npos || what.find("point") != std::string::npos) return 1e6;
+  if (what.find("acceleration") != std::string::npos) return 100.0;
+  return 1000.0;
+}
+
 Vec3 json_vec(const json& j, const char* what) {
   if (!j.is_array() || j.size() != 3) throw std::invalid_argument(std::string("planner: '") + what + "' must be [n, e, d]");
-  return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  const Vec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  const double limit = magnitude_limit(what);
+  if (!v.allFinite() || v.cwiseAbs().maxCoeff() > limit) {
+    std::ostringstream m;
+    m << "planner: '" << what << "' = [" << v.x() << ", " << v.y() << ", " << v.z() << "]: allowed finite, each |component| <= "
+      << limit;
+    throw std::invalid_argument(m.str());
+  }
+  return v;
+}
+
+// `cafarm plan` refuses keys it does not know, as sweep files do: a typo must not pass silently.
+void require_known_keys(const json& object, std::initializer_list<const char*> allowed, const std::string& where) {
+  if (!object.is_object()) throw std::invalid_argument("planner: '" + where + "' must be a JSON object");
+  for (auto it = object.begin(); it != object.end(); ++it) {
+    bool known = false;
+    for (const char* a : allowed) known = known || it.key() == a;
+    if (known) continue;
+    std::string list;
+    for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+    throw std::invalid_argument("planner: unknown key '" + (where.empty() ? "" : where + ".") + it.key() +
+                                "'; allowed: " + list);
+  }
 }
 
 json inputs_json(const PlanningInputs& in) {
@@ -358,6 +388,13 @@ std::string plan_case_json(const std::string& json_in) {
     throw std::invalid_argument(std::string("planner: input is not JSON: ") + e.what());
   }
   try {
+    require_known_keys(j, {"host", "intruder", "route", "solver", "budget", "initial_guess", "params"}, "");
+    require_known_keys(j.value("host", json::object()),
+                       {"position_m", "velocity_mps", "acceleration_mps2", "bank_deg", "airspeed_mps"}, "host");
+    require_known_keys(j.value("intruder", json::object()), {"position_m", "velocity_mps"}, "intruder");
+    if (j.contains("route")) require_known_keys(j.at("route"), {"point_m", "velocity_mps"}, "route");
+    if (j.contains("budget")) require_known_keys(j.at("budget"), {"max_evaluations", "max_iterations"}, "budget");
+    if (j.contains("params")) require_known_keys(j.at("params"), {"horizon_s", "collocation_points"}, "params");
     PlannerCase c;
     c.inputs = inputs_from_json(j);
     compute_case_geometry(c);

@@ -14,6 +14,17 @@ db=${2:?usage: sbatch cafarm.sbatch SWEEP DB}
 cafarm=${CAFARM:-cafarm}
 domain=$(( SLURM_JOB_ID % 200 + 1 ))   # a domain of its own per job
 config="$PWD/cafarm-dds-$SLURM_JOB_ID.xml"
+workers=""
+# On every exit path (done, failed, cancelled, time limit): stop the workers, remove the DDS file.
+cleanup() {
+  if [ -n "$workers" ]; then
+    scancel --signal=TERM "$SLURM_JOB_ID.0" 2>/dev/null || kill -TERM "$workers" 2>/dev/null || true
+    wait "$workers" 2>/dev/null || true
+  fi
+  rm -f "$config"
+}
+trap cleanup EXIT
+trap 'exit 143' TERM INT
 
 # One Cyclone configuration listing every allocated node as a unicast peer.
 {
@@ -30,13 +41,10 @@ export CYCLONEDDS_URI="file://$config"
 srun --kill-on-bad-exit=0 "$cafarm" worker --quiet --domain "$domain" &
 workers=$!
 
+status=0
 if "$cafarm" query --db "$db" "SELECT campaign_id FROM campaigns WHERE finished_at IS NULL" 2>/dev/null | grep -q '^[0-9]'; then
-  "$cafarm" resume --db "$db" --domain "$domain" --progress log
+  "$cafarm" resume --db "$db" --domain "$domain" --progress log || status=$?
 else
-  "$cafarm" coordinator "$sweep" --db "$db" --domain "$domain" --progress log
+  "$cafarm" coordinator "$sweep" --db "$db" --domain "$domain" --progress log || status=$?
 fi
-status=$?
-scancel --signal=TERM "$SLURM_JOB_ID.0" 2>/dev/null || kill -TERM "$workers" || true
-wait "$workers" || true
-rm -f "$config"
-exit $status
+exit $status   # the EXIT trap stops the workers and removes the DDS file

@@ -8,6 +8,7 @@ target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQ
 target_compile_definitions(cafarm_e2e_tests PRIVATE
   CAFARM_BIN="$<TARGET_FILE:cafarm>"
   CAFARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  CAFARM_TEST_VERSION="${PROJECT_VERSION}"
   CAFARM_LOOPBACK_XML="${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml"
   CAFARM_MAKE_CERTS="${CMAKE_SOURCE_DIR}/deploy/security/make-certs.sh")
 add_dependencies(cafarm_e2e_tests cafarm)
@@ -18,3 +19,9 @@ gtest_discover_tests(cafarm_e2e_tests PROPERTIES LABELS e2e TIMEOUT 180 DISCOVER
 add_test(NAME Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree PROPERTIES LABELS e2e TIMEOUT 300)
+
+# deploy/launch-hosts.sh (its ssh options) and deploy/slurm/cafarm.sbatch (its
+# cleanup on every exit path) with local stand-ins for ssh and Slurm.
+add_test(NAME Deploy.LaunchersPassSshOptionsAndCleanUpOnEveryExit
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_scripts_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(Deploy.LaunchersPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)

@@ -273,7 +273,8 @@ TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) 
     const std::string views = sql.substr(sql.find("CREATE VIEW outcome_counts"));
     const std::string downgrade = "DROP VIEW emergencies; DROP VIEW metrics; DROP VIEW wilson; DROP VIEW rates; "
                                   "DROP VIEW emergency_counts; DROP VIEW outcome_counts; DROP TABLE emergency_conditions; "
-                                  "ALTER TABLE campaigns DROP COLUMN local_workers; DROP TABLE coordinator_locks; " +
+                                  "ALTER TABLE campaigns DROP COLUMN local_workers; ALTER TABLE campaigns DROP COLUMN cafarm_version; "
+                                  "DROP TABLE coordinator_locks; " +
                                   views;
     char* error = nullptr;
     ASSERT_EQ(sqlite3_exec(h, downgrade.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
@@ -290,8 +291,44 @@ TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) 
   const std::int64_t id = *upgraded.latest_campaign();
   EXPECT_EQ(upgraded.digest(id), digest_before);
   EXPECT_EQ(upgraded.metrics(id), metrics_before);
+  EXPECT_EQ(upgraded.campaign(id).cafarm_version, "");  // made before version 3: unknown, not made up
   Store again(path_, Store::Mode::read_write);
   EXPECT_FALSE(again.migrated());
+}
+
+// A store of schema version 2 (before campaigns.cafarm_version): refused
+// read-only with the hint, upgraded on open for writing; a new campaign
+// records the cafarm that made it.
+TEST_F(StoreV2Test, AVersion2StoreGainsTheCafarmVersionColumn) {
+  std::vector<OutcomeCounts> counts;
+  std::string digest_before;
+  {
+    Store store(path_, Store::Mode::create);
+    const std::int64_t id = fill(store, counts);
+    digest_before = store.digest(id);
+    EXPECT_EQ(store.campaign(id).cafarm_version.rfind(CAFARM_TEST_VERSION " (git ", 0), 0u)
+        << store.campaign(id).cafarm_version;
+  }
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &h), SQLITE_OK);
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(h, "ALTER TABLE campaigns DROP COLUMN cafarm_version; PRAGMA user_version = 2;", nullptr,
+                           nullptr, &error),
+              SQLITE_OK)
+        << (error ? error : "");
+    sqlite3_close(h);
+  }
+  try {
+    Store read_only(path_, Store::Mode::read_only);
+    FAIL() << "a version-2 store was opened read-only";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
+  }
+  Store upgraded(path_, Store::Mode::read_write);
+  EXPECT_TRUE(upgraded.migrated());
+  EXPECT_EQ(upgraded.digest(*upgraded.latest_campaign()), digest_before);
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ def open_store(path):
     db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     db.row_factory = sqlite3.Row
     version = db.execute("PRAGMA user_version").fetchone()[0]
-    if version < 2:
+    if version < 3:
         raise ReportError(f"{path}: schema version {version}; upgrade it first with: cafarm migrate --db {path}")
     return db
 
@@ -481,7 +481,8 @@ def provenance_table(campaign, provenance):
         ("results digest", provenance.get("digest") or
          ("NULL (campaign unfinished)" if not c["finished_at"] else "not computed here (cafarm report --html does)")),
         ("started", c["created_at"]), ("finished", c["finished_at"]),
-        ("cafarm", f"{provenance.get('version', 'unknown')} (commit {provenance.get('commit', 'unknown')})"),
+        ("created by", f"cafarm {c['cafarm_version']}" if c.get("cafarm_version") else "NULL (a campaign made before schema 3)"),
+        ("report written by", f"cafarm {provenance.get('version', 'unknown')} (git {provenance.get('commit', 'unknown')})"),
         ("results rejected / duplicates", f"{c['rejected']} / {c['duplicates']}"),
     ]
     rows = "".join(f'<tr><th class="text">{html.escape(k)}</th>{cell(v, "text wrap")}</tr>' for k, v in items)
