@@ -236,47 +236,62 @@ TEST_F(FarmE2E, ACampaignWithFailedJobsExitsThreeAndStatusListsThem) {
 // the provenance (the digest equal to `cafarm digest`), the metric table and
 // the figures the sweep supports; `--figures` the same figures as PNG and SVG;
 // headless Chromium opens the HTML with no console message and draws a
-// non-blank page. Skipped, saying so, where Chromium is not installed.
+// non-blank page. For the default campaign (examples/default.toml, the README's
+// first command) and for a sweep with several logics and noise levels plus the
+// planner's case statistics (every figure). Chromium's part is skipped, saying
+// so, where Chromium is not installed.
 TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
-  const std::string s = sweep("report", 40, "\"none\", \"CAS-30-500\", \"CAS-15-500\"",
-                              "[[conditions]]\nname = \"cooperative-2\"\nnoise_level = 2.0\n"
-                              "[[conditions]]\nname = \"cooperative-4\"\nnoise_level = 4.0\n");
-  const std::string db = path("report.db");
-  const Outcome run = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "none"}, true, 150.0);
-  ASSERT_EQ(run.status, 0) << run.err;
-  const Outcome report = cmd({"report", "--db", db, "--html", path("report.html"), "--figures", path("figures")});
-  ASSERT_EQ(report.status, 0) << report.err << report.out;
-  const std::string html = read_file(path("report.html"));
-  for (const char* part : {"<!DOCTYPE html>", "id=\"provenance\"", "id=\"metric-table\"", "CAS-15-500",
-                           "cooperative-4", "id=\"figure-nmac-composition\"", "id=\"figure-soc\"",
-                           "id=\"figure-noise\"", "No job failed."}) {
-    EXPECT_NE(html.find(part), std::string::npos) << part;
-  }
-  EXPECT_NE(html.find(digest(db)), std::string::npos) << "the results digest is in the provenance";
-  // Self-contained: every src is inline data, nothing refers to the network.
-  for (std::size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1))
-    EXPECT_EQ(html.compare(at, 10, "src=\"data:"), 0) << html.substr(at, 60);
-  EXPECT_EQ(html.find("http://"), std::string::npos);
-  EXPECT_EQ(html.find("https://"), std::string::npos);
-  for (const char* f : {"nmac-composition", "soc", "noise", "feedback", "coc-sc"}) {
-    for (const char* ext : {".png", ".svg"}) {
-      struct stat st {};
-      EXPECT_EQ(stat(path(std::string("figures/") + f + ext).c_str(), &st), 0) << f << ext;
-      EXPECT_GT(st.st_size, 1000) << f << ext;
+  const std::string several = sweep("report", 40, "\"none\", \"CAS-30-500\", \"CAS-15-500\"",
+                                    "[[conditions]]\nname = \"cooperative-2\"\nnoise_level = 2.0\n"
+                                    "[[conditions]]\nname = \"cooperative-4\"\nnoise_level = 4.0\n");
+  const Outcome cases = cmd({"bench", "planner", "--solver", "sqp", "--cold-only", "--quiet", "--per-case", path("cases.csv")});
+  ASSERT_EQ(cases.status, 0) << cases.err;
+  const bool chromium = shell("command -v chromium").exit_code == 0;
+  struct Case {
+    std::string name, sweep_file;
+    std::vector<std::string> figures;
+  };
+  const std::vector<Case> runs = {
+      {"default", std::string(CAFARM_SOURCE_DIR) + "/examples/default.toml", {"nmac-composition", "feedback", "coc-sc"}},
+      {"several", several, {"nmac-composition", "soc", "noise", "feedback", "coc-sc", "planner"}}};
+  for (const Case& c : runs) {
+    const std::string db = path(c.name + ".db"), html_file = path(c.name + ".html"), figures = path(c.name + "-figures");
+    const Outcome run = cmd({"run", c.sweep_file, "--db", db, "--workers", "2", "--progress", "none"}, true, 150.0);
+    ASSERT_EQ(run.status, 0) << c.name << ": " << run.err;
+    std::vector<std::string> report_args = {"report", "--db", db, "--html", html_file, "--figures", figures};
+    if (c.name == "several") report_args.insert(report_args.end(), {"--planner-cases", path("cases.csv")});
+    const Outcome report = cmd(report_args);
+    ASSERT_EQ(report.status, 0) << c.name << ": " << report.err << report.out;
+    const std::string html = read_file(html_file);
+    for (const char* part : {"<!DOCTYPE html>", "id=\"provenance\"", "id=\"metric-table\"", "No job failed.", "created by"})
+      EXPECT_NE(html.find(part), std::string::npos) << c.name << ": " << part;
+    EXPECT_NE(html.find(digest(db)), std::string::npos) << c.name << ": the results digest is in the provenance";
+    // Self-contained: every src is inline data, nothing refers to the network.
+    for (std::size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1))
+      EXPECT_EQ(html.compare(at, 10, "src=\"data:"), 0) << html.substr(at, 60);
+    EXPECT_EQ(html.find("http://"), std::string::npos) << c.name;
+    EXPECT_EQ(html.find("https://"), std::string::npos) << c.name;
+    for (const std::string& f : c.figures) {
+      EXPECT_NE(html.find("id=\"figure-" + f + "\""), std::string::npos) << c.name << ": " << f;
+      for (const char* ext : {".png", ".svg"}) {
+        struct stat st {};
+        EXPECT_EQ(stat((figures + "/" + f + ext).c_str(), &st), 0) << c.name << ": " << f << ext;
+        EXPECT_GT(st.st_size, 1000) << c.name << ": " << f << ext;
+      }
     }
+    if (!chromium) continue;
+    const std::string shot = path(c.name + ".png");
+    const CliRun browser = shell("chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 "
+                                 "--window-size=1280,1600 --screenshot=" + shot + " file://" + html_file);
+    ASSERT_EQ(browser.exit_code, 0) << browser.out;
+    EXPECT_EQ(browser.out.find("CONSOLE"), std::string::npos) << c.name << ": console messages:\n" << browser.out;
+    // Non-blank: the screenshot has more than one colour.
+    const CliRun pixels = shell("/usr/bin/python3 -c \"import matplotlib.image as m, sys; a = m.imread(sys.argv[1]); "
+                                "print(float(a[..., :3].std()))\" " + shot);
+    ASSERT_EQ(pixels.exit_code, 0) << pixels.out;
+    EXPECT_GT(std::stod(pixels.out), 0.05) << c.name << ": the screenshot is blank";
   }
-
-  if (shell("command -v chromium").exit_code != 0) GTEST_SKIP() << "chromium is not installed (deploy/install-deps.sh installs it)";
-  const std::string shot = path("report.png");
-  const CliRun browser = shell("chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 "
-                               "--window-size=1280,1600 --screenshot=" + shot + " file://" + path("report.html"));
-  ASSERT_EQ(browser.exit_code, 0) << browser.out;
-  EXPECT_EQ(browser.out.find("CONSOLE"), std::string::npos) << "console messages:\n" << browser.out;
-  // Non-blank: the screenshot has more than one colour.
-  const CliRun pixels = shell("/usr/bin/python3 -c \"import matplotlib.image as m, sys; a = m.imread(sys.argv[1]); "
-                              "print(float(a[..., :3].std()))\" " + shot);
-  ASSERT_EQ(pixels.exit_code, 0) << pixels.out;
-  EXPECT_GT(std::stod(pixels.out), 0.05) << "the screenshot is blank";
+  if (!chromium) GTEST_SKIP() << "chromium is not installed (deploy/install-deps.sh installs it): the report was checked, not opened";
 }
 
 // Issue 12, item 2: two `cafarm run` on one machine and one domain each get a

@@ -366,7 +366,7 @@ def figure_planner(path):
         counts = [sum(1 for r in rows if r["solver"] == s and r["class"] == c) for c in classes]
         axes[2].bar([k + i * width for k in range(len(classes))], counts, width=width, label=s)
     axes[2].set_xticks([k + 0.4 - width / 2 for k in range(len(classes))])
-    axes[2].set_xticklabels([wrap(c, 12) for c in classes], fontsize=8)
+    axes[2].set_xticklabels([wrap(c.replace("_", " "), 12) for c in classes], fontsize=8)
     axes[2].set_xlabel("result class")
     for ax in axes:
         ax.set_ylabel("cases")
