@@ -310,6 +310,20 @@ TEST_F(FarmE2E, TwoRunsOnOneDomainNeverShareWorkers) {
     EXPECT_EQ(value(db, "SELECT rejected FROM campaigns"), 0) << db;
     EXPECT_EQ(digest(db), sim_digest(file));
   }
+  // Both on one new store at once: each adds its campaign, none sees the other's results.
+  const std::string shared = path("shared.db");
+  Process& first = start({"run", a, "--db", shared, "--workers", "1", "--progress", "log"}, "shared-a");
+  Process& second = start({"run", b, "--db", shared, "--workers", "1", "--progress", "log"}, "shared-b");
+  ASSERT_EQ(wait_exit(first, 120.0), 0) << first.err();
+  ASSERT_EQ(wait_exit(second, 120.0), 0) << second.err();
+  EXPECT_EQ(value(shared, "SELECT count(*) FROM campaigns"), 2);
+  EXPECT_EQ(value(shared, "SELECT sum(rejected) FROM campaigns"), 0);
+  for (const std::string& name : {std::string("run-a"), std::string("run-b")}) {
+    const long long id = value(shared, "SELECT campaign_id FROM campaigns WHERE name = '" + name + "'");
+    const Outcome d = cmd({"digest", "--db", shared, "--campaign", std::to_string(id)});
+    ASSERT_EQ(d.status, 0) << d.err;
+    EXPECT_EQ(trim(d.out), sim_digest(name == "run-a" ? a : b)) << name;
+  }
 }
 
 // Two standalone coordinators on the shared farm and one worker: the worker
