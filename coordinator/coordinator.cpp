@@ -60,6 +60,9 @@ const char* state_text(bus::WorkerState s) {
   return "idle";
 }
 
+// The longest error text of a failed job the store keeps [characters].
+constexpr std::size_t kMaxErrorText = 4096;
+
 class Coordinator {
  public:
   Coordinator(store::Store& store, std::int64_t id, const CoordinatorOptions& options)
@@ -293,8 +296,14 @@ class Coordinator {
       stored.canonical = canonical_result(stored.result);
       if (stored.canonical != r.result_json)
         return reject(worker, "job " + std::to_string(job) + ": result text is not canonical");
+      // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46).
+      if (const std::vector<std::string> problems = result_problems(stored.result); !problems.empty())
+        return reject(worker, "job " + std::to_string(job) + ": impossible result: " + problems.front());
     } else {
-      stored.error = r.error;
+      // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
+      stored.error = r.error.size() <= kMaxErrorText
+                         ? r.error
+                         : r.error.substr(0, kMaxErrorText) + "... (" + std::to_string(r.error.size()) + " bytes)";
     }
     if (states_[job] == kDone) {
       ++pending_write_.duplicates;

@@ -118,4 +118,29 @@ void from_json(const nlohmann::json& j, JobResult& r) {
   r.intruder_vertically_accelerating = j.at("intruder_vertically_accelerating").get<bool>();
 }
 
+
+std::vector<std::string> result_problems(const JobResult& r) {
+  std::vector<std::string> out;
+  auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (r.outcome != classify_outcome(r.nmac_unequipped, r.alert, r.nmac))
+    out.push_back(std::string("outcome ") + outcome_name(r.outcome) + " disagrees with its flags (Table 4.1: " +
+                  outcome_name(classify_outcome(r.nmac_unequipped, r.alert, r.nmac)) + ")");
+  if (r.conflicts < 0) out.push_back("conflicts = " + std::to_string(r.conflicts) + ": allowed >= 0");
+  if (r.alert && r.conflicts < 1) out.push_back("an alert with no conflict");
+  if (!r.alert && r.conflicts != 0) out.push_back("conflicts without an alert");
+  if (!(std::isfinite(r.feedback_availability) && r.feedback_availability >= 0.0 && r.feedback_availability <= 1.0))
+    out.push_back("feedback_availability = " + std::to_string(r.feedback_availability) + ": allowed [0, 1]");
+  if (!finite_nonnegative(r.feedback_error))
+    out.push_back("feedback_error = " + std::to_string(r.feedback_error) + ": allowed finite >= 0");
+  for (const auto& [value, name] : {std::pair{r.min_horizontal_m, "min_horizontal_m"}, {r.min_vertical_m, "min_vertical_m"},
+                                    {r.min_horizontal_unequipped_m, "min_horizontal_unequipped_m"},
+                                    {r.min_vertical_unequipped_m, "min_vertical_unequipped_m"}}) {
+    if (!finite_nonnegative(value)) out.push_back(std::string(name) + " = " + std::to_string(value) + ": allowed finite >= 0");
+  }
+  if (r.alert ? !finite_nonnegative(r.first_alert_s) : r.first_alert_s != -1.0)
+    out.push_back("first_alert_s = " + std::to_string(r.first_alert_s) + ": disagrees with the alert flag");
+  for (const double v : {r.first_alert_tcpa_s, r.first_alert_range_h_m, r.first_alert_range_v_m})
+    if (!std::isfinite(v)) out.push_back("a first-alert geometry value is not finite");
+  return out;
+}
 }  // namespace cafarm

@@ -7,6 +7,7 @@
 // with its result; JSON is its wire and storage format.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -70,6 +71,15 @@ struct JobResult {
        intruder_vertically_accelerating = false;
   bool operator==(const JobResult&) const = default;
 };
+
+// What makes a result impossible (empty: none): an outcome that disagrees with
+// its NA / alert / NMAC flags (Table 4.1), conflicts below 0, an alert with no
+// conflict or a conflict without alert, feedback availability outside [0, 1],
+// a negative or non-finite feedback error or separation, a first-alert time
+// that disagrees with the alert flag. The coordinator refuses such results
+// from the bus (issue 13); Store::inconsistencies checks the same rules on a
+// store's typed columns in SQL.
+std::vector<std::string> result_problems(const JobResult& r);
 
 void to_json(nlohmann::json& j, const ConditionSpec& c);
 void from_json(const nlohmann::json& j, ConditionSpec& c);

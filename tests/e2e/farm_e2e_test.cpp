@@ -585,7 +585,7 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   std::vector<bus::JobBatch> batches;
   ASSERT_TRUE(eventually([&] {
     for (auto& b : rogue.wait_jobs(0.1)) batches.push_back(std::move(b));
-    return batches.size() >= 2;
+    return batches.size() >= 3;
   }, 30.0)) << coordinator.err();
   std::size_t sent = 0;
   for (std::size_t k = 0; k < batches.size(); ++k) {
@@ -599,8 +599,17 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
       bus::Result r;
       r.job_number = job.job_number;
       r.ok = true;
-      r.spec_json = k == 0 ? job.spec_json : nlohmann::json(spec).dump();
-      r.result_json = canonical_result(JobResult{});
+      // Batch 0: another campaign's token; batch 1: another encounter's spec;
+      // batch 2 on: the right job, an impossible result (issue 13: a CR with an
+      // NMAC and an alert, -5 conflicts, availability 7.5).
+      r.spec_json = k == 1 ? nlohmann::json(spec).dump() : job.spec_json;
+      JobResult forged;
+      if (k >= 2) {
+        forged.nmac = forged.alert = true;
+        forged.conflicts = -5;
+        forged.feedback_availability = 7.5;
+      }
+      r.result_json = canonical_result(forged);
       answer.results.push_back(r);
       ++sent;
     }
@@ -614,6 +623,7 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id = 'rogue-worker'"), 0);
   EXPECT_EQ(value(db, "SELECT rejected FROM campaigns"), static_cast<long long>(sent));
   EXPECT_NE(coordinator.err().find("rejected a result from rogue-worker"), std::string::npos) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("impossible result"), std::string::npos) << coordinator.err();
   EXPECT_EQ(digest(db), expected);
   stop(honest);
 }

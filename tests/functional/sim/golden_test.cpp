@@ -127,6 +127,9 @@ TEST(Golden, EveryPinnedJobGivesItsStoredResult) {
       }
     }
     EXPECT_EQ(actual.size(), expected.size()) << where << ": the result has new fields: regenerate";
+    // Every real result passes the checks the coordinator applies to results from the bus.
+    const std::vector<std::string> problems = result_problems(actual.get<JobResult>());
+    EXPECT_TRUE(problems.empty()) << where << ": " << (problems.empty() ? "" : problems.front());
     ++checked;
   }
   EXPECT_EQ(checked, 16 * 3 * 3 + 20 + 12 + 15);

@@ -1,5 +1,9 @@
-// Unit test of the outcome classification, thesis Table 4.1.
+// Unit tests of the outcome classification, thesis Table 4.1, and of the
+// consistency checks on a result (result_problems).
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
 
 #include "sim/job.hpp"
 
@@ -26,6 +30,51 @@ TEST(Outcome, NamesRoundTripThroughJson) {
     EXPECT_EQ(nlohmann::json(r).get<JobResult>().outcome, o) << outcome_name(o);
   }
   EXPECT_STREQ(outcome_name(Outcome::la), "LA");
+}
+
+}  // namespace
+}  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// The checks the coordinator applies to results from the bus (issue 13): each
+// impossible field named; a consistent result passes.
+TEST(ResultProblems, ImpossibleResultsAreNamedAndConsistentOnesPass) {
+  JobResult ok;
+  ok.nmac_unequipped = true;
+  ok.alert = true;
+  ok.conflicts = 1;
+  ok.first_alert_s = 12.3;
+  ok.feedback_availability = 0.8;
+  ok.outcome = classify_outcome(true, true, false);
+  EXPECT_TRUE(result_problems(ok).empty());
+  JobResult quiet;  // no alert, no NMAC: CR
+  EXPECT_TRUE(result_problems(quiet).empty()) << result_problems(quiet).front();
+
+  auto first_problem = [](JobResult r) {
+    const auto p = result_problems(r);
+    return p.empty() ? std::string() : p.front();
+  };
+  JobResult forged = ok;  // the issue's forged CR with an NMAC and an alert
+  forged.outcome = Outcome::cr;
+  forged.nmac = true;
+  EXPECT_NE(first_problem(forged).find("outcome CR disagrees"), std::string::npos);
+  JobResult r = ok;
+  r.conflicts = -5;
+  EXPECT_NE(first_problem(r).find("conflicts = -5"), std::string::npos);
+  r = ok;
+  r.feedback_availability = 7.5;
+  EXPECT_NE(first_problem(r).find("feedback_availability"), std::string::npos);
+  r = ok;
+  r.feedback_error = std::nan("");
+  EXPECT_NE(first_problem(r).find("feedback_error"), std::string::npos);
+  r = ok;
+  r.min_vertical_m = -1.0;
+  EXPECT_NE(first_problem(r).find("min_vertical_m"), std::string::npos);
+  r = quiet;
+  r.first_alert_s = 3.0;
+  EXPECT_NE(first_problem(r).find("first_alert_s"), std::string::npos);
 }
 
 }  // namespace
