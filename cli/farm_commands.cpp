@@ -408,6 +408,10 @@ void add_farm_commands(CLI::App& app) {
     auto fail_every = std::make_shared<int>(0);
     cmd->add_option("--fail-every", *fail_every, "fail every N-th job with an error (tests and demos of failure handling; 0: never)")
         ->check(CLI::Range(0, 1000000));
+    auto crash_on = std::make_shared<std::int64_t>(-1);
+    cmd->add_option("--crash-on-encounter", *crash_on,
+                    "abort the process when given a job of this encounter index (tests of poison jobs; -1: never)")
+        ->check(CLI::Range(std::int64_t{-1}, std::int64_t{10'000'000}));
     cmd->add_option("--id", *id, "worker id (default: <host>-<pid>-<random>; at most 63 characters)");
     cmd->add_option("--idle-exit", *idle_exit, "exit after this many seconds without a job (0: never)")->check(CLI::Range(0.0, 1e9));
     cmd->add_flag("--quiet", *quiet, "no start/stop lines on stderr");
@@ -426,6 +430,12 @@ void add_farm_commands(CLI::App& app) {
       if (*fail_every > 0) {
         runner = [base = runner, every = *fail_every, count = std::make_shared<int>(0)](const JobSpec& spec) {
           if (++*count % every == 0) throw std::runtime_error("deliberate failure (worker --fail-every)");
+          return base(spec);
+        };
+      }
+      if (*crash_on >= 0) {
+        runner = [base = runner, encounter = static_cast<std::uint64_t>(*crash_on)](const JobSpec& spec) {
+          if (spec.encounter_index == encounter) std::abort();  // a job that kills its worker
           return base(spec);
         };
       }

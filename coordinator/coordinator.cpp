@@ -28,7 +28,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 struct Lease {
   std::string worker_id;
   std::uint64_t batch_id = 0;
-  Clock::time_point deadline;
+  Clock::time_point leased_at;
 };
 
 struct WorkerInfo {
@@ -36,6 +36,12 @@ struct WorkerInfo {
   bool alive = false;
   bool suspect = false;  // a lease expired on it: no new work until it answers again
   std::map<std::uint64_t, std::set<std::uint64_t>> batches;  // outstanding batch -> jobs not yet answered
+  // Outstanding jobs in all its batches.
+  std::size_t held() const {
+    std::size_t n = 0;
+    for (const auto& [id, jobs] : batches) n += jobs.size();
+    return n;
+  }
 };
 
 std::string format_duration(double s) {
@@ -185,9 +191,19 @@ class Coordinator {
         WorkerInfo& w = workers_[id];
         if (w.alive && (w.status.pid != e.status.pid || w.status.host != e.status.host)) {
           // Same id, another process (a restarted service): the old one's jobs are lost with it.
+          // An id whose process changes again within the flap interval is an impostor or a
+          // crash loop: ignored until it settles (issue 13: 1,316 re-issues from alternating pids).
+          auto last = last_restart_.find(id);
+          if (last != last_restart_.end() && since(last->second) < options_.restart_flap_s) {
+            if (flap_logged_.insert(id).second)
+              log("worker " + id + " changes its process again within " + std::to_string(options_.restart_flap_s) +
+                  " s: ignored until it settles");
+            continue;
+          }
+          last_restart_[id] = Clock::now();
           log("worker " + id + " restarted (pid " + std::to_string(w.status.pid) + " -> " + std::to_string(e.status.pid) +
               "): re-issuing its jobs");
-          take_back(w);
+          take_back(w, true);
         } else if (!w.alive) {
           log("worker " + id + " joined (" + e.status.host + ", pid " + std::to_string(e.status.pid) + ")");
         }
@@ -198,7 +214,7 @@ class Coordinator {
         auto it = workers_.find(id);
         if (it == workers_.end() || !it->second.alive) continue;
         const bool lost = e.kind == bus::StatusEvent::Kind::lost;
-        const std::size_t taken_back = take_back(it->second);
+        const std::size_t taken_back = take_back(it->second, lost);
         it->second.alive = false;
         endpoint_.forget_worker(id);
         worker_rows_[id] = row(it->second.status, lost ? "lost" : "left");
@@ -208,17 +224,69 @@ class Coordinator {
     }
   }
 
-  // Re-issues every job outstanding at a worker; returns how many.
-  std::size_t take_back(WorkerInfo& w) {
+  // Re-issues every job outstanding at a worker; returns how many. `lost`:
+  // the worker died or vanished holding them (not a clean exit), which counts
+  // against each job (lost_holder).
+  std::size_t take_back(WorkerInfo& w, bool lost) {
     std::size_t n = 0;
+    const bool alone = w.held() == 1;  // then it is the job that was running
     for (auto& [batch, jobs] : w.batches) {
       for (std::uint64_t job : jobs) {
+        if (lost) lost_holder(job, w.status.worker_id, alone);
         requeue(job);
         ++n;
       }
     }
     w.batches.clear();
     return n;
+  }
+
+  // A job whose worker was lost while running it, max_lost_holders times, is
+  // recorded as failed (a job that kills its workers must not be handed to
+  // every worker in turn; issue 13). Only a job its worker held alone is known
+  // to be the one that was running: the jobs of a worker lost holding several
+  // are from then on handed out one at a time, each to a worker holding
+  // nothing else (isolated_), and counted then.
+  void lost_holder(std::uint64_t job, const std::string& worker, bool alone) {
+    if (job >= states_.size() || states_[job] != kLeased) return;
+    if (!alone) {
+      isolated_.insert(job);
+      return;
+    }
+    if (++lost_holders_[job] < options_.max_lost_holders) return;
+    leases_.erase(job);
+    store::StoredResult stored;
+    stored.job = job;
+    stored.worker_id = worker;
+    stored.ok = false;
+    stored.error = "the worker running it was lost " + std::to_string(lost_holders_[job]) +
+                   " times (a crash, a cut link or a hang each time): recorded as failed";
+    if (failed_logged_ < 20) {
+      ++failed_logged_;
+      log("job " + std::to_string(job) + ": " + stored.error);
+    }
+    cost_.forget(job);
+    states_[job] = kDone;
+    ++done_;
+    ++failed_;
+    pending_write_.results.push_back(std::move(stored));
+  }
+
+  bool holds_isolated(const WorkerInfo& w) const {
+    for (const auto& [id, jobs] : w.batches)
+      for (std::uint64_t job : jobs)
+        if (isolated_.count(job) > 0) return true;
+    return false;
+  }
+
+  // How long a job may be out before it is re-issued: a multiple of its
+  // (condition, logic)'s observed cost, at least min_lease_s, at most lease_s;
+  // lease_s while no job has been measured (JobCostModel).
+  double lease_for(std::uint64_t job) const {
+    const std::optional<double> cost = cost_.expected_s(cost_.group_of(job));
+    if (!cost) return options_.lease_s;
+    // The --lease maximum wins over the floor (a user asking for 2 s gets 2 s).
+    return std::min(options_.lease_s, std::max(options_.lease_cost_factor * *cost, options_.min_lease_s));
   }
 
   static store::WorkerRow row(const bus::WorkerStatus& s, const char* state) {
@@ -246,6 +314,25 @@ class Coordinator {
   void reject(const std::string& worker, const std::string& why) {
     ++pending_write_.rejected;
     if (++rejected_logged_ <= 20) log("rejected a result from " + worker + ": " + why);
+  }
+
+  // A result for one of our jobs that had to be refused (wrong spec,
+  // unreadable, not canonical, impossible): the job goes back at once if the
+  // sender holds it, so a refused answer never keeps a job out until its
+  // lease expires. Nothing else follows from it: on an unsecured domain the
+  // sender's id may be another worker's (docs/farm.md, the trust model).
+  void reject_from_worker(const std::string& worker, std::uint64_t job, const std::string& why) {
+    reject(worker, why);
+    auto lease = leases_.find(job);
+    if (lease == leases_.end() || lease->second.worker_id != worker) return;
+    if (auto w = workers_.find(worker); w != workers_.end()) {
+      auto b = w->second.batches.find(lease->second.batch_id);
+      if (b != w->second.batches.end()) {
+        b->second.erase(job);
+        if (b->second.empty()) w->second.batches.erase(b);
+      }
+    }
+    requeue(job);
   }
 
   const std::string& expected_spec(std::uint64_t job) {
@@ -281,7 +368,7 @@ class Coordinator {
     const std::uint64_t job = r.job_number;
     if (job >= states_.size()) return reject(worker, "job " + std::to_string(job) + " is not in the campaign");
     if (r.spec_json != expected_spec(job))
-      return reject(worker, "job " + std::to_string(job) + " ran " + r.spec_json + ", expected " + spec_cache_);
+      return reject_from_worker(worker, job, "job " + std::to_string(job) + " ran " + r.spec_json + ", expected " + spec_cache_);
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
@@ -291,14 +378,14 @@ class Coordinator {
       try {
         stored.result = nlohmann::json::parse(r.result_json).get<JobResult>();
       } catch (const std::exception& e) {
-        return reject(worker, "job " + std::to_string(job) + ": unreadable result (" + e.what() + ")");
+        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": unreadable result (" + e.what() + ")");
       }
       stored.canonical = canonical_result(stored.result);
       if (stored.canonical != r.result_json)
-        return reject(worker, "job " + std::to_string(job) + ": result text is not canonical");
+        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": result text is not canonical");
       // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46).
       if (const std::vector<std::string> problems = result_problems(stored.result); !problems.empty())
-        return reject(worker, "job " + std::to_string(job) + ": impossible result: " + problems.front());
+        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": impossible result: " + problems.front());
     } else {
       // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
       stored.error = r.error.size() <= kMaxErrorText
@@ -453,22 +540,33 @@ class Coordinator {
       progress = false;
       for (const std::string& id : ready) {
         WorkerInfo& w = workers_[id];
-        if (!w.alive || w.batches.size() >= options_.batches_in_flight) continue;
+        // On probation until it has answered: one batch of one job (issue 13: 50 silent
+        // "workers" held 339 of 400 jobs).
+        const bool proven = successes_of_.count(id) > 0 || failures_of_.count(id) > 0;
+        if (!w.alive || w.batches.size() >= (proven ? options_.batches_in_flight : 1u)) continue;
         if (!endpoint_.ready_for(id)) continue;  // its job reader is not matched yet
-        const std::uint64_t limit = std::min<std::uint64_t>(size, w.status.capacity);
+        const std::uint64_t limit = proven ? std::min<std::uint64_t>(size, w.status.capacity) : 1;
         bus::JobBatch batch;
         batch.worker_id = id;
         batch.campaign = campaign_.token;
         batch.batch_id = next_batch_++;
         std::uint64_t job = 0;
-        while (batch.jobs.size() < limit && next_pending(job, id)) batch.jobs.push_back({job, expected_spec(job)});
+        if (w.held() > 0 && holds_isolated(w)) continue;  // an isolated job runs alone
+        while (batch.jobs.size() < limit && next_pending(job, id)) {
+          // A job of a lost worker goes out alone (lost_holder), so a crash names it.
+          if (isolated_.count(job) > 0 && (!batch.jobs.empty() || w.held() > 0)) {
+            retry_.push_front(job);
+            break;
+          }
+          batch.jobs.push_back({job, expected_spec(job)});
+          if (isolated_.count(job) > 0) break;
+        }
         if (batch.jobs.empty()) continue;  // nothing this worker may run (another may)
-        const auto deadline =
-            Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.lease_s));
+        const auto now = Clock::now();
         std::set<std::uint64_t>& outstanding = w.batches[batch.batch_id];
         for (const bus::Job& j : batch.jobs) {
           states_[j.job_number] = kLeased;
-          leases_[j.job_number] = Lease{id, batch.batch_id, deadline};
+          leases_[j.job_number] = Lease{id, batch.batch_id, now};
           outstanding.insert(j.job_number);
           pending_write_.assignments.push_back({j.job_number, id});
         }
@@ -482,7 +580,7 @@ class Coordinator {
     const auto now = Clock::now();
     std::vector<std::uint64_t> expired;
     for (const auto& [job, lease] : leases_)
-      if (lease.deadline < now) expired.push_back(job);
+      if (std::chrono::duration<double>(now - lease.leased_at).count() > lease_for(job)) expired.push_back(job);
     if (expired.empty()) return;
     for (std::uint64_t job : expired) {
       const Lease lease = leases_[job];
@@ -494,6 +592,8 @@ class Coordinator {
           if (b->second.empty()) w->second.batches.erase(b);
         }
       }
+      // A hung worker is not counted against the job (lost_holder): a silent
+      // stranger holding its probation job must not be able to fail it.
       requeue(job);
     }
     log("lease expired on " + std::to_string(expired.size()) + " jobs: re-issuing them");
@@ -544,6 +644,10 @@ class Coordinator {
   ProgressStyle style_;
   store::CampaignInfo campaign_;
   JobCostModel cost_;
+  std::map<std::uint64_t, std::uint32_t> lost_holders_;  // job -> times its worker was lost holding it alone
+  std::set<std::uint64_t> isolated_;                     // jobs of lost batches: handed out one at a time
+  std::map<std::string, Clock::time_point> last_restart_;  // worker id -> its last accepted pid change
+  std::set<std::string> flap_logged_;
   bus::CoordinatorEndpoint endpoint_{options_.bus};
   std::vector<std::uint8_t> states_;
   std::deque<std::uint64_t> retry_;

@@ -20,7 +20,19 @@ enum class ProgressStyle { automatic, tty, log, none };
 
 struct CoordinatorOptions {
   bus::BusOptions bus;
-  double lease_s = 600.0;            // a job unanswered this long after hand-out is re-issued [s]
+  // A job unanswered this long after hand-out is re-issued: lease_cost_factor x
+  // its (condition, logic)'s observed mean cost, within [min_lease_s, lease_s];
+  // lease_s before any job has been measured [s].
+  double lease_s = 600.0;
+  double min_lease_s = 10.0;
+  double lease_cost_factor = 50.0;
+  // A job whose worker was lost (its liveliness gone: died or cut off, or
+  // restarted) while running it alone, this many times, is recorded as
+  // failed with the reason (a poison job). A hung worker (lease expired) is
+  // not counted: a silent stranger must not be able to fail a job.
+  std::uint32_t max_lost_holders = 3;
+  // A worker id whose process (pid, host) changes again within this long is ignored until it settles [s].
+  double restart_flap_s = 5.0;
   double settle_s = 0.5;             // after start, collect replayed status/results this long before assigning [s]
   std::uint32_t max_batch = 256;     // jobs per batch at most
   double target_batch_s = 0.05;      // a batch aims at this much work on one worker [s]

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <tuple>
 
 #include "bus.hpp"
@@ -376,6 +377,52 @@ TEST_P(CoordinatorStall, FinishesWithTheInProcessDigest) {
 
 INSTANTIATE_TEST_SUITE_P(Seconds, CoordinatorStall, ::testing::Values(2, 5, 12));
 
+// Issue 13, item 4: silent "workers" (announced, never answering) get one job
+// each on probation and lose it after the cost-based lease; the real worker
+// runs the campaign to the in-process digest, far sooner than the 600 s lease.
+TEST_F(FarmE2E, SilentWorkersCannotHoldTheCampaign) {
+  const std::string s = sweep("silent", 200, "\"CAS-30-500\"");
+  const std::string db = path("silent.db");
+  bus::BusOptions options;
+  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  std::vector<std::unique_ptr<bus::WorkerEndpoint>> rogues;
+  for (int i = 0; i < 12; ++i) {
+    const std::string rid = "silent-" + std::to_string(i);
+    rogues.push_back(std::make_unique<bus::WorkerEndpoint>(rid, options));
+    bus::WorkerStatus st;
+    st.worker_id = rid;
+    st.host = "rogue";
+    st.pid = 1000 + i;
+    st.capacity = 1024;
+    rogues.back()->publish_status(st);
+  }
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  Process& honest = start({"worker", "--id", "honest-worker"}, "honest");
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(wait_exit(coordinator, 120.0), 0) << coordinator.err();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(wall, 60.0) << "the silent workers held the campaign";
+  EXPECT_EQ(value(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id LIKE 'silent-%'"), 0);
+  EXPECT_EQ(digest(db), sim_digest(s));
+  stop(honest);
+}
+
+// Issue 13, item 4: a job that kills every worker it is given (a poison job)
+// is recorded as failed after max_lost_holders (3) lost workers, with the
+// reason; the rest of the campaign completes on the surviving worker.
+TEST_F(FarmE2E, APoisonJobIsRecordedAsFailedAfterThreeLostWorkers) {
+  const std::string s = sweep("poison", 30, "\"none\"");
+  const std::string db = path("poison.db");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  for (int i = 0; i < 4; ++i) start({"worker", "--id", "w" + std::to_string(i), "--crash-on-encounter", "7"}, "w");
+  EXPECT_EQ(wait_exit(coordinator, 120.0), 3) << coordinator.err();
+  EXPECT_EQ(value(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 1);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 29);
+  const Outcome status = cmd({"status", "--db", db});
+  EXPECT_NE(status.out.find("was lost 3 times"), std::string::npos) << status.out;
+}
+
 // `run` interrupted by Ctrl-C exits 130 with a hint; a second `run` of the same
 // sweep refuses and points to resume; the hint's command, as printed, starts
 // the local workers `run` had and completes with the in-process digest.
@@ -574,53 +621,62 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   const std::string db = path("rogue.db");
   bus::BusOptions options;
   options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
-  bus::WorkerEndpoint rogue("rogue-worker", options);
-  bus::WorkerStatus status;
-  status.worker_id = "rogue-worker";
-  status.host = "test";
-  status.pid = getpid();
-  status.capacity = 1024;
-  rogue.publish_status(status);
-  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
-  std::vector<bus::JobBatch> batches;
-  ASSERT_TRUE(eventually([&] {
-    for (auto& b : rogue.wait_jobs(0.1)) batches.push_back(std::move(b));
-    return batches.size() >= 3;
-  }, 30.0)) << coordinator.err();
-  std::size_t sent = 0;
-  for (std::size_t k = 0; k < batches.size(); ++k) {
-    bus::ResultBatch answer;
-    answer.worker_id = "rogue-worker";
-    answer.campaign = k == 0 ? std::string("not-the-campaign") : batches[k].campaign;
-    answer.batch_id = batches[k].batch_id;
-    for (const bus::Job& job : batches[k].jobs) {
-      JobSpec spec = nlohmann::json::parse(job.spec_json).get<JobSpec>();
-      spec.encounter_index += 1;  // a result for another encounter than the job's
-      bus::Result r;
-      r.job_number = job.job_number;
-      r.ok = true;
-      // Batch 0: another campaign's token; batch 1: another encounter's spec;
-      // batch 2 on: the right job, an impossible result (issue 13: a CR with an
-      // NMAC and an alert, -5 conflicts, availability 7.5).
-      r.spec_json = k == 1 ? nlohmann::json(spec).dump() : job.spec_json;
-      JobResult forged;
-      if (k >= 2) {
-        forged.nmac = forged.alert = true;
-        forged.conflicts = -5;
-        forged.feedback_availability = 7.5;
-      }
-      r.result_json = canonical_result(forged);
-      answer.results.push_back(r);
-      ++sent;
-    }
-    rogue.publish_results(answer);
+  // Three rogue workers (each gets one job on probation), each answering with one forgery:
+  // 0 another campaign's token; 1 another encounter's spec; 2 the right job with an
+  // impossible result (issue 13: a CR with an NMAC and an alert, -5 conflicts, availability 7.5).
+  std::vector<std::unique_ptr<bus::WorkerEndpoint>> rogues;
+  std::vector<bus::WorkerStatus> statuses;
+  for (int k = 0; k < 3; ++k) {
+    rogues.push_back(std::make_unique<bus::WorkerEndpoint>("rogue-worker-" + std::to_string(k), options));
+    bus::WorkerStatus status;
+    status.worker_id = "rogue-worker-" + std::to_string(k);
+    status.host = "test";
+    status.pid = getpid();
+    status.capacity = 1024;
+    rogues.back()->publish_status(status);
+    statuses.push_back(status);
   }
-  rogue.flush(2.0);
-  rogue.leave(status);
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  std::size_t sent = 0;
+  for (std::size_t k = 0; k < rogues.size(); ++k) {
+    std::vector<bus::JobBatch> batches;
+    ASSERT_TRUE(eventually([&] {
+      for (auto& b : rogues[k]->wait_jobs(0.1)) batches.push_back(std::move(b));
+      return !batches.empty();
+    }, 30.0)) << coordinator.err();
+    for (const bus::JobBatch& batch : batches) {
+      bus::ResultBatch answer;
+      answer.worker_id = statuses[k].worker_id;
+      answer.campaign = k == 0 ? std::string("not-the-campaign") : batch.campaign;
+      answer.batch_id = batch.batch_id;
+      for (const bus::Job& job : batch.jobs) {
+        JobSpec spec = nlohmann::json::parse(job.spec_json).get<JobSpec>();
+        spec.encounter_index += 1;  // a result for another encounter than the job's
+        bus::Result r;
+        r.job_number = job.job_number;
+        r.ok = true;
+        r.spec_json = k == 1 ? nlohmann::json(spec).dump() : job.spec_json;
+        JobResult forged;
+        if (k == 2) {
+          forged.nmac = forged.alert = true;
+          forged.conflicts = -5;
+          forged.feedback_availability = 7.5;
+        }
+        r.result_json = canonical_result(forged);
+        answer.results.push_back(r);
+        ++sent;
+      }
+      rogues[k]->publish_results(answer);
+    }
+  }
+  for (std::size_t k = 0; k < rogues.size(); ++k) {
+    rogues[k]->flush(2.0);
+    rogues[k]->leave(statuses[k]);
+  }
   Process& honest = start({"worker", "--id", "honest-worker"}, "honest");
   ASSERT_EQ(wait_exit(coordinator, 90.0), 0) << coordinator.err();
   expect_exactly_one_result_per_job(db, 30);
-  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id = 'rogue-worker'"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id LIKE 'rogue-worker%'"), 0);
   EXPECT_EQ(value(db, "SELECT rejected FROM campaigns"), static_cast<long long>(sent));
   EXPECT_NE(coordinator.err().find("rejected a result from rogue-worker"), std::string::npos) << coordinator.err();
   EXPECT_NE(coordinator.err().find("impossible result"), std::string::npos) << coordinator.err();
