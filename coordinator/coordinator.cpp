@@ -368,13 +368,18 @@ class Coordinator {
     const std::uint64_t job = r.job_number;
     if (job >= states_.size()) return reject(worker, "job " + std::to_string(job) + " is not in the campaign");
     if (r.spec_json != expected_spec(job))
-      return reject_from_worker(worker, job, "job " + std::to_string(job) + " ran " + r.spec_json + ", expected " + spec_cache_);
+      return reject_from_worker(worker, job, "job " + std::to_string(job) + " ran " + r.spec_json.substr(0, 300) +
+                                                 ", expected " + spec_cache_);
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
     stored.elapsed_s = r.elapsed_s;
     stored.ok = r.ok;
     if (r.ok) {
+      if (r.result_json.size() > bus::kMaxResultText)
+        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": result text of " +
+                                                   std::to_string(r.result_json.size()) + " bytes (allowed " +
+                                                   std::to_string(bus::kMaxResultText) + ")");
       try {
         stored.result = nlohmann::json::parse(r.result_json).get<JobResult>();
       } catch (const std::exception& e) {

@@ -89,6 +89,11 @@ std::string farm_name_error(const std::string& farm);
 
 // Maximum length of ids and campaign tokens on the wire (string<63>).
 inline constexpr std::size_t kMaxIdLength = 63;
+// Longest job spec a worker parses, and longest result text the coordinator
+// parses [bytes]: real ones are a few hundred bytes and about 1 kB (issue 13:
+// no sample may make a process parse megabytes).
+inline constexpr std::size_t kMaxSpecText = 4096;
+inline constexpr std::size_t kMaxResultText = 65536;
 
 class Participant;  // defined in bus.cpp
 

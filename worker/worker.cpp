@@ -28,9 +28,14 @@ std::string make_worker_id() {
 bus::Result run_one(const JobRunner& runner, const bus::Job& job) {
   bus::Result r;
   r.job_number = job.job_number;
-  r.spec_json = job.spec_json;
+  // Not echoed back whole when it is too long to be a job (the error says so).
+  r.spec_json = job.spec_json.size() <= bus::kMaxSpecText ? job.spec_json : job.spec_json.substr(0, 256);
   const auto start = Clock::now();
   try {
+    // A job spec is a few hundred bytes (a logic name is at most 128): a longer one is refused unparsed.
+    if (job.spec_json.size() > bus::kMaxSpecText)
+      throw std::invalid_argument("job spec of " + std::to_string(job.spec_json.size()) + " bytes: allowed at most " +
+                                  std::to_string(bus::kMaxSpecText));
     JobSpec spec = nlohmann::json::parse(job.spec_json).get<JobSpec>();
     // Echo what was actually run, so the coordinator can check it against its job table.
     r.spec_json = nlohmann::json(spec).dump();

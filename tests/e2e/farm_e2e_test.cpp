@@ -377,6 +377,45 @@ TEST_P(CoordinatorStall, FinishesWithTheInProcessDigest) {
 
 INSTANTIATE_TEST_SUITE_P(Seconds, CoordinatorStall, ::testing::Values(2, 5, 12));
 
+// Issue 13, item 3: a job with a 100 kB logic name published into a worker's
+// partition (a stranger playing coordinator) gets an error result naming the
+// limit, and the worker lives on to run a real campaign.
+TEST_F(FarmE2E, AnOversizedJobGetsAnErrorResultAndTheWorkerSurvives) {
+  bus::BusOptions options;
+  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  Process& worker = start({"worker", "--id", "target-worker"}, "worker");
+  bus::CoordinatorEndpoint rogue(options);
+  ASSERT_TRUE(eventually([&] {
+    rogue.wait(0.1);
+    rogue.take_status();
+    return rogue.ready_for("target-worker");
+  }, 30.0)) << worker.err();
+  JobSpec spec;
+  spec.logic = "CAS-" + std::string(100000, '1') + "-500";
+  bus::JobBatch batch;
+  batch.worker_id = "target-worker";
+  batch.campaign = "rogue-campaign";
+  batch.batch_id = 1;
+  batch.jobs.push_back({0, nlohmann::json(spec).dump()});
+  rogue.send_jobs(batch);
+  std::vector<bus::ResultBatch> answers;
+  ASSERT_TRUE(eventually([&] {
+    rogue.wait(0.1);
+    for (auto& b : rogue.take_results()) answers.push_back(std::move(b));
+    return !answers.empty();
+  }, 30.0)) << worker.err();
+  ASSERT_EQ(answers.front().results.size(), 1u);
+  EXPECT_FALSE(answers.front().results.front().ok);
+  EXPECT_NE(answers.front().results.front().error.find("allowed at most 4096"), std::string::npos)
+      << answers.front().results.front().error;
+  // Still serving: a real campaign completes on it.
+  const std::string s = sweep("after-rogue", 20, "\"CAS-30-500\"");
+  const Outcome run = cmd({"coordinator", s, "--db", path("after.db"), "--progress", "none"}, true, 60.0);
+  EXPECT_EQ(run.status, 0) << run.err;
+  EXPECT_EQ(digest(path("after.db")), sim_digest(s));
+  stop(worker);
+}
+
 // Issue 13, item 4: silent "workers" (announced, never answering) get one job
 // each on probation and lose it after the cost-based lease; the real worker
 // runs the campaign to the in-process digest, far sooner than the 600 s lease.
