@@ -87,7 +87,7 @@ struct BusFlags {
     app->add_option("--farm", farm,
                     "farm name: only coordinators and workers of the same farm meet (default: the shared farm; "
                     "`run` and `resume` with local workers use a farm of their own)")
-        ->check([](const std::string& v) { return v.empty() ? std::string("--farm: allowed 1 to 40 characters of A-Z a-z 0-9 _ -") : bus::farm_name_error(v); });
+        ->check([](const std::string& v) { return v.empty() ? std::string("farm name \"\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -") : bus::farm_name_error(v); });
     app->add_option("--liveliness", liveliness_s, "worker liveliness lease [s]: a dead worker is noticed after about this long")
         ->check(CLI::Range(0.1, 600.0));
     app->add_option("--dds-config", dds_config,
