@@ -281,7 +281,8 @@ class Coordinator {
 
   // How long a job may be out before it is re-issued: a multiple of its
   // (condition, logic)'s observed cost, at least min_lease_s, at most lease_s;
-  // lease_s while no job has been measured (JobCostModel).
+  // lease_s while no job has been measured (JobCostModel). check_leases adds
+  // the expected cost of everything its worker holds (the job may wait behind it).
   double lease_for(std::uint64_t job) const {
     const std::optional<double> cost = cost_.expected_s(cost_.group_of(job));
     if (!cost) return options_.lease_s;
@@ -584,8 +585,18 @@ class Coordinator {
   void check_leases() {
     const auto now = Clock::now();
     std::vector<std::uint64_t> expired;
-    for (const auto& [job, lease] : leases_)
-      if (std::chrono::duration<double>(now - lease.leased_at).count() > lease_for(job)) expired.push_back(job);
+    // The worker's queue counts too: a job behind others in its batches starts later.
+    std::map<std::string, double> queued_s;
+    for (const auto& [id, w] : workers_) {
+      double total = 0.0;
+      for (const auto& [batch, jobs] : w.batches)
+        for (std::uint64_t j : jobs) total += cost_.expected_s(cost_.group_of(j)).value_or(0.0);
+      queued_s[id] = total;
+    }
+    for (const auto& [job, lease] : leases_) {
+      const double limit = std::min(options_.lease_s, lease_for(job) + queued_s[lease.worker_id]);
+      if (std::chrono::duration<double>(now - lease.leased_at).count() > limit) expired.push_back(job);
+    }
     if (expired.empty()) return;
     for (std::uint64_t job : expired) {
       const Lease lease = leases_[job];
