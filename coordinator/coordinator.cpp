@@ -272,6 +272,16 @@ class Coordinator {
     pending_write_.results.push_back(std::move(stored));
   }
 
+  // The expected cost of the next job to hand out: the first waiting re-issue, else the cursor's.
+  std::optional<double> next_job_cost_s() const {
+    for (std::uint64_t job : retry_)
+      if (states_[job] == kPending) return cost_.expected_s(cost_.group_of(job));
+    // A bounded look past the cursor (recorded jobs of a resumed campaign may lie ahead).
+    for (std::uint64_t job = cursor_; job < states_.size() && job < cursor_ + 1024; ++job)
+      if (states_[job] == kPending) return cost_.expected_s(cost_.group_of(job));
+    return cursor_ < states_.size() ? cost_.expected_s(cost_.group_of(cursor_)) : std::nullopt;
+  }
+
   bool holds_isolated(const WorkerInfo& w) const {
     for (const auto& [id, jobs] : w.batches)
       for (std::uint64_t job : jobs)
@@ -447,8 +457,6 @@ class Coordinator {
     ++done_;
     if (!r.ok) ++failed_;
     cost_.observe(job, r.elapsed_s);
-    // Mean job time drives the batch size (exponential average).
-    mean_job_s_ = mean_job_s_ < 0 ? r.elapsed_s : 0.98 * mean_job_s_ + 0.02 * r.elapsed_s;
     pending_write_.results.push_back(std::move(stored));
   }
 
@@ -534,7 +542,10 @@ class Coordinator {
         ready.push_back(id);
     if (ready.empty()) return;
     // Batch size: about target_batch_s of work, small enough to share the tail among all workers.
-    const double per_job = mean_job_s_ > 0 ? mean_job_s_ : options_.target_batch_s;
+    // The observed cost of the jobs about to go out (JobCostModel: their
+    // (condition, logic)'s mean), so batches follow the cheap and the dear
+    // groups alike; one job per batch until anything has been measured.
+    const double per_job = next_job_cost_s().value_or(options_.target_batch_s);
     std::uint64_t size = static_cast<std::uint64_t>(std::max(1.0, std::floor(options_.target_batch_s / std::max(per_job, 1e-7))));
     size = std::min<std::uint64_t>(size, options_.max_batch);
     const std::uint64_t share =
@@ -681,7 +692,6 @@ class Coordinator {
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
   std::uint64_t next_batch_ = 1;
   std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0;
-  double mean_job_s_ = -1.0;
   bool hinted_ = false;
   std::string spec_cache_;
   Clock::time_point start_;
