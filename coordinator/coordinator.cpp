@@ -260,16 +260,12 @@ class Coordinator {
     stored.worker_id = worker;
     stored.ok = false;
     stored.error = "the worker running it was lost " + std::to_string(lost_holders_[job]) +
-                   " times (a crash, a cut link or a hang each time): recorded as failed";
+                   " times (a crash or a cut link each time): recorded as failed";
     if (failed_logged_ < 20) {
       ++failed_logged_;
       log("job " + std::to_string(job) + ": " + stored.error);
     }
-    cost_.forget(job);
-    states_[job] = kDone;
-    ++done_;
-    ++failed_;
-    pending_write_.results.push_back(std::move(stored));
+    record_failed(std::move(stored));
   }
 
   // The expected cost of the next job to hand out: the first waiting re-issue, else the cursor's.
@@ -312,6 +308,26 @@ class Coordinator {
     return r;
   }
 
+  // Takes a leased job out of its worker's outstanding batches (the lease itself stays).
+  void unbatch(std::uint64_t job, const Lease& lease) {
+    auto w = workers_.find(lease.worker_id);
+    if (w == workers_.end()) return;
+    auto b = w->second.batches.find(lease.batch_id);
+    if (b == w->second.batches.end()) return;
+    b->second.erase(job);
+    if (b->second.empty()) w->second.batches.erase(b);
+  }
+
+  // Records a job as failed without a result from a worker (lost holders, no
+  // worker left to retry it): its error is the stored result.
+  void record_failed(store::StoredResult stored) {
+    cost_.forget(stored.job);
+    states_[stored.job] = kDone;
+    ++done_;
+    ++failed_;
+    pending_write_.results.push_back(std::move(stored));
+  }
+
   // A leased job goes back to the queue (worker gone, lease expired, batch cut short).
   void requeue(std::uint64_t job) {
     if (job >= states_.size() || states_[job] != kLeased) return;
@@ -336,13 +352,7 @@ class Coordinator {
     reject(worker, why);
     auto lease = leases_.find(job);
     if (lease == leases_.end() || lease->second.worker_id != worker) return;
-    if (auto w = workers_.find(worker); w != workers_.end()) {
-      auto b = w->second.batches.find(lease->second.batch_id);
-      if (b != w->second.batches.end()) {
-        b->second.erase(job);
-        if (b->second.empty()) w->second.batches.erase(b);
-      }
-    }
+    unbatch(job, lease->second);
     requeue(job);
   }
 
@@ -415,13 +425,7 @@ class Coordinator {
     }
     // Release the lease wherever it is (possibly another worker's, if this one was thought dead).
     if (auto it = leases_.find(job); it != leases_.end()) {
-      if (auto w = workers_.find(it->second.worker_id); w != workers_.end()) {
-        auto b = w->second.batches.find(it->second.batch_id);
-        if (b != w->second.batches.end()) {
-          b->second.erase(job);
-          if (b->second.empty()) w->second.batches.erase(b);
-        }
-      }
+      unbatch(job, it->second);
       leases_.erase(it);
     }
     if (!r.ok) {
@@ -473,11 +477,7 @@ class Coordinator {
       store::StoredResult stored = std::move(it->second);
       it = last_failure_.erase(it);
       stored.error += " (no other worker could run it)";
-      cost_.forget(job);
-      states_[job] = kDone;
-      ++done_;
-      ++failed_;
-      pending_write_.results.push_back(std::move(stored));
+      record_failed(std::move(stored));
     }
   }
 
@@ -611,14 +611,8 @@ class Coordinator {
     if (expired.empty()) return;
     for (std::uint64_t job : expired) {
       const Lease lease = leases_[job];
-      if (auto w = workers_.find(lease.worker_id); w != workers_.end()) {
-        w->second.suspect = true;
-        auto b = w->second.batches.find(lease.batch_id);
-        if (b != w->second.batches.end()) {
-          b->second.erase(job);
-          if (b->second.empty()) w->second.batches.erase(b);
-        }
-      }
+      if (auto w = workers_.find(lease.worker_id); w != workers_.end()) w->second.suspect = true;
+      unbatch(job, lease);
       // A hung worker is not counted against the job (lost_holder): a silent
       // stranger holding its probation job must not be able to fail it.
       requeue(job);
