@@ -46,9 +46,14 @@ void open_conflict(BaselineState& s, const LogicInput& in) {
 
 }  // namespace
 
+double extrapolation_error_m(double rate_mps, double accel_mps2, double accel_time_max_s, double age_s) {
+  const double t_accel = std::min(age_s, accel_time_max_s);
+  return rate_mps * age_s + 0.5 * accel_mps2 * t_accel * t_accel;
+}
+
 double extrapolation_error_m(const BaselineParams& params, double age_s) {
-  const double t_accel = std::min(age_s, params.extrapolation_error_accel_time_max_s);
-  return params.extrapolation_error_rate_mps * age_s + 0.5 * params.extrapolation_error_accel_mps2 * t_accel * t_accel;
+  return extrapolation_error_m(params.extrapolation_error_rate_mps, params.extrapolation_error_accel_mps2,
+                               params.extrapolation_error_accel_time_max_s, age_s);
 }
 
 IntruderEstimate conflict_picture_estimate(const BaselineParams& params, const BaselineState& state,

@@ -88,8 +88,11 @@ struct IntruderEstimate {
 // Whether the tracker output counts as valid (Table 3.6 "Beyond FOR").
 bool track_valid(const Track& track, const BaselineParams& params);
 
-// The error of an estimate extrapolated for age_s
-// (BaselineParams::extrapolation_error_*; 0 with the thesis's values).
+// The error of an estimate extrapolated for age_s: a velocity error over the
+// age plus an unpredicted acceleration over at most accel_time_max_s,
+//   rate * age + accel * min(age, accel_time_max)^2 / 2  [m].
+double extrapolation_error_m(double rate_mps, double accel_mps2, double accel_time_max_s, double age_s);
+// The same with BaselineParams::extrapolation_error_* (0 with the thesis's values).
 double extrapolation_error_m(const BaselineParams& params, double age_s);
 
 // The intruder of the conflict picture (§3.6.3, Figure 3.21): the track when

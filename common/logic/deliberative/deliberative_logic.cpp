@@ -59,7 +59,6 @@ LogicInput DeliberativeLogic::machine_input(const LogicInput& input) {
 
 BaselineParams DeliberativeLogic::machine_params() const {
   BaselineParams b = params_.baseline;
-  if (!params_.improvements.track_loss_clearance) return b;
   const ErrorBudget& e = params_.error_budget;
   b.extrapolation_error_rate_mps = e.sigma_multiplier * state_.track_velocity_sigma_mps.maxCoeff();
   b.extrapolation_error_accel_mps2 = e.intruder_vertical_accel_mps2;
@@ -70,15 +69,17 @@ BaselineParams DeliberativeLogic::machine_params() const {
 std::pair<double, double> DeliberativeLogic::extrapolation_margins_m(double now_s) const {
   const DeliberativeState& s = state_;
   if (!params_.improvements.track_loss_clearance || !s.intruder_extrapolated) return {0.0, 0.0};
-  // The velocity error (k sigma_v) over the extrapolation's age, and the
-  // unpredicted acceleration (ErrorBudget, capped in time) on both axes.
+  // The velocity error (k sigma_v per axis) over the extrapolation's age, and
+  // the unpredicted acceleration (ErrorBudget, capped in time), as the state
+  // machine's widened guard counts them (machine_params).
   const ErrorBudget& e = params_.error_budget;
   const double age = std::max(0.0, now_s - s.machine.last_valid_time_s);
-  const double t_accel = std::min(age, e.accel_time_max_s);
-  const double accel = 0.5 * e.intruder_vertical_accel_mps2 * t_accel * t_accel;
   const Vec3& sv = s.track_velocity_sigma_mps;
   const double k = e.sigma_multiplier;
-  return {k * std::max(sv.x(), sv.y()) * age + accel, k * sv.z() * age + accel};
+  auto error = [&](double sigma_mps) {
+    return extrapolation_error_m(k * sigma_mps, e.intruder_vertical_accel_mps2, e.accel_time_max_s, age);
+  };
+  return {error(std::max(sv.x(), sv.y())), error(sv.z())};
 }
 
 planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const {
@@ -365,8 +366,9 @@ LogicOutput DeliberativeLogic::update(const LogicInput& raw_input) {
   // every update with fast detection (Improvements::fast_detection).
   if (planning_update || params_.improvements.fast_detection) {
     const int conflicts_before = s.machine.conflicts_detected;
-    BaselineStep step = baseline_step(params_.improvements.track_loss_clearance ? machine_params() : params_.baseline,
-                                      s.machine, input);
+    // The thesis's parameters as they are (no copy), or with +blind's widened guard.
+    BaselineStep step = params_.improvements.track_loss_clearance ? baseline_step(machine_params(), s.machine, input)
+                                                                  : baseline_step(params_.baseline, s.machine, input);
     s.machine = std::move(step.state);
     s.machine_output = step.output;
     s.intruder_extrapolated = step.output.has_intruder_estimate && !track_valid(input.track, params_.baseline);

@@ -133,8 +133,8 @@ class DeliberativeLogic : public CollisionAvoidanceLogic {
   // The command of the current update, by what is flown.
   ManoeuvreCommand resolution_command(const LogicInput& input);
   // "+blind": the track as the state machine sees it (a re-acquired track
-  // that has not settled counts as beyond the FOR) and the baseline
-  // parameters with the extrapolation's error; the raw ones otherwise.
+  // that has not settled counts as beyond the FOR; the raw track otherwise),
+  // and the baseline parameters with the extrapolation's error (only called with +blind).
   LogicInput machine_input(const LogicInput& input);
   BaselineParams machine_params() const;
   // "+blind": the extrapolated intruder's position error at now_s [m]
