@@ -1,5 +1,6 @@
 #include "coordinator.hpp"
 #include "job_cost.hpp"
+#include "leases.hpp"
 
 #include <unistd.h>
 
@@ -11,7 +12,6 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
-#include <random>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -25,17 +25,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-struct Lease {
-  std::string worker_id;
-  std::uint64_t batch_id = 0;
-  Clock::time_point leased_at;
-};
-
 struct WorkerInfo {
   bus::WorkerStatus status;
   bool alive = false;
-  bool suspect = false;  // a lease expired on it: no new work until it answers again
-  std::map<std::uint64_t, std::set<std::uint64_t>> batches;  // outstanding batch -> jobs not yet answered
+  // Leases that expired on it: no new work while there are any, until it answers one of its leases.
+  std::set<std::uint64_t> expired_leases;
+  std::map<std::uint64_t, std::set<std::uint64_t>> batches;  // lease id of an outstanding batch -> jobs not yet answered
   // Outstanding jobs in all its batches.
   std::size_t held() const {
     std::size_t n = 0;
@@ -92,9 +87,6 @@ class Coordinator {
     lock_token_ = store_.acquire_coordinator(id, store::local_host_name(), static_cast<std::int64_t>(getpid()));
     // Leases of an earlier coordinator are unknown here: those jobs are pending again.
     store_.reset_leases(id);
-    // Batch ids of earlier runs must not be mistaken for ours.
-    std::random_device rd;
-    next_batch_ = (static_cast<std::uint64_t>(rd()) << 20) + 1;
     style_ = options.progress;
     if (style_ == ProgressStyle::automatic) {
       const bool to_stderr = options.out == nullptr || options.out == &std::cerr;
@@ -254,7 +246,7 @@ class Coordinator {
       return;
     }
     if (++lost_holders_[job] < options_.max_lost_holders) return;
-    leases_.erase(job);
+    leases_.release(job);
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
@@ -312,7 +304,7 @@ class Coordinator {
   void unbatch(std::uint64_t job, const Lease& lease) {
     auto w = workers_.find(lease.worker_id);
     if (w == workers_.end()) return;
-    auto b = w->second.batches.find(lease.batch_id);
+    auto b = w->second.batches.find(lease.lease_id);
     if (b == w->second.batches.end()) return;
     b->second.erase(job);
     if (b->second.empty()) w->second.batches.erase(b);
@@ -332,7 +324,7 @@ class Coordinator {
   void requeue(std::uint64_t job) {
     if (job >= states_.size() || states_[job] != kLeased) return;
     states_[job] = kPending;
-    leases_.erase(job);
+    leases_.release(job);
     retry_.push_back(job);
     pending_write_.requeued.push_back(job);
     ++reissued_;
@@ -343,16 +335,12 @@ class Coordinator {
     if (++rejected_logged_ <= 20) log("rejected a result from " + worker + ": " + why);
   }
 
-  // A result for one of our jobs that had to be refused (wrong spec,
-  // unreadable, not canonical, impossible): the job goes back at once if the
-  // sender holds it, so a refused answer never keeps a job out until its
-  // lease expires. Nothing else follows from it: on an unsecured domain the
-  // sender's id may be another worker's (docs/farm.md, the trust model).
-  void reject_from_worker(const std::string& worker, std::uint64_t job, const std::string& why) {
+  // A result of the lease holder that had to be refused (wrong spec,
+  // unreadable, not canonical, impossible): the job goes back at once, so a
+  // refused answer never keeps a job out until its lease expires.
+  void reject_from_holder(const std::string& worker, std::uint64_t job, const std::string& why) {
     reject(worker, why);
-    auto lease = leases_.find(job);
-    if (lease == leases_.end() || lease->second.worker_id != worker) return;
-    unbatch(job, lease->second);
+    unbatch(job, *leases_.find(job));
     requeue(job);
   }
 
@@ -372,11 +360,15 @@ class Coordinator {
         continue;
       }
       auto wit = workers_.find(batch.worker_id);
-      if (wit != workers_.end()) wit->second.suspect = false;
-      for (bus::Result& r : batch.results) accept(batch.worker_id, r);
+      // Only an answer to one of its own leases is the worker heard from: a
+      // batch under its id with another lease id is a stranger's.
+      if (wit != workers_.end() && (wit->second.batches.count(batch.lease_id) > 0 ||
+                                    wit->second.expired_leases.count(batch.lease_id) > 0))
+        wit->second.expired_leases.clear();
+      for (bus::Result& r : batch.results) accept(batch.worker_id, batch.lease_id, r);
       // Jobs of this batch that came back unanswered (worker stopping): re-issue now.
       if (wit != workers_.end()) {
-        auto bit = wit->second.batches.find(batch.batch_id);
+        auto bit = wit->second.batches.find(batch.lease_id);
         if (bit != wit->second.batches.end()) {
           for (std::uint64_t job : bit->second) requeue(job);
           wit->second.batches.erase(bit);
@@ -385,11 +377,22 @@ class Coordinator {
     }
   }
 
-  void accept(const std::string& worker, bus::Result& r) {
+  void accept(const std::string& worker, std::uint64_t lease_id, bus::Result& r) {
     const std::uint64_t job = r.job_number;
     if (job >= states_.size()) return reject(worker, "job " + std::to_string(job) + " is not in the campaign");
+    if (states_[job] == kDone) {
+      ++pending_write_.duplicates;
+      ++duplicates_;
+      return;
+    }
+    // Only the worker holding the job's lease answers it, under that lease (issue 13:
+    // strangers raced every job with forged results). A late answer of a lease that
+    // expired or was taken back is not stored either: the job is out again elsewhere.
+    if (!leases_.held_by(job, worker, lease_id))
+      return reject(worker, "job " + std::to_string(job) + " is not leased to it under lease " +
+                                std::to_string(lease_id) + " (a stranger's, or a late answer of an expired or earlier lease)");
     if (r.spec_json != expected_spec(job))
-      return reject_from_worker(worker, job, "job " + std::to_string(job) + " ran " + r.spec_json.substr(0, 300) +
+      return reject_from_holder(worker, job, "job " + std::to_string(job) + " ran " + r.spec_json.substr(0, 300) +
                                                  ", expected " + spec_cache_);
     store::StoredResult stored;
     stored.job = job;
@@ -398,36 +401,28 @@ class Coordinator {
     stored.ok = r.ok;
     if (r.ok) {
       if (r.result_json.size() > bus::kMaxResultText)
-        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": result text of " +
+        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": result text of " +
                                                    std::to_string(r.result_json.size()) + " bytes (allowed " +
                                                    std::to_string(bus::kMaxResultText) + ")");
       try {
         stored.result = nlohmann::json::parse(r.result_json).get<JobResult>();
       } catch (const std::exception& e) {
-        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": unreadable result (" + e.what() + ")");
+        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": unreadable result (" + e.what() + ")");
       }
       stored.canonical = canonical_result(stored.result);
       if (stored.canonical != r.result_json)
-        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": result text is not canonical");
+        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": result text is not canonical");
       // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46).
       if (const std::vector<std::string> problems = result_problems(stored.result); !problems.empty())
-        return reject_from_worker(worker, job, "job " + std::to_string(job) + ": impossible result: " + problems.front());
+        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": impossible result: " + problems.front());
     } else {
       // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
       stored.error = r.error.size() <= kMaxErrorText
                          ? r.error
                          : r.error.substr(0, kMaxErrorText) + "... (" + std::to_string(r.error.size()) + " bytes)";
     }
-    if (states_[job] == kDone) {
-      ++pending_write_.duplicates;
-      ++duplicates_;
-      return;
-    }
-    // Release the lease wherever it is (possibly another worker's, if this one was thought dead).
-    if (auto it = leases_.find(job); it != leases_.end()) {
-      unbatch(job, it->second);
-      leases_.erase(it);
-    }
+    unbatch(job, *leases_.find(job));
+    leases_.release(job);
     if (!r.ok) {
       ++failures_of_[worker];
       std::set<std::string>& tried = failed_on_[job];
@@ -537,7 +532,7 @@ class Coordinator {
     std::vector<std::string> ready;
     for (auto& [id, w] : workers_)
       // Never a worker that works for another campaign (WorkerStatus::campaign).
-      if (w.alive && !w.suspect && w.status.capacity > 0 && w.status.state != bus::WorkerState::stopping &&
+      if (w.alive && w.expired_leases.empty() && w.status.capacity > 0 && w.status.state != bus::WorkerState::stopping &&
           quarantined_.count(id) == 0 && (w.status.campaign.empty() || w.status.campaign == campaign_.token))
         ready.push_back(id);
     if (ready.empty()) return;
@@ -566,7 +561,7 @@ class Coordinator {
         bus::JobBatch batch;
         batch.worker_id = id;
         batch.campaign = campaign_.token;
-        batch.batch_id = next_batch_++;
+        batch.lease_id = leases_.new_lease_id();
         std::uint64_t job = 0;
         if (w.held() > 0 && holds_isolated(w)) continue;  // an isolated job runs alone
         while (batch.jobs.size() < limit && next_pending(job, id)) {
@@ -580,10 +575,10 @@ class Coordinator {
         }
         if (batch.jobs.empty()) continue;  // nothing this worker may run (another may)
         const auto now = Clock::now();
-        std::set<std::uint64_t>& outstanding = w.batches[batch.batch_id];
+        std::set<std::uint64_t>& outstanding = w.batches[batch.lease_id];
         for (const bus::Job& j : batch.jobs) {
           states_[j.job_number] = kLeased;
-          leases_[j.job_number] = Lease{id, batch.batch_id, now};
+          leases_.hand_out(j.job_number, Lease{id, batch.lease_id, now});
           outstanding.insert(j.job_number);
           pending_write_.assignments.push_back({j.job_number, id});
         }
@@ -610,8 +605,8 @@ class Coordinator {
     }
     if (expired.empty()) return;
     for (std::uint64_t job : expired) {
-      const Lease lease = leases_[job];
-      if (auto w = workers_.find(lease.worker_id); w != workers_.end()) w->second.suspect = true;
+      const Lease lease = *leases_.find(job);
+      if (auto w = workers_.find(lease.worker_id); w != workers_.end()) w->second.expired_leases.insert(lease.lease_id);
       unbatch(job, lease);
       // A hung worker is not counted against the job (lost_holder): a silent
       // stranger holding its probation job must not be able to fail it.
@@ -673,7 +668,7 @@ class Coordinator {
   std::vector<std::uint8_t> states_;
   std::deque<std::uint64_t> retry_;
   std::uint64_t cursor_ = 0;
-  std::unordered_map<std::uint64_t, Lease> leases_;
+  LeaseTable leases_;
   std::map<std::string, WorkerInfo> workers_;
   std::map<std::string, store::WorkerRow> worker_rows_;
   std::set<std::string> ignored_;
@@ -684,7 +679,6 @@ class Coordinator {
   std::unordered_map<std::uint64_t, store::StoredResult> last_failure_;  // re-issued failed jobs: their latest error
   store::WriteBatch pending_write_;
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
-  std::uint64_t next_batch_ = 1;
   std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0;
   bool hinted_ = false;
   std::string spec_cache_;

@@ -2,9 +2,9 @@
 // The coordinator: owns one campaign of the store. It hands jobs to the live
 // workers in batches (each job to one worker at a time), re-issues the jobs of
 // workers that died or left and of leases that expired, checks every result
-// against its job, records exactly one result per job in batched transactions
-// and prints progress. Killed at any point, it can be restarted on the same
-// store (resume) and finishes with the same results.
+// against its job and its lease (leases.hpp), records exactly one result per
+// job in batched transactions and prints progress. Killed at any point, it
+// can be restarted on the same store (resume) and finishes with the same results.
 #include <atomic>
 #include <cstdint>
 #include <functional>

@@ -221,7 +221,7 @@ void WorkerEndpoint::publish_results(const ResultBatch& batch) {
   cafarm_bus_ResultBatch c{};
   copy_id(c.worker_id, batch.worker_id, "worker id");
   copy_id(c.campaign, batch.campaign, "campaign token");
-  c.batch_id = batch.batch_id;
+  c.lease_id = batch.lease_id;
   c.results._maximum = c.results._length = static_cast<uint32_t>(results.size());
   c.results._buffer = results.data();
   c.results._release = false;
@@ -244,7 +244,7 @@ std::vector<JobBatch> WorkerEndpoint::wait_jobs(double timeout_s) {
       JobBatch b;
       b.worker_id = from_id(c->worker_id);
       b.campaign = from_id(c->campaign);
-      b.batch_id = c->batch_id;
+      b.lease_id = c->lease_id;
       b.jobs.reserve(c->jobs._length);
       for (uint32_t k = 0; k < c->jobs._length; ++k)
         b.jobs.push_back(Job{c->jobs._buffer[k].job_number, from_c(c->jobs._buffer[k].spec_json)});
@@ -335,7 +335,7 @@ std::vector<ResultBatch> CoordinatorEndpoint::take_results() {
       ResultBatch b;
       b.worker_id = from_id(c->worker_id);
       b.campaign = from_id(c->campaign);
-      b.batch_id = c->batch_id;
+      b.lease_id = c->lease_id;
       b.results.reserve(c->results._length);
       for (uint32_t k = 0; k < c->results._length; ++k) {
         const cafarm_bus_Result& r = c->results._buffer[k];
@@ -384,7 +384,7 @@ void CoordinatorEndpoint::send_jobs(const JobBatch& batch) {
   cafarm_bus_JobBatch c{};
   copy_id(c.worker_id, batch.worker_id, "worker id");
   copy_id(c.campaign, batch.campaign, "campaign token");
-  c.batch_id = batch.batch_id;
+  c.lease_id = batch.lease_id;
   c.jobs._maximum = c.jobs._length = static_cast<uint32_t>(jobs.size());
   c.jobs._buffer = jobs.data();
   c.jobs._release = false;

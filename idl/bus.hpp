@@ -20,7 +20,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline constexpr std::int32_t kProtocolVersion = 2;  // = PROTOCOL_VERSION in farm.idl
+inline constexpr std::int32_t kProtocolVersion = 3;  // = PROTOCOL_VERSION in farm.idl
 
 enum class WorkerState : std::uint8_t { idle = 0, busy = 1, stopping = 2 };
 
@@ -45,7 +45,7 @@ struct Job {
 struct JobBatch {
   std::string worker_id;
   std::string campaign;
-  std::uint64_t batch_id = 0;
+  std::uint64_t lease_id = 0;  // the lease of its jobs (farm.idl): results must carry it back
   std::vector<Job> jobs;
 };
 
@@ -61,7 +61,7 @@ struct Result {
 struct ResultBatch {
   std::string worker_id;
   std::string campaign;
-  std::uint64_t batch_id = 0;
+  std::uint64_t lease_id = 0;  // JobBatch::lease_id of the batch answered
   std::vector<Result> results;
 };
 

@@ -104,7 +104,7 @@ int Worker::run() {
       bus::ResultBatch results;
       results.worker_id = options_.worker_id;
       results.campaign = batch.campaign;
-      results.batch_id = batch.batch_id;
+      results.lease_id = batch.lease_id;  // only the lease holder's answer counts
       results.results.reserve(batch.jobs.size());
       for (const bus::Job& job : batch.jobs) {
         // On SIGTERM, finish the job in hand and send what is done; the

@@ -395,7 +395,7 @@ TEST_F(FarmE2E, AnOversizedJobGetsAnErrorResultAndTheWorkerSurvives) {
   bus::JobBatch batch;
   batch.worker_id = "target-worker";
   batch.campaign = "rogue-campaign";
-  batch.batch_id = 1;
+  batch.lease_id = 1;
   batch.jobs.push_back({0, nlohmann::json(spec).dump()});
   rogue.send_jobs(batch);
   std::vector<bus::ResultBatch> answers;
@@ -687,7 +687,7 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
       bus::ResultBatch answer;
       answer.worker_id = statuses[k].worker_id;
       answer.campaign = k == 0 ? std::string("not-the-campaign") : batch.campaign;
-      answer.batch_id = batch.batch_id;
+      answer.lease_id = batch.lease_id;  // the lease holder, answering nonsense
       for (const bus::Job& job : batch.jobs) {
         JobSpec spec = nlohmann::json::parse(job.spec_json).get<JobSpec>();
         spec.encounter_index += 1;  // a result for another encounter than the job's
