@@ -6,14 +6,18 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <deque>
 #include <functional>
 #include <memory>
+#include <set>
+#include <thread>
 #include <tuple>
 
 #include "bus.hpp"
 #include "e2e_support.hpp"
+#include "rogue_participant.hpp"
 #include "evaluation/digest.hpp"
 #include "sim/job.hpp"
 
@@ -721,6 +725,75 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   EXPECT_NE(coordinator.err().find("impossible result"), std::string::npos) << coordinator.err();
   EXPECT_EQ(digest(db), expected);
   stop(honest);
+}
+
+// Issue 13, item 1: a participant that reads every job batch (partition "*")
+// races each job with forged, plausible results: under its own worker id,
+// with no lease and with the job's lease copied, and under the real worker's
+// id with no lease and with a wrong one. A result counts only from the worker
+// holding the job's lease, under that lease: nothing forged is stored, and
+// the campaign finishes with the in-process digest.
+TEST_F(FarmE2E, ForgedResultsRacingEveryJobAreNotStored) {
+  const std::string s = sweep("race", 40, "\"none\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("race.db");
+  bus::BusOptions options;
+  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  JobBatchSpy spy(options.domain);
+  bus::WorkerEndpoint rogue("rogue-racer", options);  // never announced: it only answers other workers' jobs
+  constexpr double kForgedElapsedS = 12345.0;         // marks a forged result in results.elapsed_s
+  std::set<std::uint64_t> raced;
+  std::string racer_error;
+  std::atomic<bool> finished{false};
+  // Answers every batch at once; the real worker takes 50 ms a job, so the forgeries arrive first.
+  std::thread racer([&] {
+    try {
+      auto forge = [&](const bus::JobBatch& batch, const std::string& worker_id, std::uint64_t lease_id) {
+        bus::ResultBatch answer;
+        answer.worker_id = worker_id;
+        answer.campaign = batch.campaign;
+        answer.lease_id = lease_id;
+        for (const bus::Job& job : batch.jobs) {
+          bus::Result r;
+          r.job_number = job.job_number;
+          r.ok = true;
+          r.spec_json = job.spec_json;
+          r.result_json = canonical_result(JobResult{});  // a consistent correct rejection
+          r.elapsed_s = kForgedElapsedS;
+          answer.results.push_back(r);
+        }
+        rogue.publish_results(answer);
+      };
+      while (!finished.load()) {
+        for (const bus::JobBatch& batch : spy.take(0.05)) {
+          forge(batch, "rogue-racer", 0);
+          forge(batch, "rogue-racer", batch.lease_id);
+          forge(batch, batch.worker_id, 0);
+          forge(batch, batch.worker_id, batch.lease_id + 1);
+          for (const bus::Job& job : batch.jobs) raced.insert(job.job_number);
+        }
+      }
+    } catch (const std::exception& e) {
+      racer_error = e.what();
+    }
+  });
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  Process& honest = start({"worker", "--id", "honest-worker", "--throttle", "0.05"}, "honest");
+  const int status = wait_exit(coordinator, 90.0);
+  finished = true;
+  racer.join();
+  ASSERT_EQ(racer_error, "");
+  ASSERT_EQ(status, 0) << coordinator.err();
+  EXPECT_EQ(raced.size(), 40u) << "the rogue did not see every job";
+  expect_exactly_one_result_per_job(db, 40);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE elapsed_s = 12345"), 0) << "forged results were stored";
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id <> 'honest-worker'"), 0);
+  EXPECT_GT(value(db, "SELECT rejected FROM campaigns"), 0);
+  EXPECT_NE(coordinator.err().find("rejected a result from rogue-racer: job"), std::string::npos) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("rejected a result from honest-worker: job"), std::string::npos) << coordinator.err();
+  EXPECT_EQ(digest(db), expected);
+  kill(honest.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(honest, 10.0), 0) << "the worker survives the race";
 }
 
 // DDS Security: only participants with certificates of the campaign's CA take
