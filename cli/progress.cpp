@@ -4,19 +4,9 @@
 
 #include <cstdio>
 
+#include "core/duration_text.hpp"
+
 namespace cafarm::cli {
-
-namespace {
-
-std::string duration_text(double s) {
-  char buffer[32];
-  if (s < 90) std::snprintf(buffer, sizeof buffer, "%.0f s", s);
-  else if (s < 5400) std::snprintf(buffer, sizeof buffer, "%.0f min", s / 60);
-  else std::snprintf(buffer, sizeof buffer, "%.1f h", s / 3600);
-  return buffer;
-}
-
-}  // namespace
 
 ProgressLine::ProgressLine(std::string label, std::string what, bool quiet)
     : label_(std::move(label)),

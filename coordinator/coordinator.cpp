@@ -16,6 +16,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "core/duration_text.hpp"
 #include "evaluation/digest.hpp"
 
 namespace cafarm::farm {
@@ -38,19 +39,6 @@ struct WorkerInfo {
     return n;
   }
 };
-
-std::string format_duration(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  std::ostringstream o;
-  if (s < 60) {
-    o << std::fixed << std::setprecision(1) << s << " s";
-  } else if (s < 3600) {
-    o << static_cast<int>(s / 60) << " min " << static_cast<int>(std::fmod(s, 60.0)) << " s";
-  } else {
-    o << static_cast<int>(s / 3600) << " h " << static_cast<int>(std::fmod(s, 3600.0) / 60) << " min";
-  }
-  return o.str();
-}
 
 const char* state_text(bus::WorkerState s) {
   switch (s) {
@@ -628,7 +616,7 @@ class Coordinator {
   std::string eta_text(std::uint64_t remaining, double elapsed_s) const {
     if (remaining == 0) return "0 s";
     const std::optional<double> eta = cost_.eta_s(elapsed_s);
-    return eta ? format_duration(*eta) : "?";
+    return eta ? duration_text(*eta) : "?";
   }
 
   void print_progress(bool final_line) {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include "core/duration_text.hpp"
 #include "core/frames.hpp"
 #include "core/isa.hpp"
 #include "core/random.hpp"
@@ -118,6 +119,16 @@ TEST(RandomStream, BelowIsUniform) {
   int counts[5] = {0, 0, 0, 0, 0};
   for (int i = 0; i < 50000; ++i) ++counts[rng.below(5)];
   for (int c : counts) EXPECT_NEAR(c, 10000, 400);
+}
+
+TEST(DurationText, ReadsInTheLargestUnitAndRefusesNonsense) {
+  EXPECT_EQ(duration_text(0.0), "0.0 s");
+  EXPECT_EQ(duration_text(59.94), "59.9 s");
+  EXPECT_EQ(duration_text(250.0), "4 min 10 s");
+  EXPECT_EQ(duration_text(7500.0), "2 h 5 min");
+  EXPECT_EQ(duration_text(-1.0), "?");
+  EXPECT_EQ(duration_text(std::nan("")), "?");
+  EXPECT_EQ(duration_text(INFINITY), "?");
 }
 
 }  // namespace
