@@ -176,6 +176,17 @@ void Store::exec(const char* sql) const {
   }
 }
 
+void Store::in_transaction(const std::function<void()>& body) {
+  exec("BEGIN IMMEDIATE");
+  try {
+    body();
+    exec("COMMIT");
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
 int Store::check_header() const {
   // Read-only checks: nothing here writes to the file.
   try {
@@ -235,54 +246,37 @@ void Store::init_schema() {
   // same moment has either made the schema already (then this one only
   // checks it) or waits for this transaction (issue 12: two `cafarm run` on
   // one new store).
-  exec("BEGIN IMMEDIATE");
-  try {
-    bool exists = false;
-    {
-      Stmt tables(db_, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'campaigns'");
-      tables.step();
-      exists = tables.i64(0) > 0;
-    }
-    if (exists) {
-      exec("COMMIT");
-      if (check_header() < kSchemaVersion) migrate_older();
-      return;
-    }
+  bool made_by_another = false;
+  in_transaction([&] {
+    Stmt tables(db_, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'campaigns'");
+    tables.step();
+    made_by_another = tables.i64(0) > 0;
+    if (made_by_another) return;
     exec(detail::kSchemaV1Sql);
     exec(detail::kSchemaV2Sql);
     exec(detail::kSchemaV3Sql);
-    exec("COMMIT");
-  } catch (...) {
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
+  if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
 
 void Store::migrate_older() {
-  exec("BEGIN IMMEDIATE");
-  try {
+  std::int64_t version = 0;
+  in_transaction([&] {
     // Another process may have upgraded it between the check and the lock.
-    std::int64_t version = 0;
-    {
-      Stmt v(db_, "PRAGMA user_version");
-      v.step();
-      version = v.i64(0);
-    }
+    Stmt v(db_, "PRAGMA user_version");
+    v.step();
+    version = v.i64(0);
     if (version < 2) exec(detail::kSchemaV2Sql);
     if (version < 3) exec(detail::kSchemaV3Sql);
-    exec("COMMIT");
-    migrated_ = version < kSchemaVersion;
-  } catch (...) {
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
+  migrated_ = version < kSchemaVersion;
 }
 
 std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
                                     std::optional<int> local_workers) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
-  exec("BEGIN IMMEDIATE");
-  try {
+  std::int64_t id = 0;
+  in_transaction([&] {
     Stmt c(db_,
            "INSERT INTO campaigns (name, token, sweep_json, seed, encounter_count, job_count, step_s, local_workers, "
            "cafarm_version) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
@@ -291,7 +285,7 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
     if (local_workers) c.bind(8, static_cast<std::int64_t>(*local_workers));
     c.bind(9, std::string(kCafarmVersionText));
     c.run();
-    const std::int64_t id = sqlite3_last_insert_rowid(db_);
+    id = sqlite3_last_insert_rowid(db_);
 
     Stmt cond(db_,
               "INSERT INTO conditions (campaign_id, condition_id, name, field_of_regard, noise, noise_level, "
@@ -328,12 +322,8 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
       job.bind(5, (j % per_condition) / sweep.encounter_count);
       job.run();
     }
-    exec("COMMIT");
-    return id;
-  } catch (...) {
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
+  return id;
 }
 
 std::optional<std::int64_t> Store::latest_campaign() const {
@@ -362,8 +352,7 @@ bool CoordinatorLock::live() const {
 std::string Store::acquire_coordinator(std::int64_t id, const std::string& host, std::int64_t pid) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   const std::string token = random_token();
-  exec("BEGIN IMMEDIATE");
-  try {
+  in_transaction([&] {
     if (const auto held = coordinator_lock(id); held && held->live()) {
       std::ostringstream m;
       m << path_ << ": campaign " << id << " is being coordinated by " << held->host << " pid " << held->pid
@@ -374,11 +363,7 @@ std::string Store::acquire_coordinator(std::int64_t id, const std::string& host,
     Stmt put(db_, "INSERT OR REPLACE INTO coordinator_locks (campaign_id, host, pid, token, heartbeat_at) VALUES (?, ?, ?, ?, ?)");
     put.bind(1, id).bind(2, host).bind(3, pid).bind(4, token).bind(5, unix_now());
     put.run();
-    exec("COMMIT");
-  } catch (...) {
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
   return token;
 }
 
@@ -469,12 +454,12 @@ void Store::reset_leases(std::int64_t id) {
 
 std::uint64_t Store::retry_failed(std::int64_t id) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
-  exec("BEGIN IMMEDIATE");
-  try {
+  std::uint64_t removed = 0;
+  in_transaction([&] {
     Stmt drop(db_, "DELETE FROM results WHERE campaign_id = ? AND error IS NOT NULL");
     drop.bind(1, id);
     drop.run();
-    const auto removed = static_cast<std::uint64_t>(sqlite3_changes(db_));
+    removed = static_cast<std::uint64_t>(sqlite3_changes(db_));
     Stmt pend(db_, "UPDATE jobs SET state = 'pending' WHERE campaign_id = ? AND state = 'failed'");
     pend.bind(1, id);
     pend.run();
@@ -483,20 +468,15 @@ std::uint64_t Store::retry_failed(std::int64_t id) {
       reopen.bind(1, id);
       reopen.run();
     }
-    exec("COMMIT");
-    return removed;
-  } catch (...) {
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
+  return removed;
 }
 
 std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
   if (batch.empty()) return 0;
   const double now = unix_now();
   std::uint64_t duplicates = 0;
-  exec("BEGIN IMMEDIATE");
-  try {
+  in_transaction([&] {
     if (!batch.assignments.empty()) {
       Stmt s(db_,
              "UPDATE jobs SET state = 'leased', worker_id = ?, attempts = attempts + 1, leased_at = ? "
@@ -568,11 +548,7 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       s.bind(1, all_duplicates).bind(2, batch.rejected).bind(3, id);
       s.run();
     }
-    exec("COMMIT");
-  } catch (...) {
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
   return duplicates;
 }
 

@@ -200,6 +200,9 @@ class Store {
 
  private:
   void exec(const char* sql) const;
+  // Runs `body` in one write transaction (BEGIN IMMEDIATE .. COMMIT); an
+  // exception rolls it back and propagates.
+  void in_transaction(const std::function<void()>& body);
   // Returns the schema version (after the checks that need no write).
   int check_header() const;
   void init_schema();
