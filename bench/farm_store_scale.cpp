@@ -101,25 +101,31 @@ store::StoredResult realistic_stored_result(const Sweep& sweep, std::uint64_t jo
 }
 
 // Writes every result as the coordinator does: one transaction per
-// flush_results results, which also leases the next batch. Returns results/s.
+// flush_results results, which also leases the next batch. Returns the time
+// inside Store::write per result [s] (making up the results not counted).
 double fill(store::Store& s, std::int64_t id, const Sweep& sweep) {
   const std::uint64_t batch_size = farm::CoordinatorOptions{}.flush_results;
   const std::uint64_t jobs = sweep.job_count();
-  const auto start = Clock::now();
+  double write_s = 0.0;
+  auto write = [&](const store::WriteBatch& w) {
+    const auto start = Clock::now();
+    s.write(id, w);
+    write_s += seconds_since(start);
+  };
   auto lease = [&](store::WriteBatch& w, std::uint64_t first) {
     for (std::uint64_t j = first; j < std::min(jobs, first + batch_size); ++j) w.assignments.push_back({j, "worker-" + std::to_string(j % 2)});
   };
   store::WriteBatch first;
   lease(first, 0);
-  s.write(id, first);
+  write(first);
   for (std::uint64_t begin = 0; begin < jobs; begin += batch_size) {
     store::WriteBatch w;
     lease(w, begin + batch_size);
     for (std::uint64_t j = begin; j < std::min(jobs, begin + batch_size); ++j) w.results.push_back(realistic_stored_result(sweep, j));
-    s.write(id, w);
+    write(w);
   }
   s.mark_finished(id);
-  return static_cast<double>(jobs) / seconds_since(start);
+  return write_s / static_cast<double>(jobs);
 }
 
 // Runs `what` three times; prints the first (just after the open) and the fastest wall time.
@@ -163,11 +169,11 @@ int main(int argc, char** argv) {
       const auto expand_start = Clock::now();
       id = s.create_campaign(sweep, {});
       const double expand_s = seconds_since(expand_start);
-      const double rate = fill(s, id, sweep);
+      const double write_s = fill(s, id, sweep);
       std::printf("farm_store_scale: %llu results (%zu conditions x %zu logics x %llu encounters): expansion %.1f s, "
-                  "%.0f results/s written\n",
+                  "Store::write %.1f us per result (%.0f results/s)\n",
                   static_cast<unsigned long long>(sweep.job_count()), sweep.conditions.size(), sweep.logics.size(),
-                  static_cast<unsigned long long>(sweep.encounter_count), expand_s, rate);
+                  static_cast<unsigned long long>(sweep.encounter_count), expand_s, 1e6 * write_s, 1.0 / write_s);
     }
   }
   std::printf("farm_store_scale: store %.0f MB; read-only, as status / query / report open it:\n",
