@@ -1,13 +1,15 @@
 # cafarm_store: the versioned SQLite schema (schema_v1.sql and the upgrades to
-# version 2 and 3, schema_v2.sql and schema_v3.sql, embedded at build time) and the campaign store
-# library used by the coordinator and the CLI.
+# versions 2, 3 and 4, schema_v2.sql .. schema_v4.sql, embedded at build time)
+# and the campaign store library used by the coordinator and the CLI.
 find_package(SQLite3 REQUIRED)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v1.sql CAFARM_SCHEMA_V1_SQL)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v2.sql CAFARM_SCHEMA_V2_SQL)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v3.sql CAFARM_SCHEMA_V3_SQL)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v4.sql CAFARM_SCHEMA_V4_SQL)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/schema_v1.sql
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v2.sql
-                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v3.sql)
+                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v3.sql
+                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v4.sql)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/schema_sql.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/schema_sql.hpp @ONLY)
 add_library(cafarm_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp)
 target_include_directories(cafarm_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

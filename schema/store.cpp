@@ -12,12 +12,14 @@
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <ostream>
 #include <random>
 #include <sstream>
 #include <thread>
 
 #include "evaluation/digest.hpp"
+#include "evaluation/metrics.hpp"
 #include "schema_sql.hpp"
 
 namespace cafarm::store {
@@ -96,6 +98,99 @@ class Stmt {
   sqlite3_stmt* s_ = nullptr;
 };
 
+// (condition_id, logic_id): one group of a campaign's totals.
+using GroupKey = std::pair<std::int64_t, std::int64_t>;
+
+// One group's totals (schema_v4.sql: result_totals and emergency_totals).
+struct GroupTotals {
+  std::uint64_t results = 0;   // stored results, failed ones too
+  double sum_elapsed_s = 0.0;  // their run_job time [s]
+  OutcomeCounts counts;        // the successful ones
+};
+
+// Adds the results Store::write stores to their groups' totals, in its
+// transaction: each group's row is read once, the results are added in the
+// order they are stored (so a sum is the running sum of a scan in that
+// order) and flush() writes the rows back.
+class TotalsAdder {
+ public:
+  TotalsAdder(sqlite3* db, std::int64_t campaign) : db_(db), campaign_(campaign) {}
+  void add(const GroupKey& group, const StoredResult& r) {
+    auto it = groups_.find(group);
+    if (it == groups_.end()) it = groups_.emplace(group, load(group)).first;
+    GroupTotals& t = it->second;
+    ++t.results;
+    t.sum_elapsed_s += r.elapsed_s;
+    if (r.ok) t.counts.add(r.result);
+  }
+  void flush() {
+    Stmt totals(db_,
+                "UPDATE result_totals SET results = ?, sum_elapsed_s = ?, n = ?, cr = ?, cd = ?, fa = ?, md = ?, "
+                "\"in\" = ?, la = ?, secondary_conflicts = ?, clear_of_conflict = ?, sum_feedback_availability = ?, "
+                "sum_feedback_error = ? WHERE campaign_id = ? AND condition_id = ? AND logic_id = ?");
+    Stmt emergency(db_,
+                   "UPDATE emergency_totals SET n = ?, nmac = ? "
+                   "WHERE campaign_id = ? AND condition_id = ? AND logic_id = ? AND emergency_id = ?");
+    for (const auto& [group, t] : groups_) {
+      const OutcomeCounts& c = t.counts;
+      totals.bind(1, t.results).bind(2, t.sum_elapsed_s).bind(3, c.n).bind(4, c.cr).bind(5, c.cd).bind(6, c.fa);
+      totals.bind(7, c.md).bind(8, c.in).bind(9, c.la).bind(10, c.secondary_conflicts).bind(11, c.clear_of_conflict);
+      totals.bind(12, c.sum_feedback_availability).bind(13, c.sum_feedback_error);
+      totals.bind(14, campaign_).bind(15, group.first).bind(16, group.second);
+      totals.run();
+      for (std::size_t e = 0; e < kEmergencyConditions.size(); ++e) {
+        emergency.bind(1, c.emergencies[e]).bind(2, c.emergency_nmacs[e]).bind(3, campaign_).bind(4, group.first);
+        emergency.bind(5, group.second).bind(6, static_cast<std::int64_t>(e));
+        emergency.run();
+      }
+    }
+    groups_.clear();
+  }
+
+ private:
+  GroupTotals load(const GroupKey& group) const {
+    GroupTotals t;
+    Stmt s(db_,
+           "SELECT results, sum_elapsed_s, n, cr, cd, fa, md, \"in\", la, secondary_conflicts, clear_of_conflict, "
+           "sum_feedback_availability, sum_feedback_error FROM result_totals "
+           "WHERE campaign_id = ? AND condition_id = ? AND logic_id = ?");
+    s.bind(1, campaign_).bind(2, group.first).bind(3, group.second);
+    // Made with the campaign; missing only in a store edited outside cafarm.
+    if (!s.step())
+      throw StoreError("campaign " + std::to_string(campaign_) + " has no totals for condition " +
+                       std::to_string(group.first) + ", logic " + std::to_string(group.second) +
+                       " (table result_totals edited outside cafarm?)");
+    auto count = [&](int column) { return static_cast<std::uint64_t>(s.i64(column)); };
+    OutcomeCounts& c = t.counts;
+    t.results = count(0);
+    t.sum_elapsed_s = s.f64(1);
+    c.n = count(2);
+    c.cr = count(3);
+    c.cd = count(4);
+    c.fa = count(5);
+    c.md = count(6);
+    c.in = count(7);
+    c.la = count(8);
+    c.secondary_conflicts = count(9);
+    c.clear_of_conflict = count(10);
+    c.sum_feedback_availability = s.f64(11);
+    c.sum_feedback_error = s.f64(12);
+    Stmt e(db_,
+           "SELECT emergency_id, n, nmac FROM emergency_totals WHERE campaign_id = ? AND condition_id = ? AND logic_id = ?");
+    e.bind(1, campaign_).bind(2, group.first).bind(3, group.second);
+    while (e.step()) {
+      const auto index = static_cast<std::size_t>(e.i64(0));
+      if (index >= kEmergencyConditions.size()) continue;  // the schema has exactly kEmergencyConditions
+      c.emergencies[index] = static_cast<std::uint64_t>(e.i64(1));
+      c.emergency_nmacs[index] = static_cast<std::uint64_t>(e.i64(2));
+    }
+    return t;
+  }
+  sqlite3* db_;
+  std::int64_t campaign_;
+  std::map<GroupKey, GroupTotals> groups_;
+};
+
 bool file_exists(const std::string& path, off_t* size) {
   struct stat st {};
   if (stat(path.c_str(), &st) != 0) return false;
@@ -154,7 +249,7 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
       if (mode == Mode::read_only)
         throw StoreError(path + ": database schema version " + std::to_string(version) + ", this cafarm reads version " +
                          std::to_string(kSchemaVersion) + ": upgrade it with `cafarm migrate --db " + path +
-                         "` (its results are kept; views and columns are added)");
+                         "` (its results are kept; views, tables and columns are added)");
       migrate_older();
     }
     if (mode != Mode::read_only) exec("PRAGMA synchronous = NORMAL");
@@ -255,6 +350,7 @@ void Store::init_schema() {
     exec(detail::kSchemaV1Sql);
     exec(detail::kSchemaV2Sql);
     exec(detail::kSchemaV3Sql);
+    exec(detail::kSchemaV4Sql);
   });
   if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
@@ -268,6 +364,7 @@ void Store::migrate_older() {
     version = v.i64(0);
     if (version < 2) exec(detail::kSchemaV2Sql);
     if (version < 3) exec(detail::kSchemaV3Sql);
+    if (version < 4) exec(detail::kSchemaV4Sql);
   });
   migrated_ = version < kSchemaVersion;
 }
@@ -301,6 +398,19 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
       logic.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, sweep.logics[i]);
       logic.run();
     }
+    // Every group's totals start at zero (schema_v4.sql); write() adds to them.
+    Stmt totals(db_,
+                "INSERT INTO result_totals (campaign_id, condition_id, logic_id) SELECT c.campaign_id, c.condition_id, "
+                "l.logic_id FROM conditions AS c JOIN logics AS l ON l.campaign_id = c.campaign_id WHERE c.campaign_id = ?");
+    totals.bind(1, id);
+    totals.run();
+    Stmt emergency_totals(db_,
+                          "INSERT INTO emergency_totals (campaign_id, condition_id, logic_id, emergency_id) "
+                          "SELECT c.campaign_id, c.condition_id, l.logic_id, e.emergency_id FROM conditions AS c "
+                          "JOIN logics AS l ON l.campaign_id = c.campaign_id CROSS JOIN emergency_conditions AS e "
+                          "WHERE c.campaign_id = ?");
+    emergency_totals.bind(1, id);
+    emergency_totals.run();
     Stmt enc(db_,
              "INSERT INTO encounters (campaign_id, encounter_index, encounter_class, vmd_bin, hmd_m, vmd_m, "
              "approach_angle_rad, altitude_m, tca_s, variables_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
@@ -456,6 +566,17 @@ std::uint64_t Store::retry_failed(std::int64_t id) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   std::uint64_t removed = 0;
   in_transaction([&] {
+    // The failed results leave their groups' totals (results, sum_elapsed_s; schema_v4.sql).
+    Stmt untotal(db_,
+                 "UPDATE result_totals SET results = result_totals.results - f.results, "
+                 "sum_elapsed_s = result_totals.sum_elapsed_s - f.sum_elapsed_s FROM "
+                 "(SELECT j.condition_id, j.logic_id, count(*) AS results, sum(r.elapsed_s) AS sum_elapsed_s "
+                 "FROM results AS r JOIN jobs AS j ON j.campaign_id = r.campaign_id AND j.job = r.job "
+                 "WHERE r.campaign_id = ?1 AND r.error IS NOT NULL GROUP BY j.condition_id, j.logic_id) AS f "
+                 "WHERE result_totals.campaign_id = ?1 AND result_totals.condition_id = f.condition_id "
+                 "AND result_totals.logic_id = f.logic_id");
+    untotal.bind(1, id);
+    untotal.run();
     Stmt drop(db_, "DELETE FROM results WHERE campaign_id = ? AND error IS NOT NULL");
     drop.bind(1, id);
     drop.run();
@@ -502,7 +623,11 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
                "host_horizontally_accelerating, host_vertically_accelerating, intruder_turning, "
                "intruder_horizontally_accelerating, intruder_vertically_accelerating) VALUES "
                "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-      Stmt done(db_, "UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ?");
+      // The job row gives the result's group for the totals.
+      Stmt done(db_,
+                "UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ? "
+                "RETURNING condition_id, logic_id");
+      TotalsAdder totals(db_, id);
       for (const StoredResult& r : batch.results) {
         ins.bind(1, id).bind(2, r.job).bind(3, r.worker_id).bind(4, r.elapsed_s).bind(5, now);
         if (r.ok) {
@@ -525,8 +650,11 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
           continue;
         }
         done.bind(1, std::string(r.ok ? "done" : "failed")).bind(2, r.worker_id).bind(3, id).bind(4, r.job);
-        done.run();
+        // A result without a job row is in no group, as in the views of version 3.
+        if (done.step()) totals.add({done.i64(0), done.i64(1)}, r);
+        done.reset();
       }
+      totals.flush();
     }
     if (!batch.workers.empty()) {
       Stmt s(db_,
@@ -577,7 +705,8 @@ Progress Store::progress(std::int64_t id) const {
       case JobState::failed: p.failed = n; break;
     }
   }
-  Stmt m(db_, "SELECT coalesce(avg(elapsed_s), 0) FROM results WHERE campaign_id = ?");
+  // From the totals (schema_v4.sql), not a scan of the results.
+  Stmt m(db_, "SELECT coalesce(sum(sum_elapsed_s) / nullif(sum(results), 0), 0) FROM result_totals WHERE campaign_id = ?");
   m.bind(1, id);
   if (m.step()) p.mean_elapsed_s = m.f64(0);
   return p;
@@ -667,6 +796,46 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
         "OR feedback_availability < 0 OR feedback_availability > 1 OR feedback_error < 0 OR min_horizontal_m < 0 "
         "OR min_vertical_m < 0 OR (alert AND conflicts < 1) OR (NOT alert AND conflicts <> 0))",
         "result(s) with values out of their range (conflicts, feedback availability in [0, 1], separations >= 0)");
+  // The totals the views read (schema_v4.sql) against a new sum of the
+  // results (seconds at 10^6 results: both sides are summed once): counts
+  // exactly, sums to 1e-9 (relative), as a running sum depends on the order
+  // the results arrived in.
+  Stmt totals(db_,
+              "WITH groups AS (SELECT c.condition_id, l.logic_id, c.name || ' / ' || l.name AS name "
+              "  FROM conditions AS c JOIN logics AS l ON l.campaign_id = c.campaign_id WHERE c.campaign_id = ?1) "
+              "SELECT g.condition_id, g.logic_id, g.name FROM groups AS g "
+              "LEFT JOIN result_totals AS t ON t.campaign_id = ?1 AND t.condition_id = g.condition_id "
+              "  AND t.logic_id = g.logic_id "
+              "LEFT JOIN (SELECT * FROM result_totals_from_results WHERE campaign_id = ?1) AS s "
+              "  ON s.condition_id = g.condition_id AND s.logic_id = g.logic_id "
+              "WHERE t.campaign_id IS NULL OR t.results <> coalesce(s.results, 0) OR t.n <> coalesce(s.n, 0) "
+              "  OR t.cr <> coalesce(s.cr, 0) OR t.cd <> coalesce(s.cd, 0) OR t.fa <> coalesce(s.fa, 0) "
+              "  OR t.md <> coalesce(s.md, 0) OR t.\"in\" <> coalesce(s.\"in\", 0) OR t.la <> coalesce(s.la, 0) "
+              "  OR t.secondary_conflicts <> coalesce(s.secondary_conflicts, 0) "
+              "  OR t.clear_of_conflict <> coalesce(s.clear_of_conflict, 0) "
+              "  OR abs(t.sum_elapsed_s - coalesce(s.sum_elapsed_s, 0.0)) > 1e-9 * max(1.0, abs(t.sum_elapsed_s)) "
+              "  OR abs(t.sum_feedback_availability - coalesce(s.sum_feedback_availability, 0.0)) "
+              "     > 1e-9 * max(1.0, abs(t.sum_feedback_availability)) "
+              "  OR abs(t.sum_feedback_error - coalesce(s.sum_feedback_error, 0.0)) "
+              "     > 1e-9 * max(1.0, abs(t.sum_feedback_error)) "
+              "UNION "
+              "SELECT g.condition_id, g.logic_id, g.name FROM groups AS g CROSS JOIN emergency_conditions AS e "
+              "LEFT JOIN emergency_totals AS t ON t.campaign_id = ?1 AND t.condition_id = g.condition_id "
+              "  AND t.logic_id = g.logic_id AND t.emergency_id = e.emergency_id "
+              "LEFT JOIN (SELECT * FROM emergency_totals_from_results WHERE campaign_id = ?1) AS s "
+              "  ON s.condition_id = g.condition_id AND s.logic_id = g.logic_id AND s.emergency_id = e.emergency_id "
+              "WHERE t.campaign_id IS NULL OR t.n <> coalesce(s.n, 0) OR t.nmac <> coalesce(s.nmac, 0) "
+              "ORDER BY 1, 2");
+  totals.bind(1, id);
+  std::uint64_t stale_groups = 0;
+  std::string first_stale;
+  while (totals.step()) {
+    if (stale_groups++ == 0) first_stale = totals.text(2);
+  }
+  if (stale_groups > 0)
+    out.push_back(std::to_string(stale_groups) +
+                  " (condition, logic) group(s) whose totals (result_totals, emergency_totals) disagree with their "
+                  "results (first: " + first_stale + ")");
   return out;
 }
 

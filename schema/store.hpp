@@ -1,8 +1,10 @@
 #pragma once
 // The campaign store: one SQLite file (WAL mode) holding campaigns, their
 // encounter database, conditions, logics, job table, results and the workers
-// seen (schema_v1.sql, docs/schema.md). The coordinator is its only writer;
-// `status`, `query`, `digest` and `report` open it read-only.
+// seen (schema_v1.sql .. schema_v4.sql, docs/schema.md), and per-(condition,
+// logic) totals of the results, kept by write() and retry_failed(), which the
+// metric views read instead of the results (schema_v4.sql). The coordinator
+// is its only writer; `status`, `query`, `digest` and `report` open it read-only.
 //
 // Opening checks the schema version (PRAGMA user_version), the application id
 // and the file's integrity (PRAGMA quick_check) before anything is written, so
@@ -25,7 +27,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 3;
+inline constexpr int kSchemaVersion = 4;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 
 class StoreError : public std::runtime_error {
@@ -143,7 +145,7 @@ class Store {
   Store& operator=(const Store&) = delete;
 
   const std::string& path() const { return path_; }
-  // True when opening upgraded a version-1 store to this version.
+  // True when opening upgraded a store of an older version to this one.
   bool migrated() const { return migrated_; }
 
   // Expands a (validated) sweep into a new campaign: campaigns, encounters,
@@ -170,11 +172,14 @@ class Store {
   std::vector<JobState> job_states(std::int64_t id) const;
   // Sets every leased job back to pending (a restarted coordinator knows no lease).
   void reset_leases(std::int64_t id);
-  // `resume --retry-failed`: the failed jobs' error results are removed and
-  // the jobs are pending again (the campaign unfinished); returns how many.
+  // `resume --retry-failed`: the failed jobs' error results are removed (and
+  // taken out of the totals) and the jobs are pending again (the campaign
+  // unfinished); returns how many.
   std::uint64_t retry_failed(std::int64_t id);
-  // Writes one batch in one transaction. Results are inserted with OR IGNORE;
-  // returns the number that were already present (also added to the duplicates).
+  // Writes one batch in one transaction. Results are inserted with OR IGNORE
+  // and each new one is added to its group's totals (result_totals,
+  // emergency_totals); returns the number that were already present (also
+  // added to the duplicates).
   std::uint64_t write(std::int64_t id, const WriteBatch& batch);
   void mark_finished(std::int64_t id);
 
@@ -186,7 +191,8 @@ class Store {
   // What is missing or wrong in a campaign's rows (a store edited or damaged
   // outside cafarm): job rows against the campaign, recorded jobs without a
   // result, results against their job's state, outcomes that disagree with
-  // their flags (Table 4.1), values out of their range. Empty when consistent.
+  // their flags (Table 4.1), values out of their range, totals that disagree
+  // with the results. Empty when consistent.
   std::vector<std::string> inconsistencies(std::int64_t id) const;
   // The stored result of one job (worker, elapsed, canonical text or error), or nothing when not stored yet.
   // `result` is left default: the canonical text is what identifies a result.
@@ -208,8 +214,7 @@ class Store {
   void init_schema();
   std::int64_t table_count() const;  // entries of sqlite_master
   void set_wal_mode();
-  // Version 1 -> 2 in one transaction (schema_v2.sql: views only, results kept).
-  // Runs the upgrades an older store lacks (schema_v2.sql, schema_v3.sql), in one transaction.
+  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v4.sql), in one transaction.
   void migrate_older();
   std::string path_;
   Mode mode_;

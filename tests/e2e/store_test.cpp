@@ -4,10 +4,16 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <numeric>
 #include <random>
+#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -157,6 +163,56 @@ TEST_F(StoreTest, AssignmentsResumeAndReadOnlyQueries) {
 namespace cafarm::store {
 namespace {
 
+std::string schema_file(const std::string& name) {
+  std::ifstream in(std::string(CAFARM_SOURCE_DIR) + "/schema/" + name);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Version 2's views outcome_counts and emergency_counts, which aggregate the
+// results table on every query (versions 2 and 3).
+std::string aggregating_views_of_version_2() {
+  const std::string v2 = schema_file("schema_v2.sql");
+  const std::size_t begin = v2.find("CREATE VIEW outcome_counts");
+  return v2.substr(begin, v2.find("CREATE VIEW rates") - begin);
+}
+
+void exec_sql(const std::string& path, const std::string& sql) {
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &h), SQLITE_OK);
+  char* error = nullptr;
+  const int rc = sqlite3_exec(h, sql.c_str(), nullptr, nullptr, &error);
+  const std::string message = error != nullptr ? error : "";
+  sqlite3_free(error);
+  sqlite3_close(h);
+  ASSERT_EQ(rc, SQLITE_OK) << message;
+}
+
+// Takes a store back to an older schema version, as that cafarm left it:
+// what each later upgrade added is removed, results and jobs stay.
+void downgrade(const std::string& path, int version) {
+  std::string sql =
+      "DROP VIEW outcome_counts; DROP VIEW emergency_counts; DROP VIEW result_totals_from_results; "
+      "DROP VIEW emergency_totals_from_results; DROP TABLE result_totals; DROP TABLE emergency_totals; " +
+      aggregating_views_of_version_2() + "PRAGMA user_version = 3;";
+  if (version <= 2) sql += "ALTER TABLE campaigns DROP COLUMN cafarm_version; PRAGMA user_version = 2;";
+  if (version <= 1) {
+    const std::string v1 = schema_file("schema_v1.sql");
+    sql += "DROP VIEW emergencies; DROP VIEW metrics; DROP VIEW wilson; DROP VIEW rates; DROP VIEW emergency_counts; "
+           "DROP VIEW outcome_counts; DROP TABLE emergency_conditions; ALTER TABLE campaigns DROP COLUMN local_workers; "
+           "DROP TABLE coordinator_locks; " +
+           v1.substr(v1.find("CREATE VIEW outcome_counts"));  // ends with PRAGMA user_version = 1
+  }
+  exec_sql(path, sql);
+}
+
+}  // namespace
+}  // namespace cafarm::store
+
+namespace cafarm::store {
+namespace {
+
 class StoreV2Test : public StoreTest {
  protected:
   // A campaign whose (cooperative-0, none) jobs all failed; random results elsewhere.
@@ -262,24 +318,7 @@ TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) 
     digest_before = store.digest(id);
     metrics_before = store.metrics(id);
   }
-  {
-    // Back to version 1: drop what version 2 added, recreate the version-1 views.
-    sqlite3* h = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &h), SQLITE_OK);
-    std::ifstream v1(std::string(CAFARM_SOURCE_DIR) + "/schema/schema_v1.sql");
-    std::stringstream text;
-    text << v1.rdbuf();
-    const std::string sql = text.str();
-    const std::string views = sql.substr(sql.find("CREATE VIEW outcome_counts"));
-    const std::string downgrade = "DROP VIEW emergencies; DROP VIEW metrics; DROP VIEW wilson; DROP VIEW rates; "
-                                  "DROP VIEW emergency_counts; DROP VIEW outcome_counts; DROP TABLE emergency_conditions; "
-                                  "ALTER TABLE campaigns DROP COLUMN local_workers; ALTER TABLE campaigns DROP COLUMN cafarm_version; "
-                                  "DROP TABLE coordinator_locks; " +
-                                  views;
-    char* error = nullptr;
-    ASSERT_EQ(sqlite3_exec(h, downgrade.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
-    sqlite3_close(h);
-  }
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 1));
   try {
     Store read_only(path_, Store::Mode::read_only);
     FAIL() << "a version-1 store was opened read-only";
@@ -309,16 +348,7 @@ TEST_F(StoreV2Test, AVersion2StoreGainsTheCafarmVersionColumn) {
     EXPECT_EQ(store.campaign(id).cafarm_version.rfind(CAFARM_TEST_VERSION " (git ", 0), 0u)
         << store.campaign(id).cafarm_version;
   }
-  {
-    sqlite3* h = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &h), SQLITE_OK);
-    char* error = nullptr;
-    ASSERT_EQ(sqlite3_exec(h, "ALTER TABLE campaigns DROP COLUMN cafarm_version; PRAGMA user_version = 2;", nullptr,
-                           nullptr, &error),
-              SQLITE_OK)
-        << (error ? error : "");
-    sqlite3_close(h);
-  }
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 2));
   try {
     Store read_only(path_, Store::Mode::read_only);
     FAIL() << "a version-2 store was opened read-only";
@@ -329,6 +359,260 @@ TEST_F(StoreV2Test, AVersion2StoreGainsTheCafarmVersionColumn) {
   Store upgraded(path_, Store::Mode::read_write);
   EXPECT_TRUE(upgraded.migrated());
   EXPECT_EQ(upgraded.digest(*upgraded.latest_campaign()), digest_before);
+}
+
+}  // namespace
+}  // namespace cafarm::store
+
+namespace cafarm::store {
+namespace {
+
+// One cell of a query's answer: its SQLite type and its value, reals as stored.
+struct Cell {
+  int type = SQLITE_NULL;
+  std::int64_t integer = 0;
+  double real = 0.0;
+  std::string text;
+};
+using Rows = std::vector<std::vector<Cell>>;
+
+Rows rows_of(sqlite3* h, const std::string& sql) {
+  sqlite3_stmt* s = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(h, sql.c_str(), -1, &s, nullptr), SQLITE_OK) << sqlite3_errmsg(h) << ": " << sql;
+  Rows rows;
+  while (s != nullptr && sqlite3_step(s) == SQLITE_ROW) {
+    std::vector<Cell> row(static_cast<std::size_t>(sqlite3_column_count(s)));
+    for (int c = 0; c < sqlite3_column_count(s); ++c) {
+      Cell& cell = row[static_cast<std::size_t>(c)];
+      cell.type = sqlite3_column_type(s, c);
+      if (cell.type == SQLITE_INTEGER) cell.integer = sqlite3_column_int64(s, c);
+      if (cell.type == SQLITE_FLOAT) cell.real = sqlite3_column_double(s, c);
+      if (cell.type == SQLITE_TEXT) cell.text = reinterpret_cast<const char*>(sqlite3_column_text(s, c));
+    }
+    rows.push_back(std::move(row));
+  }
+  sqlite3_finalize(s);
+  return rows;
+}
+
+// Row by row, cell by cell: the same types, integers, texts and NULLs; reals
+// to `relative` (0: bit for bit).
+void expect_same_rows(const Rows& got, const Rows& expected, double relative, const std::string& what) {
+  ASSERT_EQ(got.size(), expected.size()) << what;
+  for (std::size_t r = 0; r < got.size(); ++r) {
+    ASSERT_EQ(got[r].size(), expected[r].size()) << what << " row " << r;
+    for (std::size_t c = 0; c < got[r].size(); ++c) {
+      const Cell& a = got[r][c];
+      const Cell& b = expected[r][c];
+      const std::string where = what + " row " + std::to_string(r) + " column " + std::to_string(c);
+      ASSERT_EQ(a.type, b.type) << where << " (a NULL must stay NULL, an integer an integer)";
+      EXPECT_EQ(a.integer, b.integer) << where;
+      EXPECT_EQ(a.text, b.text) << where;
+      if (relative == 0.0) {
+        EXPECT_EQ(a.real, b.real) << where;
+      } else {
+        EXPECT_NEAR(a.real, b.real, relative * std::max(1.0, std::abs(b.real))) << where;
+      }
+    }
+  }
+}
+
+// The views of versions 2 and 3 over the raw results, as TEMP views raw_*:
+// outcome_counts and emergency_counts aggregate the results table, and
+// rates, wilson, metrics and emergencies are built on those.
+void create_raw_views(sqlite3* h) {
+  const std::string v2 = schema_file("schema_v2.sql");
+  std::string views = v2.substr(v2.find("CREATE VIEW outcome_counts"));
+  views = views.substr(0, views.find("PRAGMA user_version"));
+  views = std::regex_replace(views, std::regex(R"(\b(outcome_counts|emergency_counts|rates|wilson|metrics|emergencies)\b)"),
+                             "raw_$1");
+  views = std::regex_replace(views, std::regex("CREATE VIEW"), "CREATE TEMP VIEW");
+  char* error = nullptr;
+  ASSERT_EQ(sqlite3_exec(h, views.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
+}
+
+class StoreV4Test : public StoreTest {
+ protected:
+  // A result of job `job` as a worker sends it: failed, or a random
+  // self-consistent one with its first-alert geometry (emergencies) and run time.
+  static StoredResult result_of(std::uint64_t job, bool failed, std::mt19937_64& g) {
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    StoredResult r;
+    r.job = job;
+    r.worker_id = job % 2 == 0 ? "w-even" : "w-odd";
+    r.elapsed_s = 0.001 + 0.1 * unit(g);
+    if (failed) {
+      r.error = "planner failed";
+      return r;
+    }
+    r.ok = true;
+    r.result = fake_result(g);
+    r.result.first_alert_tcpa_s = r.result.alert ? 20.0 * unit(g) : 0.0;
+    r.result.first_alert_range_h_m = r.result.alert ? 1000.0 * unit(g) : 0.0;
+    r.result.first_alert_range_v_m = r.result.alert ? 500.0 * unit(g) : 0.0;
+    r.canonical = canonical_result(r.result);
+    return r;
+  }
+  // Writes the results of `jobs` in batches of `batch_size`, in the order given.
+  static void write_results(Store& store, std::int64_t id, const std::vector<std::uint64_t>& jobs,
+                            std::size_t batch_size, const std::function<bool(std::uint64_t)>& failed,
+                            std::mt19937_64& g) {
+    for (std::size_t begin = 0; begin < jobs.size(); begin += batch_size) {
+      WriteBatch batch;
+      for (std::size_t k = begin; k < std::min(jobs.size(), begin + batch_size); ++k)
+        batch.results.push_back(result_of(jobs[k], failed(jobs[k]), g));
+      store.write(id, batch);
+    }
+  }
+  // Every row of each metric view, in the store and over the raw results (raw_*).
+  void expect_views_equal_the_raw_aggregation(double relative) {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    create_raw_views(h);
+    for (const std::string view : {"outcome_counts", "emergency_counts", "metrics", "emergencies"}) {
+      const Rows stored = rows_of(h, "SELECT * FROM " + view);
+      EXPECT_FALSE(stored.empty()) << view;
+      expect_same_rows(stored, rows_of(h, "SELECT * FROM raw_" + view), relative, view);
+    }
+    sqlite3_close(h);
+  }
+};
+
+// (a) Two campaigns; results out of job order in several batches with
+// duplicates; a group whose jobs all failed and failures elsewhere; a group
+// of campaign 2 with no result at all; failed results retried and then
+// stored: every view equals the aggregation of the raw results.
+TEST_F(StoreV4Test, TheTotalsGiveEveryViewAsTheRawResultsDo) {
+  Store store(path_, Store::Mode::create);
+  const std::int64_t first = store.create_campaign(sweep_, {});
+  Sweep other = sweep_;
+  other.name = "other";
+  other.encounter_count = 40;
+  other.conditions.push_back(ConditionSpec{});
+  other.conditions.back().name = "third";
+  const std::int64_t second = store.create_campaign(other, {});
+  std::mt19937_64 g(11);
+  std::vector<std::uint64_t> jobs(sweep_.job_count());
+  std::iota(jobs.begin(), jobs.end(), 0);
+  std::shuffle(jobs.begin(), jobs.end(), g);
+  auto first_failed = [&](std::uint64_t job) { return job < sweep_.encounter_count || job % 13 == 5; };
+  write_results(store, first, jobs, 37, first_failed, g);
+  // The same jobs again (a worker's duplicates): ignored, the totals unchanged.
+  write_results(store, first, std::vector<std::uint64_t>(jobs.begin(), jobs.begin() + 60), 60,
+                [](std::uint64_t) { return false; }, g);
+  // Campaign 2: every group but the last (third, CAS-30-500) gets results.
+  std::vector<std::uint64_t> some(other.job_count() - other.encounter_count);
+  std::iota(some.begin(), some.end(), 0);
+  std::shuffle(some.begin(), some.end(), g);
+  write_results(store, second, some, 50, [](std::uint64_t job) { return job % 7 == 0; }, g);
+  expect_views_equal_the_raw_aggregation(1e-12);
+
+  // resume --retry-failed takes the failed results out of the totals; half of them then succeed.
+  const std::uint64_t retried = store.retry_failed(first);
+  ASSERT_GT(retried, sweep_.encounter_count);
+  std::vector<std::uint64_t> again;
+  for (std::uint64_t job = 0; job < sweep_.job_count(); ++job)
+    if (first_failed(job) && job % 2 == 0) again.push_back(job);
+  write_results(store, first, again, 16, [](std::uint64_t) { return false; }, g);
+  expect_views_equal_the_raw_aggregation(1e-12);
+
+  for (const std::int64_t id : {first, second}) {
+    EXPECT_TRUE(store.inconsistencies(id).empty()) << store.inconsistencies(id).front();
+    std::ostringstream mean;
+    store.query_csv("SELECT avg(elapsed_s) FROM results WHERE campaign_id = " + std::to_string(id), mean);
+    EXPECT_NEAR(store.progress(id).mean_elapsed_s, std::stod(mean.str().substr(mean.str().find('\n') + 1)), 1e-12);
+  }
+}
+
+// (b) A version-3 store (views aggregating the results) is refused read-only
+// and upgraded on open for writing: its totals are filled from the results
+// and every view gives the same rows, bit for bit, and the same digest.
+TEST_F(StoreV4Test, AVersion3StoreIsUpgradedWithTheSameViewsAndDigest) {
+  std::string digest_before;
+  std::int64_t id = 0;
+  {
+    Store store(path_, Store::Mode::create);
+    id = store.create_campaign(sweep_, {});
+    std::mt19937_64 g(5);
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    std::shuffle(jobs.begin(), jobs.end(), g);
+    jobs.resize(jobs.size() - 30);  // an unfinished campaign
+    write_results(store, id, jobs, 64, [&](std::uint64_t job) { return job < sweep_.encounter_count || job % 11 == 3; },
+                  g);
+    digest_before = store.digest(id);
+  }
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 3));
+  std::map<std::string, Rows> version_3;
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    for (const std::string view : {"outcome_counts", "emergency_counts", "metrics", "emergencies"})
+      version_3[view] = rows_of(h, "SELECT * FROM " + view);
+    sqlite3_close(h);
+  }
+  try {
+    Store read_only(path_, Store::Mode::read_only);
+    FAIL() << "a version-3 store was opened read-only";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version 3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
+  }
+  {
+    Store upgraded(path_, Store::Mode::read_write);
+    EXPECT_TRUE(upgraded.migrated());
+    EXPECT_EQ(upgraded.digest(id), digest_before);
+    EXPECT_TRUE(upgraded.inconsistencies(id).empty()) << upgraded.inconsistencies(id).front();
+  }
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  for (const auto& [view, rows] : version_3) expect_same_rows(rows_of(h, "SELECT * FROM " + view), rows, 0.0, view);
+  sqlite3_close(h);
+  // The upgraded store goes on counting: the missing results, then the views against the raw ones.
+  Store store(path_, Store::Mode::read_write);
+  EXPECT_FALSE(store.migrated());
+  std::vector<std::uint64_t> missing;
+  const std::vector<JobState> states = store.job_states(id);
+  for (std::uint64_t job = 0; job < states.size(); ++job)
+    if (states[job] == JobState::pending) missing.push_back(job);
+  ASSERT_EQ(missing.size(), 30u);
+  std::mt19937_64 g(6);
+  write_results(store, id, missing, 8, [](std::uint64_t) { return false; }, g);
+  expect_views_equal_the_raw_aggregation(1e-12);
+}
+
+// (c) A result taken away outside cafarm (its job set pending again, so that
+// no other check notices and a resume would store it a second time) leaves
+// the totals stale: inconsistencies names the group, so digest and report refuse.
+TEST_F(StoreV4Test, TotalsThatDisagreeWithTheResultsAreReported) {
+  std::int64_t id = 0;
+  {
+    Store store(path_, Store::Mode::create);
+    id = store.create_campaign(sweep_, {});
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    std::mt19937_64 g(9);
+    write_results(store, id, jobs, 100, [](std::uint64_t) { return false; }, g);
+    EXPECT_TRUE(store.inconsistencies(id).empty());
+  }
+  // Job 120: condition noisy-1 (jobs 100..199), logic none (100..149).
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "DELETE FROM results WHERE job = 120; UPDATE jobs SET state = 'pending' WHERE job = 120"));
+  {
+    const Store store(path_, Store::Mode::read_only);
+    const auto found = store.inconsistencies(id);
+    ASSERT_EQ(found.size(), 1u) << found.front();
+    EXPECT_EQ(found[0],
+              "1 (condition, logic) group(s) whose totals (result_totals, emergency_totals) disagree with their results "
+              "(first: noisy-1 / none)");
+  }
+  // The totals edited directly are found the same way.
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE emergency_totals SET n = n + 1 WHERE condition_id = 0 AND logic_id = 1 "
+                                          "AND emergency_id = 7"));
+  const Store store(path_, Store::Mode::read_only);
+  const auto found = store.inconsistencies(id);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NE(found[0].find("2 (condition, logic) group(s)"), std::string::npos) << found[0];
+  EXPECT_NE(found[0].find("(first: cooperative-0 / CAS-30-500)"), std::string::npos) << found[0];
 }
 
 }  // namespace
