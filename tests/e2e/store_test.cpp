@@ -207,6 +207,18 @@ void downgrade(const std::string& path, int version) {
   exec_sql(path, sql);
 }
 
+// A read-only open of a store of an older version is refused, naming its
+// version and the command that upgrades it.
+void expect_refused_read_only(const std::string& path, int version) {
+  try {
+    Store read_only(path, Store::Mode::read_only);
+    ADD_FAILURE() << "a version-" << version << " store was opened read-only";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version " + std::to_string(version)), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace cafarm::store
 
@@ -319,12 +331,7 @@ TEST_F(StoreV2Test, AVersion1StoreIsRefusedReadOnlyAndMigratedOnOpenForWriting) 
     metrics_before = store.metrics(id);
   }
   ASSERT_NO_FATAL_FAILURE(downgrade(path_, 1));
-  try {
-    Store read_only(path_, Store::Mode::read_only);
-    FAIL() << "a version-1 store was opened read-only";
-  } catch (const StoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
-  }
+  expect_refused_read_only(path_, 1);
   Store upgraded(path_, Store::Mode::read_write);
   EXPECT_TRUE(upgraded.migrated());
   const std::int64_t id = *upgraded.latest_campaign();
@@ -349,13 +356,7 @@ TEST_F(StoreV2Test, AVersion2StoreGainsTheCafarmVersionColumn) {
         << store.campaign(id).cafarm_version;
   }
   ASSERT_NO_FATAL_FAILURE(downgrade(path_, 2));
-  try {
-    Store read_only(path_, Store::Mode::read_only);
-    FAIL() << "a version-2 store was opened read-only";
-  } catch (const StoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 2"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
-  }
+  expect_refused_read_only(path_, 2);
   Store upgraded(path_, Store::Mode::read_write);
   EXPECT_TRUE(upgraded.migrated());
   EXPECT_EQ(upgraded.digest(*upgraded.latest_campaign()), digest_before);
@@ -551,13 +552,7 @@ TEST_F(StoreV4Test, AVersion3StoreIsUpgradedWithTheSameViewsAndDigest) {
       version_3[view] = rows_of(h, "SELECT * FROM " + view);
     sqlite3_close(h);
   }
-  try {
-    Store read_only(path_, Store::Mode::read_only);
-    FAIL() << "a version-3 store was opened read-only";
-  } catch (const StoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 3"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("cafarm migrate --db"), std::string::npos) << e.what();
-  }
+  expect_refused_read_only(path_, 3);
   {
     Store upgraded(path_, Store::Mode::read_write);
     EXPECT_TRUE(upgraded.migrated());
