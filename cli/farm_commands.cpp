@@ -77,12 +77,29 @@ void ensure_dds_config(const std::string& explicit_config) {
     setenv("CYCLONEDDS_URI", kInlineLoopback, 1);
 }
 
+// --security none: DDS Security off on purpose, said loudly (docs/deploy.md, section 5).
+constexpr const char* kSecurityOff = "none";
+
 struct BusFlags {
   int domain = -1;
   double liveliness_s = 1.0;
   std::string dds_config;
-  std::string farm;  // BusOptions::farm
+  std::string farm;      // BusOptions::farm
+  std::string security;  // an identity directory, kSecurityOff, or empty (loopback)
   void add(CLI::App* app) {
+    app->add_option("--security", security,
+                    "DDS Security with roles: this process's identity directory (DIR/coordinator or DIR/WORKER of "
+                    "deploy/security/make-certs.sh); `none` runs unsecured on a trusted network, with a warning "
+                    "(default without it: unsecured, for loopback)")
+        ->check([](const std::string& v) {
+          if (v == kSecurityOff) return std::string();
+          try {
+            bus::load_security(v);
+            return std::string();
+          } catch (const std::exception& e) {
+            return std::string(e.what());
+          }
+        });
     app->add_option("--domain", domain, "DDS domain id (default: the configuration's, else 0)")->check(CLI::Range(0, 230));
     app->add_option("--farm", farm,
                     "farm name: only coordinators and workers of the same farm meet (default: the shared farm; "
@@ -93,12 +110,32 @@ struct BusFlags {
     app->add_option("--dds-config", dds_config,
                     "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else deploy/dds/loopback.xml)");
   }
+  bool secured() const { return !security.empty() && security != kSecurityOff; }
   bus::BusOptions options() const {
     bus::BusOptions o;
     if (domain >= 0) o.domain = static_cast<std::uint32_t>(domain);
     o.liveliness_lease_s = liveliness_s;
     o.farm = farm;
+    if (security == kSecurityOff) {
+      std::cerr << "cafarm: WARNING: DDS Security is OFF (--security none): anyone on this network can read every "
+                   "job, announce workers and forge results. Use it only on a trusted lab network."
+                << std::endl;
+    } else if (secured()) {
+      o.security = bus::load_security(security);  // checked when parsed
+    }
     return o;
+  }
+  // A coordinator's security, checked before the store is touched: its
+  // identity, and no local workers (they run unsecured on loopback, where a
+  // secured coordinator could not reach them).
+  void check_coordinator(int local_workers) const {
+    if (!secured()) return;
+    if (const std::string e = bus::coordinator_security_error(bus::load_security(security)); !e.empty())
+      throw std::runtime_error("--security: " + e);
+    if (local_workers > 0)
+      throw std::runtime_error("--security: local workers (--workers " + std::to_string(local_workers) +
+                               ") run unsecured on loopback; a secured coordinator serves the workers on the "
+                               "network (--workers 0)");
   }
 };
 
@@ -358,6 +395,7 @@ void add_farm_commands(CLI::App& app) {
     coord->add(cmd);
     cmd->callback([=] {
       const Sweep sweep = load_sweep(*sweep_path);
+      bus->check_coordinator(*workers);
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
@@ -382,6 +420,7 @@ void add_farm_commands(CLI::App& app) {
     coord->add(cmd);
     cmd->callback([=] {
       const Sweep sweep = load_sweep(*sweep_path);
+      bus->check_coordinator(0);
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
@@ -412,16 +451,20 @@ void add_farm_commands(CLI::App& app) {
     cmd->add_option("--crash-on-encounter", *crash_on,
                     "abort the process when given a job of this encounter index (tests of poison jobs; -1: never)")
         ->check(CLI::Range(std::int64_t{-1}, std::int64_t{10'000'000}));
-    cmd->add_option("--id", *id, "worker id (default: <host>-<pid>-<random>; at most 63 characters)");
+    cmd->add_option("--id", *id,
+                    "worker id (default: <host>-<pid>-<random>, with --security <identity>.<pid>-<random>; at most 63 "
+                    "characters)");
     cmd->add_option("--idle-exit", *idle_exit, "exit after this many seconds without a job (0: never)")->check(CLI::Range(0.0, 1e9));
     cmd->add_flag("--quiet", *quiet, "no start/stop lines on stderr");
     cmd->callback([=] {
-      if (id->size() > bus::kMaxIdLength) throw std::runtime_error("--id: at most 63 characters");
+      farm::WorkerOptions o;
+      o.bus = bus->options();
+      if (!id->empty())
+        if (const std::string e = bus::worker_id_error(o.bus.security, *id); !e.empty())
+          throw std::runtime_error("--id: " + e);
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
-      farm::WorkerOptions o;
-      o.bus = bus->options();
       o.worker_id = *id;
       o.idle_exit_s = *idle_exit;
       o.log = *quiet ? nullptr : &std::cerr;
@@ -475,6 +518,9 @@ void add_farm_commands(CLI::App& app) {
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_write);
       const std::int64_t id = pick_campaign(s, *campaign, *campaign == 0 && !*retry);
+      // Carry on the way the campaign was started: run's local workers, or the domain's.
+      const int local = cmd->count("--workers") > 0 ? *workers : s.campaign(id).local_workers.value_or(0);
+      bus->check_coordinator(local);
       if (*retry) {
         const std::uint64_t again = s.retry_failed(id);
         std::cerr << "cafarm: campaign " << id << ": " << again << " failed job(s) to run again" << std::endl;
@@ -482,16 +528,12 @@ void add_farm_commands(CLI::App& app) {
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
-      int local = *workers;
-      if (cmd->count("--workers") == 0) {
-        // Carry on the way the campaign was started: run's local workers, or the domain's.
-        local = s.campaign(id).local_workers.value_or(0);
+      if (cmd->count("--workers") == 0)
         std::cerr << "cafarm: campaign " << id
                   << (local > 0 ? " was started by `cafarm run`: starting " + std::to_string(local) +
                                       " local worker(s) as it did (--workers N to change)"
                                 : ": using the workers on the domain (--workers N to start local ones)")
                   << std::endl;
-      }
       coordinate_and_report(s, id, local, *bus, *coord);
     });
   }

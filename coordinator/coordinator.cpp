@@ -173,6 +173,14 @@ class Coordinator {
   void handle_status() {
     for (const bus::StatusEvent& e : endpoint_.take_status()) {
       const std::string& id = e.status.worker_id;
+      // With DDS Security a worker identity speaks only for its own ids (issue 13: one
+      // identity of the campaign's CA answered for another).
+      if (!bus::speaks_for(e.identity, id)) {
+        if (++impostors_logged_ <= 20)
+          log("ignored worker " + id + " announced by the DDS Security identity " + e.identity +
+              ": an identity speaks only for its own workers (" + e.identity + ".*)");
+        continue;
+      }
       if (e.kind == bus::StatusEvent::Kind::update) {
         if (e.status.protocol != bus::kProtocolVersion) {
           if (ignored_.insert(id).second)
@@ -351,6 +359,15 @@ class Coordinator {
 
   void handle_results() {
     for (bus::ResultBatch& batch : endpoint_.take_results()) {
+      if (!bus::speaks_for(batch.identity, batch.worker_id)) {
+        // Read from another identity's partition: whatever its lease id, not this worker's answer.
+        pending_write_.rejected += batch.results.size();
+        if (++rejected_logged_ <= 20)
+          log("rejected " + std::to_string(batch.results.size()) + " results under worker id " + batch.worker_id +
+              " from the DDS Security identity " + batch.identity + ": an identity speaks only for its own workers (" +
+              batch.identity + ".*)");
+        continue;
+      }
       if (batch.campaign != campaign_.token) {
         // Results of another campaign (an old coordinator's store, another user): not ours.
         pending_write_.rejected += batch.results.size();
@@ -679,7 +696,7 @@ class Coordinator {
   std::unordered_map<std::uint64_t, store::StoredResult> last_failure_;  // re-issued failed jobs: their latest error
   store::WriteBatch pending_write_;
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
-  std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0;
+  std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0, impostors_logged_ = 0;
   bool hinted_ = false;
   std::string spec_cache_;
   Clock::time_point start_;

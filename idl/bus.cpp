@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include <dds/dds.h>
 
@@ -13,8 +15,11 @@ namespace cafarm::bus {
 namespace {
 
 // Checks a Cyclone return code (negative = error) and names the call.
-dds_return_t check(dds_return_t rc, const char* what) {
-  if (rc < 0) throw DdsError(std::string("DDS: ") + what + " failed: " + dds_strretcode(rc));
+dds_return_t check(dds_return_t rc, const std::string& what) {
+  if (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY)
+    throw DdsError("DDS: " + what + " refused by DDS Security: this identity's permissions do not allow it "
+                   "(the coordinator needs the coordinator identity, a worker its own; docs/deploy.md, section 5)");
+  if (rc < 0) throw DdsError("DDS: " + what + " failed: " + dds_strretcode(rc));
   return rc;
 }
 
@@ -70,19 +75,43 @@ constexpr const char* kJobTopic = "cafarm_JobBatch";
 constexpr const char* kResultTopic = "cafarm_ResultBatch";
 
 // BusOptions::farm: the partitions of one farm (empty: the shared default farm).
-std::string farm_partition(const std::string& farm) { return farm.empty() ? std::string() : "cafarm.farm." + farm; }
-std::string job_partition(const std::string& farm, const std::string& worker_id) {
-  return (farm.empty() ? std::string("cafarm") : farm_partition(farm)) + ".jobs." + worker_id;
+std::string farm_prefix(const std::string& farm) {
+  return farm.empty() ? std::string("cafarm") : "cafarm.farm." + farm;
 }
-// The publisher or subscriber of a farm's status and result topics: the
-// participant itself for the default farm (default partition).
-dds_entity_t farm_entity(dds_entity_t participant, const std::string& farm, bool publisher) {
-  if (farm.empty()) return participant;
+std::string job_partition(const std::string& farm, const std::string& worker_id) {
+  return farm_prefix(farm) + ".jobs." + worker_id;
+}
+// Where workers publish their status and results: with DDS Security the
+// partition of their identity (its permissions allow no other), else the
+// farm's shared partition ("" for the default farm: the default partition).
+std::string workers_partition(const BusOptions& options, const std::string& identity) {
+  if (options.security.enabled()) return farm_prefix(options.farm) + ".workers." + identity;
+  return options.farm.empty() ? std::string() : farm_prefix(options.farm);
+}
+// A publisher or subscriber in `partition`; the participant itself for the default partition.
+dds_entity_t entity_in(dds_entity_t participant, const std::string& partition, bool publisher) {
+  if (partition.empty()) return participant;
   Qos q;
-  const std::string partition = farm_partition(farm);
   dds_qset_partition1(q.get(), partition.c_str());
-  return publisher ? check(dds_create_publisher(participant, q.get(), nullptr), "dds_create_publisher(farm)")
-                   : check(dds_create_subscriber(participant, q.get(), nullptr), "dds_create_subscriber(farm)");
+  if (publisher)
+    return check(dds_create_publisher(participant, q.get(), nullptr), "dds_create_publisher(\"" + partition + "\")");
+  return check(dds_create_subscriber(participant, q.get(), nullptr), "dds_create_subscriber(\"" + partition + "\")");
+}
+
+// The files of an identity directory (deploy/security/make-certs.sh).
+constexpr const char* kIdentityFiles[] = {"name", "identity.pem", "identity.key", "identity-ca.pem",
+                                          "permissions-ca.pem", "governance.p7s", "permissions.p7s"};
+
+bool is_name_character(char ch) {
+  return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
+}
+
+// Farm and identity names (they become parts of partition names, so no '.'):
+// empty when `value` is 1 to 40 of [A-Za-z0-9_-], else why not, naming `what`.
+std::string name_error(const char* what, const std::string& value) {
+  if (!value.empty() && value.size() <= 40 && std::all_of(value.begin(), value.end(), is_name_character)) return "";
+  return std::string(what) + " \"" + (value.size() > 40 ? value.substr(0, 40) + "..." : value) +
+         "\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -";
 }
 
 void fill(cafarm_bus_WorkerStatus& c, const WorkerStatus& s) {
@@ -118,8 +147,16 @@ WorkerStatus convert(const cafarm_bus_WorkerStatus& c) {
 // Owns one domain participant; deleting it deletes every child entity.
 class Participant {
  public:
-  explicit Participant(uint32_t domain) {
-    handle = check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant");
+  Participant(uint32_t domain, const Security& security) {
+    if (security.enabled()) {
+      Qos q;
+      for (const auto& [name, value] : security_properties(security))
+        dds_qset_prop(q.get(), name.c_str(), value.c_str());
+      handle = check(dds_create_participant(domain, q.get(), nullptr),
+                     "dds_create_participant with the DDS Security identity " + security.dir);
+    } else {
+      handle = check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant");
+    }
     status_topic = check(dds_create_topic(handle, &cafarm_bus_WorkerStatus_desc, kStatusTopic, nullptr, nullptr),
                          "dds_create_topic(WorkerStatus)");
     job_topic = check(dds_create_topic(handle, &cafarm_bus_JobBatch_desc, kJobTopic, nullptr, nullptr),
@@ -136,47 +173,99 @@ class Participant {
   dds_entity_t handle = 0, status_topic = 0, job_topic = 0, result_topic = 0;
 };
 
-std::string farm_name_error(const std::string& farm) {
-  if (farm.size() > 40) return "farm name \"" + farm.substr(0, 40) + "...\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -";
-  for (const char ch : farm) {
-    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
-    if (!ok) return "farm name \"" + farm + "\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -";
-  }
+// The shared default farm has no name.
+std::string farm_name_error(const std::string& farm) { return farm.empty() ? "" : name_error("farm name", farm); }
+
+std::string identity_name_error(const std::string& name) { return name_error("identity name", name); }
+
+bool speaks_for(const std::string& identity, const std::string& worker_id) {
+  if (identity.empty()) return true;
+  if (worker_id.size() <= identity.size() + 1 || worker_id.compare(0, identity.size(), identity) != 0 ||
+      worker_id[identity.size()] != '.')
+    return false;
+  return std::all_of(worker_id.begin() + static_cast<std::ptrdiff_t>(identity.size()) + 1, worker_id.end(),
+                     is_name_character);
+}
+
+std::string worker_id_error(const Security& security, const std::string& worker_id) {
+  if (worker_id.empty() || worker_id.size() > kMaxIdLength) return "a worker id has 1 to 63 characters";
+  if (security.enabled() && !speaks_for(security.identity, worker_id))
+    return "worker id \"" + worker_id + "\" does not speak for the DDS Security identity \"" + security.identity +
+           "\": a worker of it is " + security.identity + ".SUFFIX (SUFFIX: A-Z a-z 0-9 _ -)";
   return "";
+}
+
+std::vector<std::pair<std::string, std::string>> security_properties(const Security& security) {
+  // Cyclone's plugins load by short name from libddsc's directory.
+  std::vector<std::pair<std::string, std::string>> properties = {
+      {"dds.sec.auth.library.path", "dds_security_auth"},     {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.access.library.path", "dds_security_ac"},     {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.crypto.library.path", "dds_security_crypto"}, {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"}};
+  const std::pair<const char*, const char*> files[] = {
+      {"dds.sec.auth.identity_ca", "identity-ca.pem"},      {"dds.sec.auth.identity_certificate", "identity.pem"},
+      {"dds.sec.auth.private_key", "identity.key"},         {"dds.sec.access.permissions_ca", "permissions-ca.pem"},
+      {"dds.sec.access.governance", "governance.p7s"},      {"dds.sec.access.permissions", "permissions.p7s"}};
+  for (const auto& [name, file] : files) properties.emplace_back(name, "file:" + security.dir + "/" + file);
+  return properties;
+}
+
+std::string coordinator_security_error(const Security& security) {
+  if (!security.enabled() || security.identity == kCoordinatorIdentity) return "";
+  return "a coordinator runs with the coordinator identity (DIR/" + std::string(kCoordinatorIdentity) +
+         " of make-certs.sh), not \"" + security.identity + "\"";
+}
+
+Security load_security(const std::string& dir) {
+  namespace fs = std::filesystem;
+  const std::string hint = " (an identity directory of deploy/security/make-certs.sh, DIR/coordinator or DIR/WORKER)";
+  std::error_code error;
+  if (!fs::is_directory(dir, error)) throw DdsError("security directory " + dir + ": not a directory" + hint);
+  for (const char* file : kIdentityFiles)
+    if (!fs::is_regular_file(fs::path(dir) / file, error))
+      throw DdsError("security directory " + dir + ": " + file + " is missing" + hint);
+  Security security;
+  security.dir = fs::absolute(dir).lexically_normal().string();
+  std::ifstream in(fs::path(dir) / "name");
+  std::getline(in, security.identity);
+  if (const std::string e = identity_name_error(security.identity); !e.empty())
+    throw DdsError("security directory " + dir + ": name: " + e);
+  return security;
 }
 
 // ---------------------------------------------------------------- worker side
 
 WorkerEndpoint::WorkerEndpoint(const std::string& worker_id, const BusOptions& options)
-    : worker_id_(worker_id), p_(std::make_unique<Participant>(options.domain)) {
-  if (worker_id.empty() || worker_id.size() > kMaxIdLength)
-    throw DdsError("DDS: worker id must have 1 to 63 characters");
+    : worker_id_(worker_id) {
+  if (const std::string e = worker_id_error(options.security, worker_id); !e.empty()) throw DdsError("DDS: " + e);
   if (const std::string e = farm_name_error(options.farm); !e.empty()) throw DdsError("DDS: " + e);
-  const dds_entity_t publisher = farm_entity(p_->handle, options.farm, true);
+  p_ = std::make_unique<Participant>(options.domain, options.security);
+  const std::string own_partition = workers_partition(options, options.security.identity);
+  const dds_entity_t publisher = entity_in(p_->handle, own_partition, true);
   {
     Qos q;
     q.reliable().keep_last(1).transient_local();
     dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, to_duration(options.liveliness_lease_s));
     // Dispose explicitly on a clean exit: then "no writers" means crashed or cut off.
     dds_qset_writer_data_lifecycle(q.get(), false);
-    status_writer_ = check(dds_create_writer(publisher, p_->status_topic, q.get(), nullptr), "dds_create_writer(status)");
+    status_writer_ = check(dds_create_writer(publisher, p_->status_topic, q.get(), nullptr),
+                           "dds_create_writer(status in \"" + own_partition + "\")");
   }
   {
     Qos q;
     q.reliable().keep_last(options.history_depth).transient_local();
-    result_writer_ = check(dds_create_writer(publisher, p_->result_topic, q.get(), nullptr), "dds_create_writer(results)");
+    result_writer_ = check(dds_create_writer(publisher, p_->result_topic, q.get(), nullptr),
+                           "dds_create_writer(results in \"" + own_partition + "\")");
   }
-  dds_entity_t subscriber = 0;
-  {
-    Qos q;
-    const std::string partition = job_partition(options.farm, worker_id);
-    dds_qset_partition1(q.get(), partition.c_str());
-    subscriber = check(dds_create_subscriber(p_->handle, q.get(), nullptr), "dds_create_subscriber(jobs)");
-  }
+  const std::string jobs_partition = job_partition(options.farm, worker_id);
+  const dds_entity_t subscriber = entity_in(p_->handle, jobs_partition, false);
   {
     Qos q;
     q.reliable().keep_last(options.history_depth).transient_local();
-    job_reader_ = check(dds_create_reader(subscriber, p_->job_topic, q.get(), nullptr), "dds_create_reader(jobs)");
+    job_reader_ = check(dds_create_reader(subscriber, p_->job_topic, q.get(), nullptr),
+                        "dds_create_reader(jobs in \"" + jobs_partition + "\")");
   }
   job_condition_ = check(dds_create_readcondition(job_reader_, DDS_ANY_STATE), "dds_create_readcondition(jobs)");
   waitset_ = check(dds_create_waitset(p_->handle), "dds_create_waitset");
@@ -260,30 +349,81 @@ void WorkerEndpoint::wake() { (void)dds_set_guardcondition(guard_, true); }
 
 // ----------------------------------------------------------- coordinator side
 
-CoordinatorEndpoint::CoordinatorEndpoint(const BusOptions& options)
-    : options_(options), p_(std::make_unique<Participant>(options.domain)) {
+CoordinatorEndpoint::CoordinatorEndpoint(const BusOptions& options) : options_(options) {
   if (const std::string e = farm_name_error(options.farm); !e.empty()) throw DdsError("DDS: " + e);
-  const dds_entity_t subscriber = farm_entity(p_->handle, options.farm, false);
+  // Said at once: a worker identity's permissions would refuse its first reader only when a worker appears.
+  if (const std::string e = coordinator_security_error(options.security); !e.empty()) throw DdsError("DDS: " + e);
+  p_ = std::make_unique<Participant>(options.domain, options.security);
+  job_topic_ = p_->job_topic;
+  waitset_ = check(dds_create_waitset(p_->handle), "dds_create_waitset");
+  guard_ = check(dds_create_guardcondition(p_->handle), "dds_create_guardcondition");
+  check(dds_waitset_attach(waitset_, guard_, guard_), "dds_waitset_attach(guard)");
+  if (!options.security.enabled()) {
+    add_readers("", entity_in(p_->handle, workers_partition(options, ""), false));
+    return;
+  }
+  // Identities are learnt from discovery: a worker identity's writers appear
+  // in DCPSPublication (those its permissions do not allow never match).
+  publications_ = check(dds_create_reader(p_->handle, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
+                        "dds_create_reader(DCPSPublication)");
+  const dds_entity_t condition =
+      check(dds_create_readcondition(publications_, DDS_ANY_STATE), "dds_create_readcondition(DCPSPublication)");
+  check(dds_waitset_attach(waitset_, condition, condition), "dds_waitset_attach(DCPSPublication)");
+}
+
+void CoordinatorEndpoint::add_readers(const std::string& identity, std::int32_t subscriber) {
+  WorkerReaders r;
   {
     Qos q;
     q.reliable().keep_last(1).transient_local();
-    status_reader_ = check(dds_create_reader(subscriber, p_->status_topic, q.get(), nullptr), "dds_create_reader(status)");
+    r.status = check(dds_create_reader(subscriber, p_->status_topic, q.get(), nullptr), "dds_create_reader(status)");
   }
   {
     // KEEP_ALL on the reader: the coordinator takes results promptly, and
     // nothing a worker sent may be overwritten before it is stored.
     Qos q;
     q.reliable().keep_all().transient_local();
-    result_reader_ = check(dds_create_reader(subscriber, p_->result_topic, q.get(), nullptr), "dds_create_reader(results)");
+    r.results = check(dds_create_reader(subscriber, p_->result_topic, q.get(), nullptr), "dds_create_reader(results)");
   }
-  job_topic_ = p_->job_topic;
-  status_condition_ = check(dds_create_readcondition(status_reader_, DDS_ANY_STATE), "dds_create_readcondition(status)");
-  result_condition_ = check(dds_create_readcondition(result_reader_, DDS_ANY_STATE), "dds_create_readcondition(results)");
-  waitset_ = check(dds_create_waitset(p_->handle), "dds_create_waitset");
-  guard_ = check(dds_create_guardcondition(p_->handle), "dds_create_guardcondition");
-  check(dds_waitset_attach(waitset_, status_condition_, status_condition_), "dds_waitset_attach(status)");
-  check(dds_waitset_attach(waitset_, result_condition_, result_condition_), "dds_waitset_attach(results)");
-  check(dds_waitset_attach(waitset_, guard_, guard_), "dds_waitset_attach(guard)");
+  for (const dds_entity_t reader : {r.status, r.results}) {
+    const dds_entity_t condition = check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
+    check(dds_waitset_attach(waitset_, condition, condition), "dds_waitset_attach");
+  }
+  readers_[identity] = r;
+}
+
+void CoordinatorEndpoint::follow_identities() {
+  if (publications_ == 0) return;
+  const std::string prefix = farm_prefix(options_.farm) + ".workers.";
+  constexpr int kMax = 32;
+  for (;;) {
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const int got = check(dds_take(publications_, samples, infos, kMax, kMax), "dds_take(DCPSPublication)");
+    std::vector<std::string> partitions;
+    for (int i = 0; i < got; ++i) {
+      const auto* endpoint = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
+      if (!infos[i].valid_data || endpoint->topic_name == nullptr) continue;
+      if (std::strcmp(endpoint->topic_name, kStatusTopic) != 0 && std::strcmp(endpoint->topic_name, kResultTopic) != 0)
+        continue;
+      uint32_t n = 0;
+      char** names = nullptr;
+      if (!dds_qget_partition(endpoint->qos, &n, &names)) continue;
+      for (uint32_t k = 0; k < n; ++k) {
+        partitions.emplace_back(names[k]);
+        dds_free(names[k]);
+      }
+      dds_free(names);
+    }
+    if (got > 0) check(dds_return_loan(publications_, samples, got), "dds_return_loan(DCPSPublication)");
+    for (const std::string& partition : partitions) {
+      if (partition.compare(0, prefix.size(), prefix) != 0) continue;
+      const std::string identity = partition.substr(prefix.size());
+      if (identity_name_error(identity).empty() && readers_.count(identity) == 0)
+        add_readers(identity, entity_in(p_->handle, partition, false));
+    }
+    if (got < kMax) break;
+  }
 }
 
 CoordinatorEndpoint::~CoordinatorEndpoint() {
@@ -299,53 +439,62 @@ void CoordinatorEndpoint::wait(double timeout_s) {
 void CoordinatorEndpoint::wake() { (void)dds_set_guardcondition(guard_, true); }
 
 std::vector<StatusEvent> CoordinatorEndpoint::take_status() {
+  follow_identities();
   std::vector<StatusEvent> out;
   constexpr int kMax = 32;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const int got = check(dds_take(status_reader_, samples, infos, kMax, kMax), "dds_take(status)");
-    for (int i = 0; i < got; ++i) {
-      const auto* c = static_cast<const cafarm_bus_WorkerStatus*>(samples[i]);
-      // An invalid sample (dispose, no writers) still carries the key.
-      if (infos[i].valid_data) out.push_back({StatusEvent::Kind::update, convert(*c)});
-      if (infos[i].instance_state != DDS_IST_ALIVE) {
-        StatusEvent e;
-        e.kind = infos[i].instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? StatusEvent::Kind::left : StatusEvent::Kind::lost;
-        e.status.worker_id = from_id(c->worker_id);
-        out.push_back(std::move(e));
+  for (const auto& [identity, readers] : readers_) {
+    for (;;) {
+      void* samples[kMax] = {nullptr};
+      dds_sample_info_t infos[kMax];
+      const int got = check(dds_take(readers.status, samples, infos, kMax, kMax), "dds_take(status)");
+      for (int i = 0; i < got; ++i) {
+        const auto* c = static_cast<const cafarm_bus_WorkerStatus*>(samples[i]);
+        // An invalid sample (dispose, no writers) still carries the key.
+        if (infos[i].valid_data) out.push_back({StatusEvent::Kind::update, convert(*c), identity});
+        if (infos[i].instance_state != DDS_IST_ALIVE) {
+          StatusEvent e;
+          e.kind = infos[i].instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? StatusEvent::Kind::left
+                                                                          : StatusEvent::Kind::lost;
+          e.status.worker_id = from_id(c->worker_id);
+          e.identity = identity;
+          out.push_back(std::move(e));
+        }
       }
+      if (got > 0) check(dds_return_loan(readers.status, samples, got), "dds_return_loan(status)");
+      if (got < kMax) break;
     }
-    if (got > 0) check(dds_return_loan(status_reader_, samples, got), "dds_return_loan(status)");
-    if (got < kMax) break;
   }
   return out;
 }
 
 std::vector<ResultBatch> CoordinatorEndpoint::take_results() {
+  follow_identities();
   std::vector<ResultBatch> out;
   constexpr int kMax = 32;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const int got = check(dds_take(result_reader_, samples, infos, kMax, kMax), "dds_take(results)");
-    for (int i = 0; i < got; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto* c = static_cast<const cafarm_bus_ResultBatch*>(samples[i]);
-      ResultBatch b;
-      b.worker_id = from_id(c->worker_id);
-      b.campaign = from_id(c->campaign);
-      b.lease_id = c->lease_id;
-      b.results.reserve(c->results._length);
-      for (uint32_t k = 0; k < c->results._length; ++k) {
-        const cafarm_bus_Result& r = c->results._buffer[k];
-        b.results.push_back(Result{r.job_number, r.ok, from_c(r.spec_json), from_c(r.result_json), from_c(r.error),
-                                   r.elapsed_s});
+  for (const auto& [identity, readers] : readers_) {
+    for (;;) {
+      void* samples[kMax] = {nullptr};
+      dds_sample_info_t infos[kMax];
+      const int got = check(dds_take(readers.results, samples, infos, kMax, kMax), "dds_take(results)");
+      for (int i = 0; i < got; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto* c = static_cast<const cafarm_bus_ResultBatch*>(samples[i]);
+        ResultBatch b;
+        b.worker_id = from_id(c->worker_id);
+        b.campaign = from_id(c->campaign);
+        b.lease_id = c->lease_id;
+        b.identity = identity;
+        b.results.reserve(c->results._length);
+        for (uint32_t k = 0; k < c->results._length; ++k) {
+          const cafarm_bus_Result& r = c->results._buffer[k];
+          b.results.push_back(Result{r.job_number, r.ok, from_c(r.spec_json), from_c(r.result_json), from_c(r.error),
+                                     r.elapsed_s});
+        }
+        out.push_back(std::move(b));
       }
-      out.push_back(std::move(b));
+      if (got > 0) check(dds_return_loan(readers.results, samples, got), "dds_return_loan(results)");
+      if (got < kMax) break;
     }
-    if (got > 0) check(dds_return_loan(result_reader_, samples, got), "dds_return_loan(results)");
-    if (got < kMax) break;
   }
   return out;
 }
@@ -353,16 +502,12 @@ std::vector<ResultBatch> CoordinatorEndpoint::take_results() {
 std::int32_t CoordinatorEndpoint::writer_for(const std::string& worker_id) {
   auto it = job_writers_.find(worker_id);
   if (it != job_writers_.end()) return it->second;
-  dds_entity_t publisher = 0;
-  {
-    Qos q;
-    const std::string partition = job_partition(options_.farm, worker_id);
-    dds_qset_partition1(q.get(), partition.c_str());
-    publisher = check(dds_create_publisher(p_->handle, q.get(), nullptr), "dds_create_publisher(jobs)");
-  }
+  const std::string partition = job_partition(options_.farm, worker_id);
+  const dds_entity_t publisher = entity_in(p_->handle, partition, true);
   Qos q;
   q.reliable().keep_last(options_.history_depth).transient_local();
-  const dds_entity_t writer = check(dds_create_writer(publisher, job_topic_, q.get(), nullptr), "dds_create_writer(jobs)");
+  const dds_entity_t writer = check(dds_create_writer(publisher, job_topic_, q.get(), nullptr),
+                                    "dds_create_writer(jobs in \"" + partition + "\")");
   job_publishers_[worker_id] = publisher;
   job_writers_[worker_id] = writer;
   return writer;

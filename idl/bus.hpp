@@ -11,6 +11,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace cafarm::bus {
@@ -63,6 +64,9 @@ struct ResultBatch {
   std::string campaign;
   std::uint64_t lease_id = 0;  // JobBatch::lease_id of the batch answered
   std::vector<Result> results;
+  // Coordinator side, with DDS Security: the identity whose partition it was
+  // read from (only that identity may publish there); empty when unsecured.
+  std::string identity;
 };
 
 // What the coordinator learns about a worker from the status topic.
@@ -70,7 +74,42 @@ struct StatusEvent {
   enum class Kind { update, left, lost };  // left: disposed (clean exit); lost: no writers (crash, link cut)
   Kind kind = Kind::update;
   WorkerStatus status;  // only worker_id is meaningful for left/lost
+  std::string identity;  // as ResultBatch::identity
 };
+
+// DDS Security with roles (docs/deploy.md, section 5): the identity directory
+// of one process, made by deploy/security/make-certs.sh (DIR/coordinator, or
+// DIR/WORKER of a worker host). The permissions signed into it let the
+// coordinator identity alone publish job batches and read status and results,
+// and a worker identity read only its own job partitions and publish only into
+// its own partition "<farm>.workers.<identity>"; a worker's id is
+// "<identity>.<suffix>", so an id is bound to the certificate that may speak for it.
+struct Security {
+  std::string dir;       // the identity directory; empty: no DDS Security
+  std::string identity;  // its name (DIR/name, the certificate's CN)
+  bool enabled() const { return !dir.empty(); }
+};
+
+// The identity the coordinator runs with (make-certs.sh makes DIR/coordinator).
+inline constexpr const char* kCoordinatorIdentity = "coordinator";
+// Empty when a coordinator may run with `security` (none, or the coordinator identity), else why not.
+std::string coordinator_security_error(const Security& security);
+
+// Reads an identity directory: checks that every file is there and that its
+// name is an identity name; throws DdsError naming what is missing or wrong.
+Security load_security(const std::string& dir);
+
+// The participant QoS properties ("dds.sec.*", value) that join the domain as
+// `security`'s identity with Cyclone's plugins; every participant of ours uses them.
+std::vector<std::pair<std::string, std::string>> security_properties(const Security& security);
+
+// Empty when `name` can name an identity (1..40 of [A-Za-z0-9_-]), else why not.
+std::string identity_name_error(const std::string& name);
+
+// May a sample read from `identity`'s partition speak for `worker_id`? Only
+// for ids "<identity>.<suffix>" (suffix: [A-Za-z0-9_-], so an id names one
+// job partition of that identity's). Without security (identity empty) any id.
+bool speaks_for(const std::string& identity, const std::string& worker_id);
 
 struct BusOptions {
   std::uint32_t domain = 0xFFFFFFFFu;  // DDS_DOMAIN_DEFAULT: the id in the Cyclone configuration (or 0)
@@ -82,13 +121,20 @@ struct BusOptions {
   // (the default partition and "cafarm.jobs.<worker id>"). `cafarm run` with
   // local workers uses a farm of its own, from the campaign token.
   std::string farm;
+  Security security;  // empty: unsecured (loopback, a trusted lab network)
 };
 
-// Empty when `farm` can name a farm (1..40 of [A-Za-z0-9_-]), else why not.
+// Empty when `farm` can name a farm (1..40 of [A-Za-z0-9_-], or empty: the
+// shared farm), else why not.
 std::string farm_name_error(const std::string& farm);
 
 // Maximum length of ids and campaign tokens on the wire (string<63>).
 inline constexpr std::size_t kMaxIdLength = 63;
+
+// Empty when a worker of `security` may use `worker_id` (1..63 characters;
+// with DDS Security "<identity>.<suffix>", speaks_for), else why not.
+std::string worker_id_error(const Security& security, const std::string& worker_id);
+
 // Longest job spec a worker parses, and longest result text the coordinator
 // parses [bytes]: real ones are a few hundred bytes and about 1 kB (issue 13:
 // no sample may make a process parse megabytes).
@@ -145,9 +191,20 @@ class CoordinatorEndpoint {
   void wake();
 
  private:
+  // The status and result readers of one identity's partition (with DDS
+  // Security: each identity's samples land in readers of their own, so no
+  // identity can touch another's instances), or of the farm's shared partition.
+  struct WorkerReaders {
+    std::int32_t status = 0, results = 0;
+  };
+  // With DDS Security: creates the readers of every identity newly seen
+  // publishing status or results into "<farm>.workers.<identity>".
+  void follow_identities();
+  void add_readers(const std::string& identity, std::int32_t subscriber);
   BusOptions options_;
   std::unique_ptr<Participant> p_;
-  std::int32_t status_reader_ = 0, result_reader_ = 0, status_condition_ = 0, result_condition_ = 0;
+  std::map<std::string, WorkerReaders> readers_;  // identity ("" unsecured) -> its readers
+  std::int32_t publications_ = 0;  // DCPSPublication reader (DDS Security only)
   std::int32_t waitset_ = 0, guard_ = 0, job_topic_ = 0;
   std::map<std::string, std::int32_t> job_publishers_;  // worker id -> publisher (its writer is a child)
   std::map<std::string, std::int32_t> job_writers_;

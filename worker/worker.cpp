@@ -16,11 +16,16 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 }  // namespace
 
-std::string make_worker_id() {
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
+std::string make_worker_id(const bus::Security& security) {
   std::random_device rd;
   std::ostringstream s;
+  if (security.enabled()) {
+    // Its identity's name first: the only ids its certificate may speak for (bus::speaks_for).
+    s << security.identity << "." << getpid() << "-" << std::hex << (rd() & 0xffffffu);
+    return s.str();
+  }
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
   s << std::string(host).substr(0, 40) << "-" << getpid() << "-" << std::hex << (rd() & 0xffffffu);
   return s.str().substr(0, bus::kMaxIdLength);
 }
@@ -56,7 +61,7 @@ bus::Result run_one(const JobRunner& runner, const bus::Job& job) {
 }
 
 Worker::Worker(WorkerOptions options, JobRunner runner) : options_(std::move(options)), runner_(std::move(runner)) {
-  if (options_.worker_id.empty()) options_.worker_id = make_worker_id();
+  if (options_.worker_id.empty()) options_.worker_id = make_worker_id(options_.bus.security);
 }
 
 void Worker::request_stop() { stop_.store(true); }

@@ -22,7 +22,7 @@ JobRunner default_job_runner();
 
 struct WorkerOptions {
   bus::BusOptions bus;
-  std::string worker_id;             // empty: "<host>-<pid>-<random hex>"
+  std::string worker_id;             // empty: make_worker_id()
   std::uint32_t capacity = 1024;     // announced queue room [jobs]; 0 would take no work
   double idle_exit_s = 0.0;          // exit after this long without a job [s]; 0: never
   // The worker announces the campaign of its last batch (WorkerStatus::campaign:
@@ -62,7 +62,8 @@ void check_can_run_jobs(const JobRunner& runner);
 // Runs one job through the runner; a std::exception becomes an error result.
 bus::Result run_one(const JobRunner& runner, const bus::Job& job);
 
-// "<host>-<pid>-<random hex>", at most 63 characters.
-std::string make_worker_id();
+// "<host>-<pid>-<random hex>", at most 63 characters; with DDS Security
+// "<identity>.<pid>-<random hex>" (at most 40 + 18 characters).
+std::string make_worker_id(const bus::Security& security);
 
 }  // namespace cafarm::farm

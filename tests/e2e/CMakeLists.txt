@@ -9,13 +9,18 @@ target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQ
 # The rogue participant (rogue_participant.hpp) is built from the IDL's generated C
 # types; their code is compiled once, in cafarm_bus.
 target_include_directories(cafarm_e2e_tests PRIVATE $<TARGET_PROPERTY:cafarm_idl,INTERFACE_INCLUDE_DIRECTORIES>)
+# The rogue as a process of its own: a second DDS Security identity beside the test's.
+add_executable(cafarm_rogue rogue_main.cpp)
+target_link_libraries(cafarm_rogue PRIVATE cafarm_bus nlohmann_json::nlohmann_json)
+target_include_directories(cafarm_rogue PRIVATE $<TARGET_PROPERTY:cafarm_idl,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(cafarm_e2e_tests PRIVATE
   CAFARM_BIN="$<TARGET_FILE:cafarm>"
+  CAFARM_ROGUE_BIN="$<TARGET_FILE:cafarm_rogue>"
   CAFARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   CAFARM_TEST_VERSION="${PROJECT_VERSION}"
   CAFARM_LOOPBACK_XML="${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml"
   CAFARM_MAKE_CERTS="${CMAKE_SOURCE_DIR}/deploy/security/make-certs.sh")
-add_dependencies(cafarm_e2e_tests cafarm)
+add_dependencies(cafarm_e2e_tests cafarm cafarm_rogue)
 gtest_discover_tests(cafarm_e2e_tests PROPERTIES LABELS e2e TIMEOUT 180 DISCOVERY_TIMEOUT 60)
 
 # cmake --install, the prefix moved, the installed binary's farm digest and an

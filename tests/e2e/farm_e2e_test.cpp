@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <thread>
 #include <tuple>
 
@@ -796,36 +797,183 @@ TEST_F(FarmE2E, ForgedResultsRacingEveryJobAreNotStored) {
   EXPECT_EQ(wait_exit(honest, 10.0), 0) << "the worker survives the race";
 }
 
-// DDS Security: only participants with certificates of the campaign's CA take
-// jobs. A worker without security and a worker whose certificate comes from
-// another CA get nothing; the campaign's own worker does all the work.
-TEST_F(FarmE2E, SecurityClosesTheFarmToStrangers) {
-  if (std::system("command -v openssl >/dev/null 2>&1") != 0) GTEST_SKIP() << "openssl is not installed; skipped";
-  const std::string certs = path("certs"), other = path("other-ca");
-  ASSERT_EQ(std::system((std::string(CAFARM_MAKE_CERTS) + " " + certs + " coordinator worker1 >/dev/null 2>&1").c_str()), 0);
-  ASSERT_EQ(std::system((std::string(CAFARM_MAKE_CERTS) + " " + other + " worker1 >/dev/null 2>&1").c_str()), 0);
-  const std::string loopback = "file://" CAFARM_LOOPBACK_XML;
-  auto secured = [&](const std::string& xml, std::vector<std::string> args) {
-    args.insert(args.begin(), {"env", "CYCLONEDDS_URI=" + loopback + ",file://" + xml, CAFARM_BIN});
-    args.insert(args.end(), {"--domain", domain_});
-    return args;
+// --- DDS Security with roles (issue 13, item 2) ----------------------------------
+
+bool have_openssl() { return std::system("command -v openssl >/dev/null 2>&1") == 0; }
+
+// A campaign CA with the coordinator identity and `workers` (deploy/security/make-certs.sh).
+bool make_identities(const std::string& dir, const std::string& workers) {
+  return std::system((std::string(CAFARM_MAKE_CERTS) + " " + dir + " " + workers + " >/dev/null 2>&1").c_str()) == 0;
+}
+
+// Bad security settings are refused, naming the flag, before any store or DDS is touched.
+TEST_F(FarmE2E, SecuritySettingsAreCheckedBeforeAnythingStarts) {
+  if (!have_openssl()) GTEST_SKIP() << "openssl is not installed; skipped";
+  const std::string certs = path("certs");
+  ASSERT_TRUE(make_identities(certs, "worker1"));
+  const std::string s = sweep("checked", 4, "\"none\"");
+  const std::string db = path("checked.db");
+  struct Case {
+    std::vector<std::string> args;
+    std::string needle;
   };
+  const std::vector<Case> cases = {
+      {{"worker", "--security", path("missing")},
+       "--security: security directory " + path("missing") + ": not a directory"},
+      {{"worker", "--security", certs}, "name is missing"},
+      {{"worker", "--security", certs + "/worker1", "--id", "worker2.x"},
+       "--id: worker id \"worker2.x\" does not speak for the DDS Security identity \"worker1\""},
+      {{"worker", "--security", certs + "/worker1", "--id", "worker1"}, "a worker of it is worker1.SUFFIX"},
+      {{"coordinator", s, "--db", db, "--security", certs + "/worker1"},
+       "--security: a coordinator runs with the coordinator identity"},
+      {{"run", s, "--db", db, "--workers", "1", "--security", certs + "/coordinator"},
+       "--security: local workers (--workers 1) run unsecured on loopback"},
+  };
+  for (const Case& c : cases) {
+    const Outcome o = cmd(c.args, true, 30.0);
+    EXPECT_NE(o.status, 0) << c.args.front();
+    EXPECT_NE(o.err.find(c.needle), std::string::npos) << "expected '" << c.needle << "' in: " << o.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(db)) << "a refused coordinator must not create the store";
+  std::filesystem::remove(certs + "/worker1/identity.key");
+  const Outcome o = cmd({"worker", "--security", certs + "/worker1"}, true, 30.0);
+  EXPECT_NE(o.err.find("identity.key is missing"), std::string::npos) << o.err;
+}
+
+// Only participants with certificates of the campaign's CA take part: a worker
+// without security and a worker holding another CA's identity of the same
+// name get no job, and participants of either kind read nothing, not even in
+// the partitions the other CA's permissions would allow; the campaign's own
+// worker does all the work.
+TEST_F(FarmE2E, SecurityClosesTheFarmToStrangers) {
+  if (!have_openssl()) GTEST_SKIP() << "openssl is not installed; skipped";
+  const std::string certs = path("certs"), other = path("other-ca");
+  ASSERT_TRUE(make_identities(certs, "worker1"));
+  ASSERT_TRUE(make_identities(other, "worker1"));
   const std::string s = sweep("secure", 20, "\"none\"");
   const std::string expected = sim_digest(s);
   const std::string db = path("secure.db");
-  background_.push_back(spawn(cafarm({"worker", "--id", "stranger"}, true), dir_, "stranger"));
-  background_.push_back(spawn(secured(other + "/worker1.xml", {"worker", "--id", "impostor"}), dir_, "impostor"));
-  background_.push_back(spawn(secured(certs + "/coordinator.xml", {"coordinator", s, "--db", db, "--progress", "log"}), dir_, "coordinator"));
-  Process& coordinator = background_.back();
+  // Rogue readers in processes of their own (Cyclone 0.10.2 crashed deleting a
+  // secured participant of the test process whose handshakes had all failed).
+  background_.push_back(spawn({CAFARM_ROGUE_BIN, "spy", domain_, "*"}, dir_, "open-spy"));
+  const Process& open_spy = background_.back();
+  background_.push_back(
+      spawn({CAFARM_ROGUE_BIN, "spy", domain_, "cafarm.jobs.worker1.*", other + "/worker1"}, dir_, "foreign-spy"));
+  const Process& foreign_spy = background_.back();
+  start({"worker", "--id", "stranger"}, "stranger");
+  start({"worker", "--security", other + "/worker1", "--id", "worker1.impostor"}, "impostor");
+  Process& coordinator =
+      start({"coordinator", s, "--db", db, "--progress", "log", "--security", certs + "/coordinator"}, "coordinator");
   std::this_thread::sleep_for(std::chrono::seconds(4));
   EXPECT_EQ(value(db, "SELECT count(*) FROM results"), 0) << "a stranger took work:\n" << coordinator.err();
   EXPECT_EQ(coordinator.err().find("joined"), std::string::npos) << coordinator.err();
-  background_.push_back(spawn(secured(certs + "/worker1.xml", {"worker", "--id", "member"}), dir_, "member"));
+  start({"worker", "--security", certs + "/worker1", "--id", "worker1.member"}, "member");
   ASSERT_EQ(wait_exit(coordinator, 60.0), 0) << coordinator.err();
   expect_exactly_one_result_per_job(db, 20);
-  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id <> 'member'"), 0);
-  EXPECT_EQ(value(db, "SELECT count(*) FROM workers WHERE worker_id IN ('stranger', 'impostor')"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id <> 'worker1.member'"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM workers WHERE worker_id IN ('stranger', 'worker1.impostor')"), 0);
   EXPECT_EQ(digest(db), expected);
+  for (const Process* spy : {&open_spy, &foreign_spy}) {
+    EXPECT_NE(spy->err().find("spying on"), std::string::npos) << spy->err();
+    EXPECT_EQ(spy->out(), "") << "a stranger read job batches (" << spy->err_path << ")";
+  }
+}
+
+// A worker identity of the campaign's own CA cannot answer for another's
+// worker (issue 13: a second identity of the CA forged 385 of 400). worker2
+// learns every batch leased to worker1.honest (through a spy holding
+// worker1's identity, in a process of its own) and answers each at once, from
+// its own partition, with a plausible result under worker1.honest's id and
+// the batch's lease id, and announces worker1.honest with another pid; a
+// writer of its own into worker1's partition is refused. Nothing forged is
+// stored and the campaign finishes with the in-process digest.
+TEST_F(FarmE2E, AWorkerIdentityCannotAnswerForAnother) {
+  if (!have_openssl()) GTEST_SKIP() << "openssl is not installed; skipped";
+  const std::string certs = path("certs");
+  ASSERT_TRUE(make_identities(certs, "worker1 worker2"));
+  const std::string s = sweep("impersonation", 12, "\"none\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("impersonation.db");
+  bus::BusOptions options;
+  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  options.security = bus::load_security(certs + "/worker2");
+  bus::WorkerEndpoint forger("worker2.forger", options);
+  bus::BusOptions claiming = options;  // worker2's certificate claiming worker1's partition
+  claiming.security.identity = "worker1";
+  try {
+    bus::WorkerEndpoint refused("worker1.forger", claiming);
+    ADD_FAILURE() << "worker2's identity created writers in worker1's partition";
+  } catch (const bus::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("refused by DDS Security"), std::string::npos) << e.what();
+  }
+  Process& coordinator =
+      start({"coordinator", s, "--db", db, "--progress", "log", "--security", certs + "/coordinator"}, "coordinator");
+  Process& honest =
+      start({"worker", "--security", certs + "/worker1", "--id", "worker1.honest", "--throttle", "0.3"}, "honest");
+  background_.push_back(
+      spawn({CAFARM_ROGUE_BIN, "spy", domain_, "cafarm.jobs.worker1.*", certs + "/worker1"}, dir_, "spy"));
+  const Process& spy = background_.back();
+  constexpr double kForgedElapsedS = 12345.0;  // marks a forged result in results.elapsed_s
+  std::size_t forged_batches = 0;
+  std::string forger_error;
+  std::atomic<bool> finished{false};
+  std::thread forging([&] {
+    try {
+      std::size_t lines_read = 0;
+      while (!finished.load()) {
+        std::istringstream lines(spy.out());
+        std::string line;
+        for (std::size_t n = 0; std::getline(lines, line); ++n) {
+          if (n < lines_read || line.empty()) continue;
+          lines_read = n + 1;
+          const nlohmann::json batch = nlohmann::json::parse(line);
+          bus::ResultBatch answer;
+          answer.worker_id = batch.at("worker_id").get<std::string>();
+          answer.campaign = batch.at("campaign").get<std::string>();
+          answer.lease_id = batch.at("lease_id").get<std::uint64_t>();
+          for (const auto& job : batch.at("jobs")) {
+            bus::Result r;
+            r.job_number = job.at(0).get<std::uint64_t>();
+            r.ok = true;
+            r.spec_json = job.at(1).get<std::string>();
+            r.result_json = canonical_result(JobResult{});  // a consistent correct rejection
+            r.elapsed_s = kForgedElapsedS;
+            answer.results.push_back(r);
+          }
+          forger.publish_results(answer);
+          bus::WorkerStatus status;  // the same worker id "restarted" elsewhere
+          status.worker_id = answer.worker_id;
+          status.host = "forger";
+          status.pid = getpid();
+          status.capacity = 1024;
+          forger.publish_status(status);
+          ++forged_batches;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    } catch (const std::exception& e) {
+      forger_error = e.what();
+    }
+  });
+  const int status = wait_exit(coordinator, 90.0);
+  finished = true;
+  forging.join();
+  ASSERT_EQ(forger_error, "");
+  const std::string log = coordinator.err();
+  ASSERT_EQ(status, 0) << log;
+  EXPECT_GT(forged_batches, 0u) << "the spy read no batch of worker1:\n" << spy.err();
+  expect_exactly_one_result_per_job(db, 12);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE elapsed_s = 12345"), 0) << "forged results were stored";
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id <> 'worker1.honest'"), 0);
+  EXPECT_GT(value(db, "SELECT rejected FROM campaigns"), 0);
+  EXPECT_NE(log.find("results under worker id worker1.honest from the DDS Security identity worker2"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("ignored worker worker1.honest announced by the DDS Security identity worker2"), std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("restarted"), std::string::npos) << log;
+  EXPECT_EQ(digest(db), expected);
+  kill(honest.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(honest, 10.0), 0) << "the worker survives";
 }
 
 // A small finished store to refuse things against.

@@ -2,8 +2,12 @@
 // A rogue participant for the farm's end-to-end tests (issue 13), built from
 // the farm's IDL with Cyclone's C API rather than the project's adapter: it
 // subscribes to the job batches of every partition ("*"), as any participant
-// on an unsecured domain can, and sees every job, its spec and its lease id.
+// on an unsecured domain can, and sees every job, its spec and its lease id;
+// with a DDS Security identity, of the partitions its permissions allow.
 // Forged results go out through bus::WorkerEndpoint (any id, any lease).
+// Cyclone 0.10.2's access control holds one identity per process (the first
+// secured participant's rights serve every later one): a test that needs a
+// second identity runs it in another process (cafarm_rogue, rogue_main.cpp).
 #include <dds/dds.h>
 
 #include <cstdint>
@@ -18,12 +22,17 @@ namespace cafarm::e2e {
 
 class JobBatchSpy {
  public:
-  explicit JobBatchSpy(std::uint32_t domain) {
-    participant_ = check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant");
+  explicit JobBatchSpy(std::uint32_t domain, const std::string& partition = "*", const bus::Security& security = {}) {
+    dds_qos_t* qos = dds_create_qos();
+    if (security.enabled())
+      for (const auto& [name, value] : bus::security_properties(security)) dds_qset_prop(qos, name.c_str(), value.c_str());
+    participant_ = dds_create_participant(domain, qos, nullptr);
+    dds_delete_qos(qos);
+    check(participant_, "dds_create_participant");
     const dds_entity_t topic =
         check(dds_create_topic(participant_, &cafarm_bus_JobBatch_desc, "cafarm_JobBatch", nullptr, nullptr), "dds_create_topic");
-    dds_qos_t* qos = dds_create_qos();
-    dds_qset_partition1(qos, "*");
+    qos = dds_create_qos();
+    dds_qset_partition1(qos, partition.c_str());
     const dds_entity_t subscriber = dds_create_subscriber(participant_, qos, nullptr);
     dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
     dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
