@@ -8,7 +8,11 @@
      Unicast only: no multicast leaves the hosts. Use with
        export CYCLONEDDS_URI=file:///etc/cafarm/lan.xml
      Ports used (domain d, participant index i): 7410+250d+2i and 7411+250d+2i (UDP).
-     Keep the farm on a trusted network (see docs/deploy.md, "Security"). -->
+     DDS Security is not in this file: every cafarm process on the LAN names its
+     identity with --security DIR (deploy/security/make-certs.sh), as the systemd
+     unit, deploy/launch-hosts.sh and the Slurm script do by default; --security
+     none runs unsecured, with a warning, for a trusted lab network only
+     (docs/deploy.md, section 5). -->
 <CycloneDDS>
   <Domain id="17">                                        <!-- 1. domain id -->
     <General>

@@ -29,8 +29,9 @@ add_test(NAME Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree PROPERTIES LABELS e2e TIMEOUT 300)
 
-# deploy/launch-hosts.sh (its ssh options) and deploy/slurm/cafarm.sbatch (its
-# cleanup on every exit path) with local stand-ins for ssh and Slurm.
-add_test(NAME Deploy.LaunchersPassSshOptionsAndCleanUpOnEveryExit
+# deploy/launch-hosts.sh (secured by default, across network namespaces; its ssh
+# options) and deploy/slurm/cafarm.sbatch (its own campaign CA; its cleanup on
+# every exit path) with local stand-ins for ssh and Slurm.
+add_test(NAME Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_scripts_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
-set_tests_properties(Deploy.LaunchersPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
+set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
