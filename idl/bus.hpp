@@ -84,6 +84,8 @@ struct StatusEvent {
 // and a worker identity read only its own job partitions and publish only into
 // its own partition "<farm>.workers.<identity>"; a worker's id is
 // "<identity>.<suffix>", so an id is bound to the certificate that may speak for it.
+// One identity per process: Cyclone 0.10.2's access-control plugin checks every
+// participant of a process against the rights of the first secured one.
 struct Security {
   std::string dir;       // the identity directory; empty: no DDS Security
   std::string identity;  // its name (DIR/name, the certificate's CN)
