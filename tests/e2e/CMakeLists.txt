@@ -4,18 +4,23 @@
 # run as root, so no packet can leave the machine.
 find_package(SQLite3 REQUIRED)
 add_executable(cafarm_e2e_tests farm_e2e_test.cpp store_test.cpp simulate_cli_test.cpp trace_cli_test.cpp job_cost_test.cpp
-                                 lease_test.cpp)
+                                 lease_test.cpp identity_test.cpp)
 target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQLite3 GTest::gtest GTest::gtest_main)
 # The rogue participant (rogue_participant.hpp) is built from the IDL's generated C
 # types; their code is compiled once, in cafarm_bus.
 target_include_directories(cafarm_e2e_tests PRIVATE $<TARGET_PROPERTY:cafarm_idl,INTERFACE_INCLUDE_DIRECTORIES>)
+# The rogue as a process of its own: a second DDS Security identity beside the test's.
+add_executable(cafarm_rogue rogue_main.cpp)
+target_link_libraries(cafarm_rogue PRIVATE cafarm_bus nlohmann_json::nlohmann_json)
+target_include_directories(cafarm_rogue PRIVATE $<TARGET_PROPERTY:cafarm_idl,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(cafarm_e2e_tests PRIVATE
   CAFARM_BIN="$<TARGET_FILE:cafarm>"
+  CAFARM_ROGUE_BIN="$<TARGET_FILE:cafarm_rogue>"
   CAFARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   CAFARM_TEST_VERSION="${PROJECT_VERSION}"
   CAFARM_LOOPBACK_XML="${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml"
   CAFARM_MAKE_CERTS="${CMAKE_SOURCE_DIR}/deploy/security/make-certs.sh")
-add_dependencies(cafarm_e2e_tests cafarm)
+add_dependencies(cafarm_e2e_tests cafarm cafarm_rogue)
 gtest_discover_tests(cafarm_e2e_tests PROPERTIES LABELS e2e TIMEOUT 180 DISCOVERY_TIMEOUT 60)
 
 # cmake --install, the prefix moved, the installed binary's farm digest and an
@@ -24,8 +29,9 @@ add_test(NAME Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree PROPERTIES LABELS e2e TIMEOUT 300)
 
-# deploy/launch-hosts.sh (its ssh options) and deploy/slurm/cafarm.sbatch (its
-# cleanup on every exit path) with local stand-ins for ssh and Slurm.
-add_test(NAME Deploy.LaunchersPassSshOptionsAndCleanUpOnEveryExit
+# deploy/launch-hosts.sh (secured by default, across network namespaces; its ssh
+# options) and deploy/slurm/cafarm.sbatch (its own campaign CA; its cleanup on
+# every exit path) with local stand-ins for ssh and Slurm.
+add_test(NAME Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_scripts_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
-set_tests_properties(Deploy.LaunchersPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
+set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
