@@ -98,8 +98,11 @@ class Coordinator {
     while (done_ < states_.size()) {
       if (options_.stop != nullptr && options_.stop->load()) break;
       endpoint_.wait(0.05);
-      handle_status();
+      // Results before statuses: a worker that flushed its results and then
+      // left (SIGTERM) had them in our reader before its departure, so they
+      // count under its lease before the departure takes the lease back.
       handle_results();
+      handle_status();
       if (since(start) >= options_.settle_s) assign();
       if (since(last_lease_check) >= 0.5) {
         check_leases();

@@ -35,12 +35,12 @@ TEST(SimulateCli, JsonHasTheTable4_2FieldsAndIsIdenticalForEveryThreadCount) {
 TEST(SimulateCli, SweepJsonIsIdenticalForEveryThreadCountAndMatchesItsDigest) {
   const std::string sweep = std::string(CAFARM_SOURCE_DIR) + "/examples/thesis/table-4-5.toml";
   // The full sweep is 7600 jobs; the digest run covers it, the JSON run too.
-  const CliRun a = cafarm("simulate --sweep " + sweep + " --threads 1 --digest");
-  const CliRun b = cafarm("simulate --sweep " + sweep + " --threads 2 --digest");
+  const CliRun a = cafarm("simulate --sweep " + sweep + " --threads 1 --digest --quiet");
+  const CliRun b = cafarm("simulate --sweep " + sweep + " --threads 2 --digest --quiet");
   ASSERT_EQ(a.exit_code, 0) << a.out;
   EXPECT_EQ(a.out, b.out);
   EXPECT_EQ(a.out.size(), 65u);  // 64 hex digits and a newline
-  const CliRun json = cafarm("simulate --sweep " + sweep + " --threads 2 --json");
+  const CliRun json = cafarm("simulate --sweep " + sweep + " --threads 2 --json --quiet");
   ASSERT_EQ(json.exit_code, 0) << json.out;
   const nlohmann::json j = nlohmann::json::parse(json.out);
   ASSERT_EQ(j["results"].size(), 2u);
