@@ -22,3 +22,7 @@ cafarm_test_suite(cafarm_functional_tests functional)
 if(CAFARM_BUILD_FARM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
   add_subdirectory(e2e)
 endif()
+
+# The analysis tools' own tests (Python's unittest, Debian's /usr/bin/python3).
+add_test(NAME tools.deliberative_stats COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/deliberative_stats_test.py)
+set_tests_properties(tools.deliberative_stats PROPERTIES LABELS unit)

@@ -14,11 +14,14 @@ vertical separation at the closest approach [ft]; the route deviation of the ale
 (how far the equipped host flew from its unequipped trajectory after the first alert,
 the job lines' "route_deviation"): mean and 95th percentile of its per-run mean [m].
 Then the targets: TPX against the 10 Hz reactive logic with the 2 Hz detection, and
-TPX+detect10 against it at equal (10 Hz) detection.
+TPX+detect10 against it at equal (10 Hz) detection, each with the paired comparison
+on the same encounters (how many fail with one logic only, each way, and the two-sided
+exact McNemar p of that split).
 """
 import json
 import sys
 from collections import defaultdict
+from math import comb
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -58,6 +61,7 @@ def main(paths):
                     order.append(key)
                 r = dict(d["result"])
                 r["route_deviation"] = d.get("route_deviation")
+                r["encounter_index"] = s["encounter_index"]
                 groups[key].append(r)
     print("| seed | condition | logic | NM | RR [95% CI] | alerts | Pr(UA) | NM_res | NM t_lin<9 s | 9-15 s | >=15 s "
           "| timely: h-miss p5 / p50 [ft] | v-miss p5 / p50 [ft] | route dev. mean / p95 [m] |")
@@ -114,13 +118,41 @@ def targets(groups, improved="CAS-30-500-TPX", reactive_10="CAS-30-500", reactiv
             ours, theirs, what = res(rs), res(r10), "NM_res"
         same_alerts = sum(r["alert"] for r in rs) == sum(r["alert"] for r in r2) and \
             sum(r["outcome"] in ("FA", "IN") for r in rs) == sum(r["outcome"] in ("FA", "IN") for r in r2)
-        rows.append((seed, cond, what, ours, theirs, ours <= theirs, same_alerts))
+        only_ours, only_theirs = discordant(rs, r10, coop)
+        rows.append((seed, cond, what, ours, theirs, ours <= theirs, same_alerts, only_ours, only_theirs))
     if not rows:
         return
-    print(f"\n| seed | condition | measure | {improved} | {reactive_10} | target met | alerts and UA as {reactive_2} |")
-    print("|---|---|---|---|---|---|---|")
-    for seed, cond, what, ours, theirs, met, same in rows:
-        print(f"| {seed} | {cond} | {what} | {ours} | {theirs} | {'yes' if met else 'NO'} | {'yes' if same else 'NO'} |")
+    print(f"\n| seed | condition | measure | {improved} | {reactive_10} | target met | alerts and UA as {reactive_2} "
+          f"| fails only with {improved} / only with {reactive_10} | exact McNemar p |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for seed, cond, what, ours, theirs, met, same, only_ours, only_theirs in rows:
+        print(f"| {seed} | {cond} | {what} | {ours} | {theirs} | {'yes' if met else 'NO'} | {'yes' if same else 'NO'} "
+              f"| {only_ours} / {only_theirs} | {mcnemar_p(only_ours, only_theirs):.2f} |")
+
+
+def failure(r, coop):
+    """The target's failure of one run: an NMAC (cooperative), an NMAC after an alert (non-cooperative)."""
+    return r["nmac"] if coop else r["outcome"] in ("LA", "IN")
+
+
+def discordant(ours, theirs, coop):
+    """The paired comparison on the same encounters (the same campaign seed): how many fail
+    with one logic only, each way."""
+    by_index = {r["encounter_index"]: failure(r, coop) for r in theirs}
+    only_ours = sum(1 for r in ours if failure(r, coop) and not by_index[r["encounter_index"]])
+    only_theirs = sum(1 for r in ours if not failure(r, coop) and by_index[r["encounter_index"]])
+    return only_ours, only_theirs
+
+
+def mcnemar_p(b, c):
+    """Two-sided exact McNemar (sign) test of b against c discordant pairs: the probability,
+    were both logics equally safe, of a split at least this uneven."""
+    n = b + c
+    if n == 0:
+        return 1.0
+    k = min(b, c)
+    tail = sum(comb(n, i) for i in range(k + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
 
 
 if __name__ == "__main__":
