@@ -12,6 +12,7 @@ option(CAFARM_WERROR "Treat compiler warnings as errors (CI sets this)" OFF)
 option(CAFARM_BUILD_FARM "Build the DDS/SQLite farm (coordinator, worker)" ON)
 option(CAFARM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CAFARM_BUILD_BENCH "Build the benchmarks" ON)
+option(CAFARM_BUILD_FUZZ "Build the libFuzzer targets (clang only; deploy/fuzz.sh)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(CAFARM_WERROR)
@@ -52,6 +53,9 @@ if(CAFARM_BUILD_TESTS)
 endif()
 if(CAFARM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CAFARM_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # `cmake --install build --prefix P`: P/bin/cafarm, its data in P/share/cafarm

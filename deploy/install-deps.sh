@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package cafarm's build, tests, plots and farm need.
 # Idempotent: apt-get skips what is already installed.
+#   deploy/install-deps.sh          what building, testing and running cafarm need
+#   deploy/install-deps.sh --fuzz   and clang with libFuzzer for deploy/fuzz.sh (CI)
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
@@ -20,6 +22,11 @@ packages=(
   python3-matplotlib                 # every figure: cafarm report --figures/--html, tools/trace/plot.py
   chromium                           # the test that opens the HTML report in headless Chromium
 )
+case "${1:-}" in
+  "") ;;
+  --fuzz) packages+=(clang libclang-rt-14-dev) ;;   # deploy/fuzz.sh: libFuzzer, ASan, UBSan
+  *) echo "install-deps.sh: unknown option '$1' (allowed: --fuzz)" >&2; exit 2 ;;
+esac
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 missing=()
