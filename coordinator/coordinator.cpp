@@ -197,6 +197,14 @@ class Coordinator {
           take_back(w, true);
         } else if (!w.alive) {
           log("worker " + id + " joined (" + e.status.host + ", pid " + std::to_string(e.status.pid) + ")");
+          // Across hosts the bus leaves the machine: say so loudly once when it is unsecured.
+          if (!options_.bus.security.enabled() && !warned_unsecured_hosts_ && e.status.host != bus::this_host_name()) {
+            warned_unsecured_hosts_ = true;
+            log("WARNING: worker " + id + " of host " + e.status.host +
+                " joined a farm without DDS Security: anyone on this network can read every job and forge results. "
+                "Run every process with --security DIR (deploy/security/make-certs.sh, docs/deploy.md section 5), "
+                "or --security none only on a trusted lab network");
+          }
         }
         w.alive = true;
         w.status = e.status;
@@ -689,6 +697,7 @@ class Coordinator {
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
   std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0, impostors_logged_ = 0;
   bool hinted_ = false;
+  bool warned_unsecured_hosts_ = false;  // the unsecured-farm-across-hosts warning, once
   std::string spec_cache_;
   Clock::time_point start_;
 };

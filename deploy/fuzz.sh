@@ -2,11 +2,11 @@
 # Fuzzes the text a campaign takes from outside (issue 13) with libFuzzer:
 # the sweep parser, the worker's job-spec parser and the coordinator's result
 # parser, each for SECONDS (default 60), with AddressSanitizer and
-# UndefinedBehaviorSanitizer on the instrumented simulation library. Built
-# with clang (Debian's clang and libclang-rt-14-dev) into ./build-fuzz; the
+# UndefinedBehaviorSanitizer on the instrumented simulation library
+# (deploy/sanitized-build.sh: clang, Debian's libclang-rt-14-dev); the
 # seed corpora are in tests/fuzz/corpus/. Any crash, hang (> 10 s on one
 # input), leak or undefined behaviour fails the run and leaves its input as
-# build-fuzz/<target>-crash-*. CI runs it after the tests.
+# build-sanitize/<target>-crash-*. CI runs it after the tests.
 #   deploy/fuzz.sh [SECONDS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,25 +15,21 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   echo "fuzz.sh: SECONDS must be a whole number >= 1, got '$seconds'" >&2
   exit 2
 fi
-sanitizers="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DCAFARM_BUILD_FARM=OFF -DCAFARM_BUILD_TESTS=OFF -DCAFARM_BUILD_BENCH=OFF -DCAFARM_BUILD_FUZZ=ON \
-  -DCMAKE_CXX_FLAGS="$sanitizers" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_sweep fuzz_job_spec fuzz_result
+deploy/sanitized-build.sh fuzz_sweep fuzz_job_spec fuzz_result
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 status=0
 for target in sweep job_spec result; do
-  corpus="build-fuzz/corpus-$target"   # grows from the checked-in seeds; the seeds stay unchanged
+  corpus="build-sanitize/corpus-$target"   # grows from the checked-in seeds; the seeds stay unchanged
   mkdir -p "$corpus"
   echo "fuzz.sh: fuzz_$target for $seconds s"
-  if ! build-fuzz/bin/fuzz_$target -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
-       -print_final_stats=1 -artifact_prefix="build-fuzz/$target-" "$corpus" "tests/fuzz/corpus/$target" \
-       > "build-fuzz/fuzz_$target.log" 2>&1; then
-    echo "fuzz.sh: fuzz_$target FAILED (build-fuzz/fuzz_$target.log, inputs build-fuzz/$target-*):" >&2
-    tail -40 "build-fuzz/fuzz_$target.log" >&2
+  if ! build-sanitize/bin/fuzz_$target -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
+       -print_final_stats=1 -artifact_prefix="build-sanitize/$target-" "$corpus" "tests/fuzz/corpus/$target" \
+       > "build-sanitize/fuzz_$target.log" 2>&1; then
+    echo "fuzz.sh: fuzz_$target FAILED (build-sanitize/fuzz_$target.log, inputs build-sanitize/$target-*):" >&2
+    tail -40 "build-sanitize/fuzz_$target.log" >&2
     status=1
   else
-    grep -E "stat::number_of_executed_units|cov:" "build-fuzz/fuzz_$target.log" | tail -2
+    grep -E "stat::number_of_executed_units|cov:" "build-sanitize/fuzz_$target.log" | tail -2
   fi
 done
 exit $status

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <dds/dds.h>
 
 #include "farm.h"
@@ -542,6 +544,12 @@ void CoordinatorEndpoint::forget_worker(const std::string& worker_id) {
   check(dds_delete(it->second), "dds_delete(job publisher)");
   job_publishers_.erase(it);
   job_writers_.erase(worker_id);
+}
+
+std::string this_host_name() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "host";
+  return std::string(host).substr(0, kMaxIdLength);
 }
 
 }  // namespace cafarm::bus

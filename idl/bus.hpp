@@ -132,6 +132,9 @@ std::string farm_name_error(const std::string& farm);
 
 // Maximum length of ids and campaign tokens on the wire (string<63>).
 inline constexpr std::size_t kMaxIdLength = 63;
+// This machine's host name, at most kMaxIdLength characters ("host" if it has none):
+// WorkerStatus.host, and what the coordinator compares it with.
+std::string this_host_name();
 
 // Empty when a worker of `security` may use `worker_id` (1..63 characters;
 // with DDS Security "<identity>.<suffix>", speaks_for), else why not.

@@ -24,9 +24,7 @@ std::string make_worker_id(const bus::Security& security) {
     s << security.identity << "." << getpid() << "-" << std::hex << (rd() & 0xffffffu);
     return s.str();
   }
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
-  s << std::string(host).substr(0, 40) << "-" << getpid() << "-" << std::hex << (rd() & 0xffffffu);
+  s << bus::this_host_name().substr(0, 40) << "-" << getpid() << "-" << std::hex << (rd() & 0xffffffu);
   return s.str().substr(0, bus::kMaxIdLength);
 }
 
@@ -70,11 +68,7 @@ int Worker::run() {
   bus::WorkerEndpoint endpoint(options_.worker_id, options_.bus);
   bus::WorkerStatus status;
   status.worker_id = options_.worker_id;
-  {
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    status.host = host;
-  }
+  status.host = bus::this_host_name();
   status.pid = static_cast<std::int32_t>(getpid());
   status.capacity = options_.capacity;
   status.state = bus::WorkerState::idle;

@@ -135,6 +135,8 @@ TEST_F(FarmE2E, OneAndThreeWorkersGiveTheInProcessDigest) {
     const Outcome o = cmd({"run", s, "--db", db, "--workers", workers, "--progress", "log"}, true, 150.0);
     ASSERT_EQ(o.status, 0) << o.err;
     EXPECT_NE(o.out.find("CAS-30-500"), std::string::npos) << "metric table expected on stdout:\n" << o.out;
+    // Workers of this host only: no warning about an unsecured farm across hosts.
+    EXPECT_EQ(o.err.find("without DDS Security"), std::string::npos) << o.err;
     EXPECT_EQ(digest(db), expected) << workers << " workers";
     expect_exactly_one_result_per_job(db, 60);
     EXPECT_EQ(value(db, "SELECT count(*) FROM encounters WHERE campaign_id = 1"), 30);
@@ -724,6 +726,11 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   EXPECT_EQ(value(db, "SELECT rejected FROM campaigns"), static_cast<long long>(sent));
   EXPECT_NE(coordinator.err().find("rejected a result from rogue-worker"), std::string::npos) << coordinator.err();
   EXPECT_NE(coordinator.err().find("impossible result"), std::string::npos) << coordinator.err();
+  // The rogues announce host "test", not this one: an unsecured farm across hosts is said loudly, once.
+  const std::string warning = "of host test joined a farm without DDS Security";
+  const std::size_t first = coordinator.err().find(warning);
+  EXPECT_NE(first, std::string::npos) << coordinator.err();
+  EXPECT_EQ(coordinator.err().find(warning, first + 1), std::string::npos) << coordinator.err();
   EXPECT_EQ(digest(db), expected);
   stop(honest);
 }
