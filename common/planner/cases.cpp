@@ -1,5 +1,7 @@
 #include "planner/cases.hpp"
 
+#include "core/json_integer.hpp"
+
 #include "core/data_dir.hpp"
 
 #include <algorithm>
@@ -242,7 +244,7 @@ std::vector<PlannerCase> case_set_from_json(const std::string& text) {
   std::vector<PlannerCase> out;
   for (const json& j : root.at("cases")) {
     PlannerCase c;
-    c.id = j.at("id").get<int>();
+    c.id = json_integer<int>(j, "id");
     c.kind = j.at("kind").get<std::string>();
     c.inputs = inputs_from_json(j);
     compute_case_geometry(c);

@@ -1,5 +1,7 @@
 #include "sim/job.hpp"
 
+#include "core/json_integer.hpp"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -59,8 +61,8 @@ void to_json(nlohmann::json& j, const JobSpec& s) {
 }
 
 void from_json(const nlohmann::json& j, JobSpec& s) {
-  s.campaign_seed = j.at("campaign_seed").get<std::uint64_t>();
-  s.encounter_index = j.at("encounter_index").get<std::uint64_t>();
+  s.campaign_seed = json_integer<std::uint64_t>(j, "campaign_seed");
+  s.encounter_index = json_integer<std::uint64_t>(j, "encounter_index");
   s.condition = j.at("condition").get<ConditionSpec>();
   s.logic = j.at("logic").get<std::string>();
   s.step_s = j.at("step_s").get<double>();
@@ -102,7 +104,7 @@ void from_json(const nlohmann::json& j, JobResult& r) {
   r.min_vertical_m = j.at("min_vertical_m").get<double>();
   r.min_horizontal_unequipped_m = j.at("min_horizontal_unequipped_m").get<double>();
   r.min_vertical_unequipped_m = j.at("min_vertical_unequipped_m").get<double>();
-  r.conflicts = j.at("conflicts").get<int>();
+  r.conflicts = json_integer<int>(j, "conflicts");
   r.clear_of_conflict = j.at("clear_of_conflict").get<bool>();
   r.feedback_availability = j.at("feedback_availability").get<double>();
   r.feedback_error = j.at("feedback_error").get<double>();

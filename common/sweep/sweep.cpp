@@ -1,5 +1,7 @@
 #include "sweep/sweep.hpp"
 
+#include "core/json_integer.hpp"
+
 #include <fstream>
 #include <limits>
 #include <set>
@@ -244,8 +246,8 @@ Sweep sweep_from_json(const std::string& json) {
   const nlohmann::json j = nlohmann::json::parse(json);
   Sweep s;
   s.name = j.at("name").get<std::string>();
-  s.encounter_count = j.at("encounter_count").get<std::uint64_t>();
-  s.seed = j.at("seed").get<std::uint64_t>();
+  s.encounter_count = json_integer<std::uint64_t>(j, "encounter_count");
+  s.seed = json_integer<std::uint64_t>(j, "seed");
   s.step_s = j.at("step_s").get<double>();
   s.conditions = j.at("conditions").get<std::vector<ConditionSpec>>();
   s.logics = j.at("logics").get<std::vector<std::string>>();

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "sim/job.hpp"
 
 namespace cafarm {
@@ -78,4 +80,31 @@ TEST(ResultProblems, ImpossibleResultsAreNamedAndConsistentOnesPass) {
 }
 
 }  // namespace
+// Whole numbers off the bus are checked before they are converted (tests/fuzz
+// found "campaign_seed": 4.4e91, a float-to-integer cast out of range).
+TEST(JobSpecJson, WholeNumbersOutOfRangeOrNotWholeAreRefusedNamingTheField) {
+  JobSpec spec;
+  spec.campaign_seed = 7;
+  spec.encounter_index = 3;
+  spec.logic = "CAS-30-500";
+  const nlohmann::json good = spec;
+  EXPECT_EQ(good.get<JobSpec>().campaign_seed, 7u);
+  for (const char* bad : {"4.4e91", "1.5", "-1", "18446744073709551616", "\"7\""}) {
+    nlohmann::json j = good;
+    j["campaign_seed"] = nlohmann::json::parse(bad);
+    try {
+      (void)j.get<JobSpec>();
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("campaign_seed: a whole number in [0, 18446744073709551615]"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  JobResult result;
+  nlohmann::json r = result;
+  r["conflicts"] = 3e10;
+  EXPECT_THROW((void)r.get<JobResult>(), std::invalid_argument);
+}
+
 }  // namespace cafarm
