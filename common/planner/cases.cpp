@@ -442,7 +442,7 @@ std::string plan_case_json(const std::string& json_in) {
              {"critical", c.critical},
              {"worst_constraint",
               {{"row", r.constraints.worst_index},
-               {"name", constraint_row_name(r.constraints.worst_index, params.collocation_points)},
+               {"name", pb.row_name(r.constraints.worst_index)},
                {"t_s", r.constraints.worst_index >= 0
                            ? pb.collocation_time_s(std::min(r.constraints.worst_index / kConstraintsPerPoint,
                                                             pb.num_points() - 1))

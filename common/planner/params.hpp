@@ -80,6 +80,17 @@ struct PlannerParams {
   double volume_margin_vertical_accel_mps2 = 0.0;  // a_V: H grows by a_V min(t, t_a)^2 / 2 (unpredicted climb or descent)
   double volume_margin_accel_time_max_s = 0.0;     // t_a: the prediction time over which a_V acts at most
 
+  // --- extra rows of the improved logic's extras (docs/deliberative.md "+pathrate",
+  // "+between"); 0 = off, and then the NLP is Problem 5.3.1 exactly (17 N + 1 rows) ---
+  // |gamma-dot| <= this at every collocation point after the first [rad/s]: the
+  // host's flight-path-rate limit (0.582 deg/s, Table 3.7 note b), which the
+  // planning model of eq. 5.2.3 does not have (it bounds n_z only).
+  double flight_path_rate_max_rad_s = 0.0;
+  // The obstacle row (eq. 5.2.8) also at this many equally spaced instants
+  // between two collocation points, so no plan passes through the volume
+  // between two of them.
+  int obstacle_substeps = 0;
+
   // --- field of regard for L3 (eq. 5.2.28; Table 3.8) ---
   double for_range_m = 5.0 * units::nm;
   double for_azimuth_rad = 110.0 * units::deg;

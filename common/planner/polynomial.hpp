@@ -47,12 +47,19 @@ struct PolyValue {
   S p, v, a, j;
 };
 
+// Position only (eq. 5.3.9a).
+template <class S>
+S poly_position(const std::array<S, 8>& a, double t) {
+  const double t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t, t6 = t5 * t, t7 = t6 * t;
+  return a[0] + a[1] * t + a[2] * (t2 / 2.0) + a[3] * (t3 / 6.0) + a[4] * (t4 / 12.0) + a[5] * (t5 / 20.0) +
+         a[6] * (t6 / 30.0) + a[7] * (t7 / 42.0);
+}
+
 template <class S>
 PolyValue<S> poly_evaluate(const std::array<S, 8>& a, double t) {
-  const double t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t, t6 = t5 * t, t7 = t6 * t;
+  const double t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t, t6 = t5 * t;
   PolyValue<S> r;
-  r.p = a[0] + a[1] * t + a[2] * (t2 / 2.0) + a[3] * (t3 / 6.0) + a[4] * (t4 / 12.0) + a[5] * (t5 / 20.0) +
-        a[6] * (t6 / 30.0) + a[7] * (t7 / 42.0);
+  r.p = poly_position(a, t);
   r.v = a[1] + a[2] * t + a[3] * (t2 / 2.0) + a[4] * (t3 / 3.0) + a[5] * (t4 / 4.0) + a[6] * (t5 / 5.0) +
         a[7] * (t6 / 6.0);
   r.a = a[2] + a[3] * t + a[4] * t2 + a[5] * t3 + a[6] * t4 + a[7] * t5;

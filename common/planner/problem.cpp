@@ -66,6 +66,8 @@ std::vector<std::string> PlannerParams::validate() const {
   check_range(e, "volume_growth_offset_s", volume_growth_offset_s, 0.0, 1e4);
   check_range(e, "volume_margin_vertical_accel_mps2", volume_margin_vertical_accel_mps2, 0.0, 100.0);
   check_range(e, "volume_margin_accel_time_max_s", volume_margin_accel_time_max_s, 0.0, 1e4);
+  check_range(e, "flight_path_rate_max_rad_s", flight_path_rate_max_rad_s, 0.0, 1.0);
+  check_range(e, "obstacle_substeps", obstacle_substeps, 0, 20);
   check_range(e, "final_azimuth_max_rad", final_azimuth_max_rad, 0.01, 3.14159);
   check_range(e, "jerk_max_mps3", jerk_max_mps3, 1e-3, 1e4);
   check_range(e, "track_change_max_rad", track_change_max_rad, 0.01, 3.14159);
@@ -184,6 +186,16 @@ PlanningProblem::PlanningProblem(const PlanningInputs& inputs, const PlannerPara
     inv_a2_[i] = 1.0 / std::pow(axes.horizontal_m, 2);
     inv_b2_[i] = 1.0 / std::pow(axes.vertical_m, 2);
   }
+  const int substeps = P.obstacle_substeps;
+  for (int i = 0; i + 1 < n && substeps > 0; ++i) {
+    for (int k = 1; k <= substeps; ++k) {
+      const double t = t_[i] + (t_[i + 1] - t_[i]) * k / (substeps + 1);
+      const VolumeAxes axes = protected_volume_axes(P, t);
+      sub_t_.push_back(t);
+      sub_inv_a2_.push_back(1.0 / std::pow(axes.horizontal_m, 2));
+      sub_inv_b2_.push_back(1.0 / std::pow(axes.vertical_m, 2));
+    }
+  }
 
   // Reduced solution space (eq. 5.4.1-5.4.9).
   const double tf = P.horizon_s;
@@ -286,13 +298,31 @@ ConstraintSummary PlanningProblem::summarize(const Eigen::VectorXd& c) const {
     ++s.violated_count;
     s.sum_squared_violation += v * v;
     s.max_violation_pct = std::max(s.max_violation_pct, v);
-    const bool obstacle = i == m - 1 || (i % kConstraintsPerPoint) == kObstacle;
+    const bool obstacle = is_obstacle_row(i);
     if (obstacle)
       s.max_obstacle_violation_pct = std::max(s.max_obstacle_violation_pct, v);
     else
       s.max_performance_violation_pct = std::max(s.max_performance_violation_pct, v);
   }
   return s;
+}
+
+bool PlanningProblem::is_obstacle_row(int row) const {
+  if (row < final_row()) return row % kConstraintsPerPoint == kObstacle;
+  return row == final_row() || row >= final_row() + 1 + path_rate_rows();
+}
+
+std::string PlanningProblem::row_name(int row) const {
+  const int n = params_.collocation_points;
+  if (row <= final_row() || row >= num_constraints()) return constraint_row_name(row, n);
+  const int extra = row - final_row() - 1;
+  if (extra < path_rate_rows())
+    return std::string(extra % 2 == 0 ? "flight path rate max" : "flight path rate min") + " at point " +
+           std::to_string(extra / 2 + 1);
+  const int sub = extra - path_rate_rows();
+  const int substeps = params_.obstacle_substeps;
+  return "obstacle between points " + std::to_string(sub / substeps) + " and " + std::to_string(sub / substeps + 1) +
+         " (t = " + std::to_string(sub_t_[static_cast<std::size_t>(sub)]) + " s)";
 }
 
 std::string constraint_row_name(int row, int collocation_points) {

@@ -23,6 +23,10 @@
 //
 // Constraints c (17 N + 1, eq. 5.3.23), normalised by eq. 5.4.12-5.4.13 and in percent
 // (Remark 5.4): c_i <= 0 is satisfied, c_i = 1 means a 1 % violation of its limit.
+// Row order: the 17 rows of each point, the final range rate (row 17 N), then the
+// improved logic's extra rows when PlannerParams turns them on (none in the
+// thesis's NLP): the flight-path rate max / min of points 1..N-1, and the
+// obstacle row at obstacle_substeps instants inside each of the N-1 intervals.
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -84,6 +88,7 @@ struct ConstraintSummary {
 
 // Readable name of constraint row k of the 17 N + 1 vector (e.g. "obstacle at
 // point 3", "final range rate"), and the time of its collocation point.
+// (Extra rows: PlanningProblem::row_name.)
 std::string constraint_row_name(int row, int collocation_points);
 
 // Result classes of Table 5.3 (tolerances in PlannerParams).
@@ -115,7 +120,13 @@ class PlanningProblem {
   const PlanningInputs& inputs() const { return inputs_; }
   const ModelConstants& model() const { return model_; }
   int num_points() const { return params_.collocation_points; }
-  int num_constraints() const { return kConstraintsPerPoint * params_.collocation_points + 1; }
+  int num_constraints() const { return final_row() + 1 + path_rate_rows() + substep_rows(); }
+  // Row of the final range-rate constraint (eq. 5.2.17).
+  int final_row() const { return kConstraintsPerPoint * params_.collocation_points; }
+  // Obstacle rows: per point, the final range rate and the substep rows.
+  bool is_obstacle_row(int row) const;
+  // Readable name of any row, extra rows included.
+  std::string row_name(int row) const;
   double load_factor_max() const { return nz_max_; }
   double load_factor_min() const { return nz_min_; }
   const VecZ& lower() const { return lo_; }  // bounds on z (physical)
@@ -159,6 +170,10 @@ class PlanningProblem {
  private:
   template <class S>
   void axis_coefficients(const S* z, std::array<std::array<S, 8>, 3>& coef) const;
+  int path_rate_rows() const {
+    return params_.flight_path_rate_max_rad_s > 0.0 ? 2 * (params_.collocation_points - 1) : 0;
+  }
+  int substep_rows() const { return params_.obstacle_substeps * (params_.collocation_points - 1); }
 
   PlanningInputs inputs_;
   PlannerParams params_;
@@ -175,6 +190,7 @@ class PlanningProblem {
   VecZ lo_, hi_;
   std::vector<double> t_;           // collocation times (eq. 5.3.22)
   std::vector<double> inv_a2_, inv_b2_;  // 1/a(t)^2, 1/b(t)^2 at the collocation points
+  std::vector<double> sub_t_, sub_inv_a2_, sub_inv_b2_;  // the same at the substep instants
 };
 
 // ---------------------------------------------------------------------------
@@ -261,6 +277,12 @@ S PlanningProblem::evaluate(const S* zbar, S* c, S* cost_terms) const {
     ci[kSpeedRateMin] = detail::rel_min(fs.speed_rate, -P.speed_rate_max_mps2);
     ci[kBankRateMax] = detail::rel_max(fs.bank_rate, P.bank_rate_max_rad_s);
     ci[kBankRateMin] = detail::rel_min(fs.bank_rate, -P.bank_rate_max_rad_s);
+    if (i > 0 && P.flight_path_rate_max_rad_s > 0.0) {
+      // Not at point 0: eq. 5.3.14 fixes its acceleration, so no variable changes it.
+      S* cr = c + final_row() + 1 + 2 * (i - 1);
+      cr[0] = detail::rel_max(fs.flight_path_rate, P.flight_path_rate_max_rad_s);
+      cr[1] = detail::rel_min(fs.flight_path_rate, -P.flight_path_rate_max_rad_s);
+    }
     // Obstacle (eq. 5.2.8, 5.2.10-5.2.11): outside iff E > 1; minimum constraint on E.
     S d[3];
     for (int k = 0; k < 3; ++k) d[k] = (intr_p0_[k] + intr_v_[k] * t) - p[k];
@@ -310,6 +332,15 @@ S PlanningProblem::evaluate(const S* zbar, S* c, S* cost_terms) const {
   }
   // Final range-rate constraint (eq. 5.2.17): psi_f = -r-dot <= 0; limit 0 -> eq. 5.4.12 "x".
   c[kConstraintsPerPoint * n] = detail::rel_max(S(-rr_final), 0.0);
+  // The obstacle row between collocation points (extra rows, off in the thesis's NLP).
+  S* cs = c + final_row() + 1 + path_rate_rows();
+  for (std::size_t k = 0; k < sub_t_.size(); ++k) {
+    const double t = sub_t_[k];
+    S d[3];
+    for (int j = 0; j < 3; ++j) d[j] = (intr_p0_[j] + intr_v_[j] * t) - poly_position(coef[j], t);
+    const S e = (d[0] * d[0] + d[1] * d[1]) * sub_inv_a2_[k] + d[2] * d[2] * sub_inv_b2_[k];
+    cs[k] = detail::rel_min(e, 1.0);
+  }
 
   if (cost_terms == nullptr) return S(0.0);
   const double h = P.horizon_s / (n - 1);

@@ -135,7 +135,7 @@ std::vector<int> screen_rows(const PlanningProblem& pb, const Eigen::VectorXd& c
   for (int k = 0; k < m; ++k) {
     const int type = k % kConstraintsPerPoint;
     if (k < kConstraintsPerPoint && type != kBankRateMax && type != kBankRateMin) continue;
-    if (k == m - 1 || type == kObstacle || c[k] > -kScreenMarginPct) use[k] = 1;
+    if (pb.is_obstacle_row(k) || c[k] > -kScreenMarginPct) use[k] = 1;
   }
   std::vector<int> rows;
   for (int k = 0; k < m; ++k)

@@ -84,6 +84,10 @@ std::pair<double, double> DeliberativeLogic::extrapolation_margins_m(double now_
 
 planner::PlannerParams DeliberativeLogic::planner_params_now(double now_s) const {
   planner::PlannerParams p = params_.planner;
+  // The planner extras: the host's flight-path rate, the volume between points.
+  if (params_.improvements.planner_flight_path_rate)
+    p.flight_path_rate_max_rad_s = params_.fallback.response.flight_path_rate_max_rad_s;
+  if (params_.improvements.planner_between_points) p.obstacle_substeps = params_.between_points_substeps;
   if (!params_.improvements.error_budget_volume) return p;
   // The error budget (ErrorBudget): the track's reported accuracy, the
   // intruder's unpredicted vertical acceleration over the host's vertical

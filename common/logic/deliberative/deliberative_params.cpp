@@ -18,8 +18,9 @@ namespace {
 constexpr const char* kNameForm =
     "expected \"CAS-<time threshold s>-<distance threshold ft>-TP\" (the thesis's logic) or \"...-TPX\" (the "
     "improved logic), optionally \"-TP+<ingredient>...\" or \"-TPX~<ingredient>...\" with ingredients of "
-    "volume, reactive, hysteresis, dense, envelope, fallback, accel, and the extras \"+detect10\" (detection at 10 Hz) "
-    "and \"+blind\" (track-loss-aware clearance) on either, "
+    "volume, reactive, hysteresis, dense, envelope, fallback, accel, and the extras \"+detect10\" (detection at 10 Hz), "
+    "\"+blind\" (track-loss-aware clearance), \"+pathrate\" (the host's flight-path rate in the planner) and "
+    "\"+between\" (the planner's obstacle constraint between collocation points) on either, "
     "then an optional \"@<planning rate>Hz\", numbers > 0 "
     "(e.g. CAS-30-500-TP, CAS-30-500-TPX@2Hz, CAS-30-500-TP+volume, CAS-30-500-TPX~reactive, CAS-30-500-TPX+detect10)";
 
@@ -29,7 +30,9 @@ struct Extra {
   bool Improvements::*flag;
 };
 constexpr Extra kExtras[] = {{"detect10", &Improvements::fast_detection},
-                             {"blind", &Improvements::track_loss_clearance}};
+                             {"blind", &Improvements::track_loss_clearance},
+                             {"pathrate", &Improvements::planner_flight_path_rate},
+                             {"between", &Improvements::planner_between_points}};
 
 // The ingredient flags in ingredient_names() order.
 
@@ -111,6 +114,8 @@ std::vector<std::string> DeliberativeParams::validate() const {
                                      {r.vertical_speed_max_mps, "vertical_speed_max_mps"}}) {
     check_range(errors, std::string("fallback.response.") + field, value, 0.0, 1e4, true);
   }
+  check(errors, between_points_substeps >= 1 && between_points_substeps <= 20,
+        "between_points_substeps = " + std::to_string(between_points_substeps) + ": allowed [1, 20]");
   check_range(errors, "fallback.turn_rad", fallback.turn_rad, 0.0, 3.14159266, true, "rad");
   check_range(errors, "fallback.switch_margin", fallback.switch_margin, 0.0, 10.0);
   check_range(errors, "fallback.horizon_s", fallback.horizon_s, 0.0, 120.0, true, "s");

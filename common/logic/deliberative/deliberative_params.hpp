@@ -144,6 +144,16 @@ struct Improvements {
   // fallback's cylinder widen by it too. So the host does not return to its
   // route on a guess while it cannot see the intruder.
   bool track_loss_clearance = false;
+  // Extras of the planner itself (added with "+pathrate" and "+between"; not
+  // ingredients of TPX: measured on their own, docs/deliberative.md).
+  // "+pathrate": the planner's NLP bounds the flight-path rate at the host's
+  // limit (ResponseModel::flight_path_rate_max_rad_s), so a plan's vertical
+  // manoeuvre is one the host can fly (PlannerParams::flight_path_rate_max_rad_s).
+  bool planner_flight_path_rate = false;
+  // "+between": the planner's obstacle constraint also between collocation
+  // points (between_points_substeps instants per interval;
+  // PlannerParams::obstacle_substeps), as "dense" does in the Assessor.
+  bool planner_between_points = false;
 
   bool operator==(const Improvements&) const = default;
 };
@@ -243,6 +253,10 @@ struct DeliberativeParams {
   InitialPlan initial_plan = InitialPlan::straight_line;
   // The improved logic's ingredients (all off: the thesis's logic) and its error budget.
   Improvements improvements;
+  // "+between": obstacle rows per interval of the planner's collocation
+  // points (1 s apart: every 0.2 s, as fine as a 300 m/s closure needs to
+  // cross no 60 m of the volume unseen). Open value.
+  int between_points_substeps = 4;
   ErrorBudget error_budget;
   FallbackParams fallback;
 
@@ -258,7 +272,7 @@ struct DeliberativeParams {
   // ingredient forms "-TP+<ingredient>..." / "-TPX~<ingredient>..."
   // (ingredient_names()), and the extras "+detect10"
   // (Improvements::fast_detection) and "+blind" (track_loss_clearance) on
-  // either; other fields from `base`.
+  // either, and the planner extras "+pathrate" and "+between"; other fields from `base`.
   // Throws std::invalid_argument naming the form for a malformed name and
   // the field with its range for a value out of range.
   static DeliberativeParams from_name(const std::string& name);

@@ -112,6 +112,18 @@ TEST(DeliberativeParams, ImprovedNamesSetTheIngredients) {
   }
   EXPECT_NE(error_of("CAS-30-500-TPX~blind").find("blind is added with +"), std::string::npos);
   EXPECT_NE(error_of("CAS-30-500-TP+blind+blind").find("named twice"), std::string::npos);
+
+  // The planner extras pathrate and between, in the same way.
+  EXPECT_FALSE(x.improvements.planner_flight_path_rate);
+  EXPECT_FALSE(x.improvements.planner_between_points);
+  for (const char* n : {"CAS-30-500-TPX+pathrate", "CAS-30-500-TPX+between", "CAS-30-500-TPX+pathrate+between",
+                        "CAS-30-500-TP+between@5Hz"}) {
+    const DeliberativeParams p = DeliberativeParams::from_name(n);
+    EXPECT_EQ(p.improvements.planner_flight_path_rate, std::string(n).find("pathrate") != std::string::npos) << n;
+    EXPECT_EQ(p.improvements.planner_between_points, std::string(n).find("between") != std::string::npos) << n;
+    EXPECT_EQ(p.name(), n);
+  }
+  EXPECT_NE(error_of("CAS-30-500-TPX~pathrate").find("pathrate is added with +"), std::string::npos);
 }
 
 // "+blind": a track re-acquired after a Predicted_Track spell counts as

@@ -549,5 +549,119 @@ TEST(PlannerCases, PlanCaseJson) {
   EXPECT_THROW(plan_case_json(j.dump()), std::invalid_argument);
 }
 
+// ---------------------------------------------------------------------------
+// The improved logic's extra rows ("+pathrate", "+between"): off in the
+// thesis's NLP (17 N + 1 rows), appended after the final range rate when on.
+
+VecZ straight_level_z(const PlanningProblem& pb, double speed_mps) {
+  VecZ z = VecZ::Zero();
+  z[0] = speed_mps;
+  z[1] = speed_mps * pb.params().horizon_s;
+  z[14] = pb.initial_track();
+  return z;
+}
+
+TEST(PlannerExtraRows, CountsAndOrder) {
+  const PlanningInputs in = head_on_inputs();
+  PlannerParams p;
+  EXPECT_EQ(PlanningProblem(in, p).num_constraints(), 17 * 31 + 1);
+  p.flight_path_rate_max_rad_s = 0.582 * units::deg;
+  EXPECT_EQ(PlanningProblem(in, p).num_constraints(), 17 * 31 + 1 + 2 * 30);
+  p.obstacle_substeps = 4;
+  const PlanningProblem pb(in, p);
+  EXPECT_EQ(pb.num_constraints(), 17 * 31 + 1 + 2 * 30 + 4 * 30);
+  EXPECT_EQ(pb.final_row(), 17 * 31);
+  EXPECT_TRUE(pb.is_obstacle_row(pb.final_row()));
+  EXPECT_TRUE(pb.is_obstacle_row(kObstacle + 17 * 3));
+  EXPECT_FALSE(pb.is_obstacle_row(pb.final_row() + 1));                    // flight path rate max, point 1
+  EXPECT_TRUE(pb.is_obstacle_row(pb.final_row() + 1 + 60));                // first substep row
+  EXPECT_EQ(pb.row_name(pb.final_row() + 1), "flight path rate max at point 1");
+  EXPECT_EQ(pb.row_name(pb.final_row() + 60), "flight path rate min at point 30");
+  EXPECT_EQ(pb.row_name(pb.final_row()), "final range rate");
+  EXPECT_NE(pb.row_name(pb.final_row() + 61).find("between points 0 and 1"), std::string::npos);
+  // The thesis's rows are the same numbers with or without the extra rows.
+  const VecZ zb = pb.initial_guess();
+  const Eigen::VectorXd c_extra = pb.constraints(zb);
+  const Eigen::VectorXd c_thesis = PlanningProblem(in, PlannerParams{}).constraints(zb);
+  EXPECT_EQ(c_extra.head(17 * 31 + 1), c_thesis);
+  PlannerParams bad;
+  bad.obstacle_substeps = 21;
+  ASSERT_FALSE(bad.validate().empty());
+  EXPECT_NE(bad.validate().front().find("obstacle_substeps"), std::string::npos);
+}
+
+TEST(PlannerExtraRows, FlightPathRateRowsAreTheRateAgainstItsLimit) {
+  PlannerParams p;
+  const double limit = 0.582 * units::deg;
+  p.flight_path_rate_max_rad_s = limit;
+  const PlanningProblem pb(make_inputs(0.0, Vec3(-20000.0, 0.0, 0.0), Vec3(-50.0, 0.0, 0.0)), p);
+  // Level and straight: gamma-dot = 0, each row -100 % (eq. 5.4.12-5.4.13).
+  const Eigen::VectorXd level = pb.constraints(pb.scale(straight_level_z(pb, 100.0)));
+  for (int k = pb.final_row() + 1; k < pb.num_constraints(); ++k) EXPECT_NEAR(level[k], -100.0, 1e-9) << k;
+  // A 150 m climb over the horizon: the rows are (gamma-dot - L) / L and
+  // (-L - gamma-dot) / L in percent, gamma-dot from the sampled flight path.
+  VecZ climb = straight_level_z(pb, 100.0);
+  climb[3] = -150.0;
+  const VecZ zb = pb.scale(climb);
+  const Eigen::VectorXd c = pb.constraints(zb);
+  const double h = 1e-3;
+  const std::vector<TrajectorySample> fine = pb.sample(zb, h);
+  double max_rate = 0.0;
+  for (int i = 1; i < pb.num_points(); ++i) {
+    const auto at = static_cast<std::size_t>(std::lround(pb.collocation_time_s(i) / h));
+    const std::size_t lo = at - 1, hi = std::min(at + 1, fine.size() - 1);
+    const double rate = (fine[hi].flight_path_rad - fine[lo].flight_path_rad) / ((hi - lo) * h);
+    max_rate = std::max(max_rate, std::fabs(rate));
+    const int row = pb.final_row() + 1 + 2 * (i - 1);
+    EXPECT_NEAR(c[row], (rate - limit) * 100.0 / limit, 0.5) << "point " << i;
+    EXPECT_NEAR(c[row + 1], (-limit - rate) * 100.0 / limit, 0.5) << "point " << i;
+  }
+  ASSERT_GT(max_rate, limit);  // this climb is too abrupt for the host
+  const ConstraintSummary s = pb.summarize(c);
+  EXPECT_GT(s.max_performance_violation_pct, 0.0);
+  EXPECT_LE(s.max_obstacle_violation_pct, 0.0);
+  // The thesis's rows do not see it: they are the same numbers without the extra rows.
+  const PlanningProblem thesis(pb.inputs(), PlannerParams{});
+  EXPECT_EQ(c.head(pb.final_row() + 1), thesis.constraints(zb));
+}
+
+TEST(PlannerExtraRows, SubstepRowsSeeAPassBetweenTwoPoints) {
+  // A fast intruder crosses the host's straight path at t = 10.5 s, half-way
+  // between two collocation points: 400 m to either side at 10 s and 11 s
+  // (outside the volume's a ~ 275 m there), on the host at 10.5 s.
+  const double track = 0.5, t_cross = 10.5;
+  const Vec3 iv = ned_velocity(800.0, track + std::numbers::pi / 2, 0.0);
+  const Vec3 rel = ned_velocity(100.0, track, 0.0) * t_cross - iv * t_cross;
+  const PlanningInputs in = make_inputs(track, rel, iv);
+  const PlanningProblem thesis(in, PlannerParams{});
+  const VecZ zb = thesis.scale(straight_level_z(thesis, 100.0));
+  EXPECT_LE(thesis.constraints(zb).maxCoeff(), 0.0);   // the collocation points see nothing
+  EXPECT_LT(thesis.min_volume_ratio(zb, 0.05), 0.2);   // yet it flies through the volume
+  PlannerParams p;
+  p.obstacle_substeps = 4;
+  const PlanningProblem dense(in, p);
+  const Eigen::VectorXd c = dense.constraints(zb);
+  int worst = 0;
+  c.maxCoeff(&worst);
+  EXPECT_GT(c[worst], 0.0);
+  EXPECT_TRUE(dense.is_obstacle_row(worst));
+  EXPECT_NE(dense.row_name(worst).find("between points 10 and 11"), std::string::npos) << dense.row_name(worst);
+  EXPECT_GT(dense.summarize(c).max_obstacle_violation_pct, 0.0);
+  EXPECT_EQ(dense.classify(dense.summarize(c)), ResultClass::infeasible_obstacle);
+}
+
+TEST(PlannerExtraRows, SolvedPlansKeepTheExtraRows) {
+  PlannerParams p;
+  p.flight_path_rate_max_rad_s = 0.582 * units::deg;
+  p.obstacle_substeps = 4;
+  for (const auto& [in, what] : {std::pair{head_on_inputs(), "head-on"}, {crossing_inputs(), "crossing"}}) {
+    const PlanningProblem pb(in, p);
+    const PlanResult r = make_solver("sqp")->solve(pb, {}, std::nullopt);
+    ASSERT_EQ(r.result_class, ResultClass::feasible) << what << " " << pb.row_name(r.constraints.worst_index);
+    EXPECT_EQ(r.constraint_vector.size(), pb.num_constraints());
+    EXPECT_GT(r.min_volume_ratio, 0.995) << what;  // on a 0.1 s grid, not only at the points
+  }
+}
+
 }  // namespace
 }  // namespace cafarm::planner
