@@ -1,7 +1,11 @@
 // Farm overhead on a real campaign: the same sweep in process (W threads) and
 // through the farm (coordinator + W worker processes over loopback DDS + SQLite).
-// Prints both wall times and the ratio; target: farm at most 5% slower.
-//   farm_overhead [encounters=400] [workers=2] [logic=CAS-30-500]
+// Prints both wall times and the ratio (target: farm at most 5% slower), and
+// the mean time of one job inside run_job in a worker process against in a
+// thread of the in-process run (where a difference is the job's own cost, not
+// the bus's). The default is the whole standard set (3800 encounters): with
+// 400 the reactive campaign lasts 0.08 s and the fixed costs decide.
+//   farm_overhead [encounters=3800] [workers=2] [logic=CAS-30-500]
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -13,7 +17,7 @@
 
 int main(int argc, char** argv) {
   using namespace cafarm;
-  const std::uint64_t encounters = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 400;
+  const std::uint64_t encounters = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 3800;
   const int workers = argc > 2 ? std::atoi(argv[2]) : 2;
   const std::string logic = argc > 3 ? argv[3] : "CAS-30-500";
   const std::uint32_t domain = 1 + static_cast<std::uint32_t>(getpid() % 200);
@@ -28,7 +32,7 @@ int main(int argc, char** argv) {
   // Farm first (the workers are forked before anything else is created here).
   const auto pids = bench::fork_workers(workers, farm::default_job_runner(), domain);
   const std::string path = bench::temp_db("overhead");
-  double farm_s = 0;
+  double farm_s = 0, farm_job_busy_s = 0;
   std::string farm_digest;
   {
     store::Store s(path, store::Store::Mode::create);
@@ -39,6 +43,7 @@ int main(int argc, char** argv) {
     const farm::CampaignSummary summary = farm::run_coordinator(s, id, o);
     farm_s = summary.wall_s - o.settle_s;  // the settle wait is a fixed start-up cost, reported apart
     farm_digest = s.digest(id);
+    farm_job_busy_s = summary.job_busy_s;
   }
   bench::stop_workers(pids);
   bench::remove_db(path);
@@ -49,6 +54,8 @@ int main(int argc, char** argv) {
   const auto outcomes = run_sweep_in_process(sweep, in);
   const double in_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string in_digest = digest_outcomes(outcomes);
+  double in_job_busy_s = 0;
+  for (const JobOutcome& o : outcomes) in_job_busy_s += o.elapsed_s;
 
   const double ratio = farm_s / in_s;
   std::printf("farm_overhead: %llu jobs of %s, %d workers/threads\n", static_cast<unsigned long long>(encounters),
@@ -57,6 +64,9 @@ int main(int argc, char** argv) {
               static_cast<double>(encounters) / in_s, farm_s, static_cast<double>(encounters) / farm_s);
   std::printf("farm_overhead: ratio farm / in-process = %.3f (target <= 1.05): %s\n", ratio,
               ratio <= 1.05 ? "met" : "NOT met");
+  const double n = static_cast<double>(encounters);
+  std::printf("farm_overhead: one job inside run_job: worker %.3f ms, in process %.3f ms, ratio %.3f\n",
+              1e3 * farm_job_busy_s / n, 1e3 * in_job_busy_s / n, farm_job_busy_s / in_job_busy_s);
   std::printf("farm_overhead: digests %s\n", farm_digest == in_digest ? "equal" : "DIFFER");
   return farm_digest == in_digest ? 0 : 1;
 }

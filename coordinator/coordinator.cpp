@@ -141,6 +141,7 @@ class Coordinator {
     s.rejected = info.rejected;
     s.reissued = reissued_;
     s.wall_s = since(start);
+    s.job_busy_s = cost_.observed_busy_s();
     s.complete = complete;
     return s;
   }

@@ -57,6 +57,9 @@ struct CampaignSummary {
   std::uint64_t jobs = 0, done = 0, failed = 0;
   std::uint64_t duplicates = 0, rejected = 0, reissued = 0;
   double wall_s = 0.0;
+  // Sum of the workers' wall time inside run_job for the jobs recorded by this
+  // run [s] (ResultBatch elapsed_s): the job cost as the workers saw it.
+  double job_busy_s = 0.0;
   bool complete = false;  // false when stopped early
 };
 

@@ -35,6 +35,8 @@ class JobCostModel {
   // Remaining wall time [s] at the observed parallelism: remaining busy time x
   // wall_elapsed_s / busy time observed; nothing without an observation.
   std::optional<double> eta_s(double wall_elapsed_s) const;
+  // Busy time of every job observed so far [s].
+  double observed_busy_s() const { return busy_s_; }
 
  private:
   struct Group {

@@ -15,6 +15,7 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
   std::atomic<std::uint64_t> next{0}, done{0};
   auto work = [&] {
     for (std::uint64_t job = next++; job < total; job = next++) {
+      const auto start = std::chrono::steady_clock::now();
       try {
         if (options.route_deviation) {
           JobTrace trace;
@@ -26,6 +27,7 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
       } catch (const std::exception& e) {
         outcomes[job].error = e.what();
       }
+      outcomes[job].elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       ++done;
     }
   };

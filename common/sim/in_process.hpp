@@ -27,6 +27,7 @@ struct JobOutcome {
   JobResult result;
   std::string error;  // empty on success
   RouteDeviation deviation;  // with InProcessOptions::route_deviation
+  double elapsed_s = 0.0;    // wall time inside run_job [s], as a worker reports it
 };
 
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options);
