@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
@@ -163,55 +165,124 @@ struct CoordinatorFlags {
 
 // Local worker processes: `cafarm worker` children of this same binary. They
 // get SIGTERM if this process dies, so a killed `run` leaves nothing behind.
+// One that dies of a signal (a crash: a plug-in logic's segfault, an abort)
+// is replaced by a new process, so the campaign goes on; the coordinator
+// counts the crash against the job it ran (CoordinatorOptions::max_attempts).
+// A worker that exits with a status (its start-up check failed) is not.
 class LocalWorkers {
  public:
-  LocalWorkers(int count, const BusFlags& bus) {
-    const std::string self = "/proc/self/exe";
-    const pid_t parent = getpid();
-    for (int i = 0; i < count; ++i) {
-      std::vector<std::string> args = {"cafarm", "worker", "--quiet", "--liveliness", std::to_string(bus.liveliness_s)};
-      if (bus.domain >= 0) {
-        args.push_back("--domain");
-        args.push_back(std::to_string(bus.domain));
-      }
-      if (!bus.farm.empty()) {
-        args.push_back("--farm");
-        args.push_back(bus.farm);
-      }
-      const pid_t pid = fork();
-      if (pid < 0) throw std::runtime_error("cannot start a worker process: fork failed");
-      if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGTERM);
-        if (getppid() != parent) _exit(1);
-        std::vector<char*> argv;
-        for (auto& a : args) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        execv(self.c_str(), argv.data());
-        _exit(127);
-      }
-      pids_.push_back(pid);
+  LocalWorkers(int count, const BusFlags& bus) : parent_(getpid()) {
+    args_ = {"cafarm", "worker", "--quiet", "--liveliness", std::to_string(bus.liveliness_s)};
+    if (bus.domain >= 0) {
+      args_.push_back("--domain");
+      args_.push_back(std::to_string(bus.domain));
     }
+    if (!bus.farm.empty()) {
+      args_.push_back("--farm");
+      args_.push_back(bus.farm);
+    }
+    for (int i = 0; i < count; ++i) slots_.push_back(Slot{start(), Clock::now()});
+    if (count > 0) watcher_ = std::thread([this] { watch(); });
   }
   ~LocalWorkers() { stop(); }
   void stop() {
-    for (pid_t pid : pids_) kill(pid, SIGTERM);
+    stopping_.store(true);
+    if (watcher_.joinable()) watcher_.join();
+    for (const Slot& slot : slots_)
+      if (slot.pid > 0) kill(slot.pid, SIGTERM);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    for (pid_t pid : pids_) {
+    for (const Slot& slot : slots_) {
+      if (slot.pid <= 0) continue;
       int status = 0;
-      while (waitpid(pid, &status, WNOHANG) == 0) {
+      while (waitpid(slot.pid, &status, WNOHANG) == 0) {
         if (std::chrono::steady_clock::now() > deadline) {
-          kill(pid, SIGKILL);
-          waitpid(pid, &status, 0);
+          kill(slot.pid, SIGKILL);
+          waitpid(slot.pid, &status, 0);
           break;
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       }
     }
-    pids_.clear();
+    slots_.clear();
   }
 
  private:
-  std::vector<pid_t> pids_;
+  using Clock = std::chrono::steady_clock;
+  struct Slot {
+    pid_t pid = -1;
+    Clock::time_point started;
+    int quick_deaths = 0;           // crashes in a row within kQuickDeathS of the start
+    Clock::time_point restart_at{};  // when pid < 0 and restarting: not before
+    bool restart = false;
+  };
+  // A worker that crashes this soon after its start is restarted after a
+  // growing pause (0.5 s, 1 s, 2 s, ... at most kMaxRestartPauseS), so a
+  // crash loop costs little; one that ran longer is replaced at once.
+  static constexpr double kQuickDeathS = 5.0;
+  static constexpr double kMaxRestartPauseS = 30.0;
+
+  pid_t start() {
+    // Everything the child needs is built before fork: after it, only exec.
+    std::vector<std::string> copy = args_;
+    std::vector<char*> argv;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("cannot start a worker process: fork failed");
+    if (pid == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (getppid() != parent_) _exit(1);
+      execv("/proc/self/exe", argv.data());
+      _exit(127);
+    }
+    return pid;
+  }
+
+  void watch() {
+    while (!stopping_.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      for (Slot& slot : slots_) {
+        if (stopping_.load()) return;
+        if (slot.pid < 0) {
+          if (slot.restart && Clock::now() >= slot.restart_at) {
+            try {
+              slot.pid = start();
+              slot.started = Clock::now();
+            } catch (const std::exception& e) {
+              std::cerr << "cafarm: " << e.what() << std::endl;
+              slot.restart_at = Clock::now() + std::chrono::seconds(5);
+            }
+          }
+          continue;
+        }
+        int status = 0;
+        if (waitpid(slot.pid, &status, WNOHANG) != slot.pid) continue;
+        const pid_t dead = slot.pid;
+        slot.pid = -1;
+        if (!WIFSIGNALED(status)) {
+          std::cerr << "cafarm: local worker (pid " << dead << ") exited with status "
+                    << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << ": not restarted" << std::endl;
+          continue;
+        }
+        const double lived_s = std::chrono::duration<double>(Clock::now() - slot.started).count();
+        slot.quick_deaths = lived_s < kQuickDeathS ? slot.quick_deaths + 1 : 0;
+        const double pause_s =
+            slot.quick_deaths == 0 ? 0.0 : std::min(kMaxRestartPauseS, 0.25 * std::pow(2.0, slot.quick_deaths));
+        slot.restart = true;
+        slot.restart_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(pause_s));
+        if (++restarts_ <= 20 || restarts_ % 100 == 0)
+          std::cerr << "cafarm: local worker (pid " << dead << ") died of signal " << WTERMSIG(status) << " ("
+                    << strsignal(WTERMSIG(status)) << "), a crash: starting another" << std::endl;
+      }
+    }
+  }
+
+  pid_t parent_;
+  std::vector<std::string> args_;
+  std::vector<Slot> slots_;  // touched by the watcher only, until stop() has joined it
+  std::atomic<bool> stopping_{false};
+  std::thread watcher_;
+  std::uint64_t restarts_ = 0;
 };
 
 int default_worker_count() {

@@ -1,13 +1,27 @@
 # cafarm_sim: the simulation stack of the thesis's Figure 3.1.
 # One folder per model; every .cpp below common/<model>/ belongs to the library.
 # It must never link DDS or SQLite (those live in idl/ and schema/).
+# The plug-in ABI (cafarm/logic_plugin.h, docs/plugins.md): a header-only C
+# target, all a plug-in built out of tree links (cafarm::logic_plugin).
+add_library(cafarm_logic_plugin INTERFACE)
+target_include_directories(cafarm_logic_plugin INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/logic/plugin/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(cafarm_logic_plugin PROPERTIES EXPORT_NAME logic_plugin)
+add_library(cafarm::logic_plugin ALIAS cafarm_logic_plugin)
+install(TARGETS cafarm_logic_plugin EXPORT cafarmTargets)
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/logic/plugin/include/cafarm/logic_plugin.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cafarm)
+
 file(GLOB_RECURSE CAFARM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(cafarm_sim STATIC ${CAFARM_SIM_SOURCES})
 target_include_directories(cafarm_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/cafarm>)
 set_target_properties(cafarm_sim PROPERTIES EXPORT_NAME sim)
 add_library(cafarm::sim ALIAS cafarm_sim)
-target_link_libraries(cafarm_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenSSL::Crypto)
+target_link_libraries(cafarm_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenSSL::Crypto
+                                        cafarm_logic_plugin)
+# dlopen of plug-in logics (logic/plugin/plugin_logic.cpp only).
+target_link_libraries(cafarm_sim PRIVATE ${CMAKE_DL_LIBS})
 # Run-time files (core/data_dir.hpp): the source tree's, for binaries in this build tree only.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/data_dir.cpp PROPERTIES COMPILE_DEFINITIONS
   "CAFARM_SOURCE_DATA_DIR=\"${CMAKE_SOURCE_DIR}/data\";CAFARM_SOURCE_DDS_DIR=\"${CMAKE_SOURCE_DIR}/deploy/dds\";CAFARM_SOURCE_TOOLS_DIR=\"${CMAKE_SOURCE_DIR}/tools\";CAFARM_BUILD_BIN_DIR=\"${CMAKE_RUNTIME_OUTPUT_DIRECTORY}\";CAFARM_CONFIGURED_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/cafarm\"")

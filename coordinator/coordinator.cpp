@@ -240,26 +240,41 @@ class Coordinator {
     return n;
   }
 
-  // A job whose worker was lost while running it, max_lost_holders times, is
-  // recorded as failed (a job that kills its workers must not be handed to
-  // every worker in turn; issue 13). Only a job its worker held alone is known
-  // to be the one that was running: the jobs of a worker lost holding several
-  // are from then on handed out one at a time, each to a worker holding
-  // nothing else (isolated_), and counted then.
+  // A worker lost while running a job (a crash, say a plug-in's segfault, or
+  // a cut link) is an attempt of that job like a failure (max_attempts): the
+  // job goes to a worker that has not run it, and is recorded as failed with
+  // the reason after max_attempts (a job that kills its workers must not be
+  // handed to every worker in turn; issue 13). Only a job its worker held
+  // alone is known to be the one that was running: the jobs of a worker lost
+  // holding several are from then on handed out one at a time, each to a
+  // worker holding nothing else (isolated_), and counted then.
   void lost_holder(std::uint64_t job, const std::string& worker, bool alone) {
     if (job >= states_.size() || states_[job] != kLeased) return;
     if (!alone) {
       isolated_.insert(job);
       return;
     }
-    if (++lost_holders_[job] < options_.max_lost_holders) return;
-    leases_.release(job);
+    const std::uint32_t lost = ++lost_holders_[job];
+    std::set<std::string>& tried = failed_on_[job];
+    tried.insert(worker);
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
     stored.ok = false;
-    stored.error = "the worker running it was lost " + std::to_string(lost_holders_[job]) +
-                   " times (a crash or a cut link each time): recorded as failed";
+    stored.error = "the worker running it was lost " + std::to_string(lost) +
+                   " times (a crash or a cut link each time)";
+    if (tried.size() > lost) stored.error += ", and it failed on " + std::to_string(tried.size() - lost) + " other worker(s)";
+    if (tried.size() < options_.max_attempts) {
+      // Re-issued (take_back requeues it); recorded with this reason if no
+      // other worker turns up to run it within kRejoinGraceS.
+      last_failure_[job] = std::move(stored);
+      rejoin_grace_until_[job] = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                    std::chrono::duration<double>(kRejoinGraceS));
+      return;
+    }
+    leases_.release(job);
+    last_failure_.erase(job);
+    stored.error += ": recorded as failed after " + std::to_string(tried.size()) + " attempts";
     if (failed_logged_ < 20) {
       ++failed_logged_;
       log("job " + std::to_string(job) + ": " + stored.error);
@@ -485,6 +500,12 @@ class Coordinator {
         ++it;
         continue;
       }
+      // A crashed worker's replacement (a restarted local worker or service) gets time to join.
+      if (const auto grace = rejoin_grace_until_.find(job);
+          grace != rejoin_grace_until_.end() && Clock::now() < grace->second) {
+        ++it;
+        continue;
+      }
       store::StoredResult stored = std::move(it->second);
       it = last_failure_.erase(it);
       stored.error += " (no other worker could run it)";
@@ -677,6 +698,11 @@ class Coordinator {
   store::CampaignInfo campaign_;
   JobCostModel cost_;
   std::map<std::uint64_t, std::uint32_t> lost_holders_;  // job -> times its worker was lost holding it alone
+  // A job whose worker was lost waits this long for an eligible worker before
+  // it is recorded as failed for want of one (a restarted worker has a new id
+  // and announces itself within a few seconds) [s].
+  static constexpr double kRejoinGraceS = 10.0;
+  std::unordered_map<std::uint64_t, Clock::time_point> rejoin_grace_until_;
   std::set<std::uint64_t> isolated_;                     // jobs of lost batches: handed out one at a time
   std::map<std::string, Clock::time_point> last_restart_;  // worker id -> its last accepted pid change
   std::set<std::string> flap_logged_;

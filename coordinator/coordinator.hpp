@@ -26,11 +26,6 @@ struct CoordinatorOptions {
   double lease_s = 600.0;
   double min_lease_s = 10.0;
   double lease_cost_factor = 50.0;
-  // A job whose worker was lost (its liveliness gone: died or cut off, or
-  // restarted) while running it alone, this many times, is recorded as
-  // failed with the reason (a poison job). A hung worker (lease expired) is
-  // not counted: a silent stranger must not be able to fail a job.
-  std::uint32_t max_lost_holders = 3;
   // A worker id whose process (pid, host) changes again within this long is ignored until it settles [s].
   double restart_flap_s = 5.0;
   double settle_s = 0.5;             // after start, collect replayed status/results this long before assigning [s]
@@ -46,6 +41,11 @@ struct CoordinatorOptions {
   // A job that fails is handed to another worker (one that has not failed it)
   // while one is on the domain, up to this many attempts in all, before its
   // error is recorded: a broken host cannot fail a campaign's jobs alone.
+  // A worker lost (its liveliness gone: died, say a plug-in's segfault, or cut
+  // off, or restarted) while running a job alone is an attempt too, so a
+  // poison job is recorded as failed with the reason after this many. A hung
+  // worker (lease expired) is not counted: a silent stranger must not be
+  // able to fail a job.
   std::uint32_t max_attempts = 3;
   // A worker with at least this many failed jobs in this campaign, and more
   // failures than successes, gets no more jobs of it (quarantine).

@@ -52,12 +52,28 @@ void from_json(const nlohmann::json& j, ConditionSpec& c) {
   c.intruder_disturbance = j.at("intruder_disturbance").get<bool>();
 }
 
+void to_json(nlohmann::json& j, const PluginSpec& p) {
+  // The parameters as the object they are; parameters_json is its canonical dump, so this reads back equal.
+  nlohmann::json parameters = nlohmann::json::parse(p.parameters_json, nullptr, false);
+  j = nlohmann::json{{"path", p.path}, {"sha256", p.sha256}, {"parameters", std::move(parameters)}};
+}
+
+void from_json(const nlohmann::json& j, PluginSpec& p) {
+  p.path = j.at("path").get<std::string>();
+  p.sha256 = j.at("sha256").get<std::string>();
+  const nlohmann::json& parameters = j.at("parameters");
+  if (!parameters.is_object()) throw std::invalid_argument("plugin.parameters: must be a JSON object");
+  p.parameters_json = parameters.dump();
+}
+
 void to_json(nlohmann::json& j, const JobSpec& s) {
   j = nlohmann::json{{"campaign_seed", s.campaign_seed},
                      {"encounter_index", s.encounter_index},
                      {"condition", s.condition},
                      {"logic", s.logic},
                      {"step_s", s.step_s}};
+  // Only plug-in jobs carry the key: every other spec keeps its text (and the stores their job tables).
+  if (s.plugin) j["plugin"] = *s.plugin;
 }
 
 void from_json(const nlohmann::json& j, JobSpec& s) {
@@ -66,6 +82,8 @@ void from_json(const nlohmann::json& j, JobSpec& s) {
   s.condition = j.at("condition").get<ConditionSpec>();
   s.logic = j.at("logic").get<std::string>();
   s.step_s = j.at("step_s").get<double>();
+  s.plugin.reset();
+  if (const auto it = j.find("plugin"); it != j.end()) s.plugin = it->get<PluginSpec>();
 }
 
 void to_json(nlohmann::json& j, const JobResult& r) {
@@ -120,6 +138,24 @@ void from_json(const nlohmann::json& j, JobResult& r) {
   r.intruder_vertically_accelerating = j.at("intruder_vertically_accelerating").get<bool>();
 }
 
+std::vector<std::string> plugin_spec_problems(const PluginSpec& p) {
+  std::vector<std::string> out;
+  if (p.path.empty() || p.path.front() != '/' || p.path.size() > kMaxPluginPathLength)
+    out.push_back("plugin.path \"" + p.path.substr(0, 80) + "\": allowed an absolute path of at most " +
+                  std::to_string(kMaxPluginPathLength) + " characters");
+  bool hex = p.sha256.size() == 64;
+  for (char c : p.sha256) hex = hex && ((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'));
+  if (!hex) out.push_back("plugin.sha256 \"" + p.sha256.substr(0, 80) + "\": allowed 64 lowercase hex digits");
+  if (p.parameters_json.size() > kMaxPluginParametersLength) {
+    out.push_back("plugin.parameters: " + std::to_string(p.parameters_json.size()) + " characters of JSON, allowed at most " +
+                  std::to_string(kMaxPluginParametersLength));
+  } else {
+    const nlohmann::json parameters = nlohmann::json::parse(p.parameters_json, nullptr, false);
+    if (!parameters.is_object() || parameters.dump() != p.parameters_json)
+      out.push_back("plugin.parameters: must be a JSON object in canonical form (compact, sorted keys)");
+  }
+  return out;
+}
 
 std::vector<std::string> result_problems(const JobResult& r) {
   std::vector<std::string> out;

@@ -6,6 +6,7 @@
 // A JobSpec is fully resolved (no defaults left to the runner) and is stored
 // with its result; JSON is its wire and storage format.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,12 +25,29 @@ struct ConditionSpec {
   bool operator==(const ConditionSpec&) const = default;
 };
 
+// A logic compiled outside cafarm, loaded from a shared object through the
+// C ABI of cafarm/logic_plugin.h (docs/plugins.md). The campaign pins the
+// build by its SHA-256: a worker whose file differs fails the job, saying so.
+struct PluginSpec {
+  std::string path;                    // absolute path of the .so, the same on every worker host
+  std::string sha256;                  // SHA-256 of the file, 64 lowercase hex digits
+  std::string parameters_json = "{}";  // handed to create(): a JSON object, canonical text (sorted keys, compact)
+  bool operator==(const PluginSpec&) const = default;
+};
+
+// Bounds that keep a plug-in job spec inside the bus's spec text (bus::kMaxSpecText, 4096).
+inline constexpr std::size_t kMaxPluginPathLength = 1024;
+inline constexpr std::size_t kMaxPluginParametersLength = 2048;
+
 struct JobSpec {
   std::uint64_t campaign_seed = 1;
   std::uint64_t encounter_index = 0;
   ConditionSpec condition;
-  std::string logic = "none";  // "none", "CAS-<t s>-<d ft>[@<rate>Hz]", ... (see logic_factory.hpp)
+  // "none", "CAS-<t s>-<d ft>[@<rate>Hz]", ... (see logic_factory.hpp); with
+  // `plugin`, the label the sweep gives the plug-in logic.
+  std::string logic = "none";
   double step_s = 0.1;         // simulation step [s]
+  std::optional<PluginSpec> plugin;  // set for a plug-in logic; absent from the JSON otherwise
   bool operator==(const JobSpec&) const = default;
 };
 
@@ -83,6 +101,8 @@ std::vector<std::string> result_problems(const JobResult& r);
 
 void to_json(nlohmann::json& j, const ConditionSpec& c);
 void from_json(const nlohmann::json& j, ConditionSpec& c);
+void to_json(nlohmann::json& j, const PluginSpec& p);
+void from_json(const nlohmann::json& j, PluginSpec& p);
 void to_json(nlohmann::json& j, const JobSpec& s);
 void from_json(const nlohmann::json& j, JobSpec& s);
 void to_json(nlohmann::json& j, const JobResult& r);
@@ -90,7 +110,11 @@ void from_json(const nlohmann::json& j, JobResult& r);
 
 // Checks a spec before it runs; throws std::invalid_argument naming the field
 // and the allowed range (e.g. "condition.noise_level = -1: allowed >= 0").
+// A plug-in spec is checked for its form (path, hash, parameters) only: its
+// file is looked at when the job runs.
 void validate(const JobSpec& spec);
+// The form checks of a plug-in spec, "plugin.<field>: ..." messages; empty when it is well formed.
+std::vector<std::string> plugin_spec_problems(const PluginSpec& plugin);
 
 // Runs one job: generates encounter `encounter_index` of `campaign_seed`,
 // simulates it unequipped and equipped under the condition, and classifies it.

@@ -9,6 +9,7 @@
 #include "logic/baseline/baseline_logic.hpp"
 #include "logic/cpa.hpp"
 #include "logic/logic_factory.hpp"
+#include "logic/plugin/plugin_logic.hpp"
 #include "sim/encounter_run.hpp"
 #include "sim/job.hpp"
 
@@ -70,7 +71,17 @@ void validate(const JobSpec& spec) {
   // The logic name is parsed once per thread and name (its validation builds
   // every message eagerly); a name that failed is re-checked each time.
   thread_local std::string last_valid_logic;
-  if (spec.logic != last_valid_logic) {
+  if (spec.plugin) {
+    // A plug-in's label names no built-in logic; its file is checked when it is loaded (fresh_logic).
+    try {
+      check_logic_name_length(spec.logic);
+      if (spec.logic.empty() || spec.logic == "none")
+        errors.push_back("logic = \"" + spec.logic + "\": a plug-in's name must not be empty nor \"none\"");
+    } catch (const std::invalid_argument& e) {
+      errors.push_back(std::string("logic: ") + e.what());
+    }
+    for (const std::string& e : plugin_spec_problems(*spec.plugin)) errors.push_back(e);
+  } else if (spec.logic != last_valid_logic) {
     try {
       validate_logic_name(spec.logic);
       last_valid_logic = spec.logic;
@@ -90,7 +101,10 @@ namespace {
 // A fresh logic for `name`: a copy of a per-thread prototype built by
 // make_logic (a copy of a never-updated baseline logic is exactly a new one,
 // without parsing the name and validating the parameters for every job).
-std::unique_ptr<CollisionAvoidanceLogic> fresh_logic(const std::string& name) {
+std::unique_ptr<CollisionAvoidanceLogic> fresh_logic(const JobSpec& spec) {
+  // A plug-in instance is made by its library for every run (its file's hash checked, logic/plugin/).
+  if (spec.plugin) return make_plugin_logic(spec.plugin->path, spec.plugin->parameters_json, spec.plugin->sha256);
+  const std::string& name = spec.logic;
   thread_local std::string prototype_name;
   thread_local std::unique_ptr<CollisionAvoidanceLogic> prototype;
   if (prototype == nullptr || name != prototype_name) {
@@ -140,7 +154,7 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
   RunSummary equipped = unequipped;
   // Without a logic the equipped run is the unequipped run.
   if (spec.logic != "none") {
-    std::unique_ptr<CollisionAvoidanceLogic> logic = fresh_logic(spec.logic);
+    std::unique_ptr<CollisionAvoidanceLogic> logic = fresh_logic(spec);
     const SurveillanceModel surveillance(surveillance_params(spec.condition));
     RandomStream noise(spec.campaign_seed, spec.encounter_index, streams::surveillance, condition_key);
     RandomStream disturbance_equipped = disturbance_stream();
@@ -184,6 +198,13 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
   result.intruder_turning = intruder_flags.turning;
   result.intruder_horizontally_accelerating = intruder_flags.horizontally_accelerating;
   result.intruder_vertically_accelerating = intruder_flags.vertically_accelerating;
+  // A plug-in's outputs are checked per update (PluginLogic); what they add up
+  // to is checked here, so the coordinator never refuses (and re-issues for
+  // ever) an impossible result: the job fails with the reason instead.
+  if (spec.plugin)
+    if (const std::vector<std::string> problems = result_problems(result); !problems.empty())
+      throw std::runtime_error("plug-in logic '" + spec.logic + "' (" + spec.plugin->path +
+                               ") gave an impossible result: " + problems.front());
   return result;
 }
 

@@ -1,7 +1,10 @@
 #include "sweep/sweep.hpp"
 
 #include "core/json_integer.hpp"
+#include "logic/logic_factory.hpp"
+#include "sweep/plugin_logic.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -106,6 +109,8 @@ JobSpec Sweep::job(std::uint64_t job) const {
   spec.logic = logics.at((job % per_condition) / encounter_count);
   spec.encounter_index = job % encounter_count;
   spec.step_s = step_s;
+  if (!plugins.empty())
+    if (const auto it = plugins.find(spec.logic); it != plugins.end()) spec.plugin = it->second;
   return spec;
 }
 
@@ -188,7 +193,38 @@ Sweep parse_sweep(std::string_view toml_text, std::string_view origin) {
     fail(origin, "missing key 'logics' (a non-empty array of logic names such as \"none\" or \"CAS-30-500\")");
   std::set<std::string> seen;
   i = 0;
+  if (logics->is_array_of_tables()) {
+    // [[logics]] tables: here only kind = "plugin" (sweep/plugin_logic.hpp).
+    for (const auto& node : *logics->as_array()) {
+      const std::string path = "logics[" + std::to_string(i++) + "]";
+      const toml::table& table = *node.as_table();
+      std::string name = require_string(table, "name", path + ".name", origin);
+      const std::string kind = require_string(table, "kind", path + ".kind", origin);
+      if (kind != "plugin")
+        fail(origin, "'" + path + ".kind' = \"" + kind +
+                         "\": allowed in a [[logics]] table here: \"plugin\" (a built-in logic goes by its name in "
+                         "logics = [\"CAS-30-500\", ...])");
+      try {
+        check_logic_name_length(name);
+      } catch (const std::invalid_argument& e) {
+        fail(origin, "'" + path + ".name': " + e.what());
+      }
+      // A plug-in's label never reads as a built-in logic: a store's logic names stay unambiguous.
+      bool builtin = true;
+      try {
+        validate_logic_name(name);
+      } catch (const std::invalid_argument&) {
+        builtin = false;
+      }
+      if (builtin)
+        fail(origin, "'" + path + ".name' = \"" + name + "\" is a built-in logic's name: give the plug-in a name of its own");
+      if (!seen.insert(name).second) fail(origin, "'" + path + ".name' = \"" + name + "\" is listed twice");
+      sweep.plugins[name] = parse_plugin_logic(table, path, origin);
+      sweep.logics.push_back(std::move(name));
+    }
+  }
   for (const auto& node : *logics->as_array()) {
+    if (logics->is_array_of_tables()) break;  // read above
     const std::string path = "logics[" + std::to_string(i++) + "]";
     if (!node.is_string() || node.as_string()->get().empty()) fail(origin, "'" + path + "' must be a logic name string");
     std::string name = node.as_string()->get();
@@ -228,7 +264,9 @@ Sweep load_sweep(const std::string& path) {
   if (!in) throw SweepError(path + ": cannot open the sweep file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_sweep(text.str(), path);
+  Sweep sweep = parse_sweep(text.str(), path);
+  resolve_plugin_logics(sweep, std::filesystem::path(path).parent_path().string(), path);
+  return sweep;
 }
 
 std::string sweep_to_json(const Sweep& sweep) {
@@ -239,6 +277,8 @@ std::string sweep_to_json(const Sweep& sweep) {
   j["step_s"] = sweep.step_s;
   j["conditions"] = sweep.conditions;
   j["logics"] = sweep.logics;
+  // Only a sweep with plug-ins has the key: every other sweep keeps its stored text.
+  if (!sweep.plugins.empty()) j["plugins"] = sweep.plugins;
   return j.dump();
 }
 
@@ -251,6 +291,7 @@ Sweep sweep_from_json(const std::string& json) {
   s.step_s = j.at("step_s").get<double>();
   s.conditions = j.at("conditions").get<std::vector<ConditionSpec>>();
   s.logics = j.at("logics").get<std::vector<std::string>>();
+  if (const auto it = j.find("plugins"); it != j.end()) s.plugins = it->get<std::map<std::string, PluginSpec>>();
   return s;
 }
 

@@ -13,8 +13,10 @@
 //   name = "cooperative-1"
 //   field_of_regard = false
 //   noise_level = 1.0   # kappa; noise is on when > 0 unless `noise` says otherwise
-//   [[logics]]  ... or   logics = ["CAS-30-500", "CAS-15-500"]
+//   logics = ["CAS-30-500", "CAS-15-500"]   ... or [[logics]] tables of
+//   kind = "plugin" (sweep/plugin_logic.hpp, docs/plugins.md)
 #include <cstdint>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -40,6 +42,8 @@ struct Sweep {
   double step_s = 0.1;
   std::vector<ConditionSpec> conditions;
   std::vector<std::string> logics;
+  // The logics of `logics` that are plug-ins, by name (their jobs carry it).
+  std::map<std::string, PluginSpec> plugins;
 
   std::uint64_t job_count() const { return encounter_count * conditions.size() * logics.size(); }
   // Job number `job` of the expansion, ordered condition-major, then logic,
@@ -47,8 +51,13 @@ struct Sweep {
   JobSpec job(std::uint64_t job) const;
 };
 
-// Parses and validates a sweep; throws SweepError. `origin` names the source in messages.
+// Parses and validates a sweep; throws SweepError. `origin` names the source
+// in messages. Plug-in logics are left as written (no file is read):
+// load_sweep resolves them (resolve_plugin_logics, sweep/plugin_logic.hpp).
 Sweep parse_sweep(std::string_view toml_text, std::string_view origin);
+// Reads, parses and validates a sweep file; a plug-in's relative path is
+// taken against the file's folder, and every plug-in is loaded once and its
+// SHA-256 recorded.
 Sweep load_sweep(const std::string& path);
 
 // Canonical JSON of a sweep (stored with a campaign, so `resume` needs no file).

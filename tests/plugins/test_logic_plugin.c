@@ -1,0 +1,101 @@
+/* A plug-in for the tests, written in C (so it also compile-tests
+ * cafarm/logic_plugin.h as C99). Its parameters pick a behaviour:
+ *   {}                                  passes the nominal command through, never alerts
+ *   {"period_s": 0.5}                   ... at another update period
+ *   {"refuse": true}                    create() fails with a message
+ *   {"crash_modulus": M, "crash_residue": R}
+ *                                       segfaults in the first update of the encounters whose
+ *                                       first input hashes to R modulo M (a deterministic subset)
+ *   ... with "crash_as_error": true     returns an error there instead ("would crash"), to list them
+ *   {"bad_mode": true}                  returns mode 7 (out of range)
+ * Built with -DTEST_PLUGIN_ABI=N it claims ABI version N; with
+ * -DTEST_PLUGIN_NO_ENTRY it exports no entry symbol. */
+#include <cafarm/logic_plugin.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef TEST_PLUGIN_ABI
+#define TEST_PLUGIN_ABI CAFARM_LOGIC_PLUGIN_ABI_VERSION
+#endif
+
+struct cafarm_logic {
+  double period_s;
+  int crash_as_error, bad_mode;
+  long crash_modulus, crash_residue;
+  int updates;
+  char error[128];
+};
+
+static _Thread_local char create_error[128];
+
+/* The number after "key": in a compact JSON object (the host hands canonical JSON); `fallback` without it. */
+static double number_of(const char* json, const char* key, double fallback) {
+  char pattern[64];
+  snprintf(pattern, sizeof pattern, "\"%s\":", key);
+  const char* at = strstr(json, pattern);
+  return at != NULL ? strtod(at + strlen(pattern), NULL) : fallback;
+}
+
+static int flag_of(const char* json, const char* key) {
+  char pattern[64];
+  snprintf(pattern, sizeof pattern, "\"%s\":true", key);
+  return strstr(json, pattern) != NULL;
+}
+
+static cafarm_logic* create(const char* parameters_json) {
+  if (flag_of(parameters_json, "refuse")) {
+    snprintf(create_error, sizeof create_error, "parameter 'refuse' is true: refused as asked");
+    return NULL;
+  }
+  cafarm_logic* l = calloc(1, sizeof *l);
+  if (l == NULL) {
+    snprintf(create_error, sizeof create_error, "out of memory");
+    return NULL;
+  }
+  l->period_s = number_of(parameters_json, "period_s", 0.1);
+  l->crash_modulus = (long)number_of(parameters_json, "crash_modulus", 0);
+  l->crash_residue = (long)number_of(parameters_json, "crash_residue", 0);
+  l->crash_as_error = flag_of(parameters_json, "crash_as_error");
+  l->bad_mode = flag_of(parameters_json, "bad_mode");
+  return l;
+}
+
+static double update_period_s(const cafarm_logic* l) { return l->period_s; }
+
+/* FNV-1a over the bytes of the first input: the same encounter gives the same value in every process. */
+static unsigned long long input_hash(const cafarm_logic_input* in) {
+  const unsigned char* p = (const unsigned char*)&in->host;
+  unsigned long long h = 1469598103934665603ULL;
+  for (size_t i = 0; i < sizeof in->host; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  return h;
+}
+
+static int update(cafarm_logic* l, const cafarm_logic_input* in, cafarm_logic_output* out) {
+  if (l->updates++ == 0 && l->crash_modulus > 0 && (long)(input_hash(in) % (unsigned long long)l->crash_modulus) == l->crash_residue) {
+    if (l->crash_as_error) {
+      snprintf(l->error, sizeof l->error, "would crash");
+      return 1;
+    }
+    volatile int* nowhere = NULL;
+    *nowhere = 1; /* the deliberate segfault */
+  }
+  out->command = in->nominal;
+  out->mode = l->bad_mode ? 7 : CAFARM_MODE_CONFLICT_DETECTION;
+  out->all_cleared = 1;
+  return 0;
+}
+
+static void destroy(cafarm_logic* l) { free(l); }
+
+static const char* last_error(const cafarm_logic* l) { return l != NULL ? l->error : create_error; }
+
+#ifndef TEST_PLUGIN_NO_ENTRY
+const cafarm_logic_plugin* cafarm_logic_plugin_entry(void) {
+  static const cafarm_logic_plugin table = {TEST_PLUGIN_ABI, sizeof(cafarm_logic_plugin), "test",
+                                            create,          update_period_s,             update,
+                                            destroy,         last_error};
+  return &table;
+}
+#endif
