@@ -107,6 +107,7 @@ class Coordinator {
       if (since(last_lease_check) >= 0.5) {
         check_leases();
         record_unrunnable_failures();
+        record_jobs_nobody_may_run();
         last_lease_check = Clock::now();
       }
       if (since(last_heartbeat) >= kLockHeartbeatS) {
@@ -456,6 +457,7 @@ class Coordinator {
     leases_.release(job);
     if (!r.ok) {
       ++failures_of_[worker];
+      last_error_of_[worker] = stored.error;
       std::set<std::string>& tried = failed_on_[job];
       tried.insert(worker);
       const bool another = tried.size() < options_.max_attempts && eligible_worker_for(job);
@@ -511,6 +513,52 @@ class Coordinator {
       stored.error += " (no other worker could run it)";
       record_failed(std::move(stored));
     }
+  }
+
+  // Workers on the domain, every one quarantined, nothing running: the jobs
+  // left would wait for ever (e.g. every worker has another build of the
+  // campaign's plug-in). After kRejoinGraceS, for a worker that can run them
+  // to join, they are recorded as failed, with the workers' last errors.
+  void record_jobs_nobody_may_run() {
+    bool any_alive = false, any_usable = false;
+    for (const auto& [id, w] : workers_) {
+      if (!w.alive) continue;
+      any_alive = true;
+      any_usable = any_usable || quarantined_.count(id) == 0;
+    }
+    if (!any_alive || any_usable || leases_.size() > 0 || pending_count() == 0) {
+      all_quarantined_since_.reset();
+      return;
+    }
+    if (!all_quarantined_since_) {
+      all_quarantined_since_ = Clock::now();
+      log("every worker on the domain is quarantined for this campaign: the " + std::to_string(pending_count()) +
+          " jobs left are recorded as failed unless a worker that can run them joins within " +
+          std::to_string(static_cast<int>(kRejoinGraceS)) + " s");
+      return;
+    }
+    if (since(*all_quarantined_since_) < kRejoinGraceS) return;
+    std::string why = "no worker could run it: every worker on the domain was quarantined for this campaign (";
+    std::size_t named = 0;
+    for (const auto& [id, w] : workers_) {
+      if (!w.alive || named++ >= 3) continue;
+      const auto e = last_error_of_.find(id);
+      why += (named > 1 ? "; " : "") + id + ": " + (e != last_error_of_.end() ? e->second.substr(0, 600) : "?");
+    }
+    why += ")";
+    std::uint64_t n = 0;
+    for (std::uint64_t job = 0; job < states_.size(); ++job) {
+      if (states_[job] != kPending) continue;
+      last_failure_.erase(job);
+      store::StoredResult stored;
+      stored.job = job;
+      stored.ok = false;
+      stored.error = why;
+      record_failed(std::move(stored));
+      ++n;
+    }
+    log(std::to_string(n) + " jobs recorded as failed: " + why);
+    all_quarantined_since_.reset();
   }
 
   // May `worker` run `job`? Not if it failed it before, nor while quarantined.
@@ -703,6 +751,8 @@ class Coordinator {
   // and announces itself within a few seconds) [s].
   static constexpr double kRejoinGraceS = 10.0;
   std::unordered_map<std::uint64_t, Clock::time_point> rejoin_grace_until_;
+  std::map<std::string, std::string> last_error_of_;  // worker -> the error of its last failed job
+  std::optional<Clock::time_point> all_quarantined_since_;  // record_jobs_nobody_may_run
   std::set<std::uint64_t> isolated_;                     // jobs of lost batches: handed out one at a time
   std::map<std::string, Clock::time_point> last_restart_;  // worker id -> its last accepted pid change
   std::set<std::string> flap_logged_;

@@ -4,7 +4,7 @@
 # run as root, so no packet can leave the machine.
 find_package(SQLite3 REQUIRED)
 add_executable(cafarm_e2e_tests farm_e2e_test.cpp store_test.cpp simulate_cli_test.cpp trace_cli_test.cpp job_cost_test.cpp
-                                 lease_test.cpp identity_test.cpp)
+                                 lease_test.cpp identity_test.cpp plugin_e2e_test.cpp)
 target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQLite3 GTest::gtest GTest::gtest_main)
 # The rogue participant (rogue_participant.hpp) is built from the IDL's generated C
 # types; their code is compiled once, in cafarm_bus.
@@ -35,3 +35,8 @@ set_tests_properties(Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree PROPER
 add_test(NAME Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_scripts_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
+
+# GCC 12's -Wrestrict false positive on inlined std::string concatenation (GCC bug 105329) in this file.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(plugin_e2e_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
+endif()

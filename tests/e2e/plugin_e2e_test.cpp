@@ -1,0 +1,174 @@
+// End-to-end tests of plug-in logics in the farm (docs/plugins.md): real
+// `cafarm run`, `coordinator` and `worker` processes over loopback DDS, a real
+// SQLite store, the C test plug-in of tests/plugins/.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <deque>
+#include <filesystem>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "e2e_support.hpp"
+#include "evaluation/digest.hpp"
+#include "logic/plugin/plugin_logic.hpp"
+#include "sim/job.hpp"
+
+namespace cafarm::e2e {
+namespace {
+
+const std::string kPlugin = CAFARM_TEST_PLUGIN_DIR "/libcafarm_test_plugin.so";
+
+class PluginE2E : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    setenv("CYCLONEDDS_URI", "file://" CAFARM_LOOPBACK_XML, 1);
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = "/tmp/cafarm-e2e-" + std::to_string(getpid()) + "-" + info->name();
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    domain_ = std::to_string(1 + std::hash<std::string>{}(std::string("plugin.") + info->name()) % 200);
+  }
+  void TearDown() override {
+    for (Process& p : background_)
+      if (p.pid > 0) {
+        kill(p.pid, SIGKILL);
+        wait_exit(p, 5.0);
+      }
+    if (!HasFailure()) std::filesystem::remove_all(dir_);
+  }
+  std::string path(const std::string& name) const { return dir_ + "/" + name; }
+  std::vector<std::string> cafarm(std::vector<std::string> args) const {
+    args.insert(args.begin(), CAFARM_BIN);
+    if (args[1] != "simulate" && args[1] != "query" && args[1] != "status") {
+      args.push_back("--domain");
+      args.push_back(domain_);
+    }
+    return args;
+  }
+  Process& start(std::vector<std::string> args, const std::string& tag) {
+    background_.push_back(spawn(cafarm(std::move(args)), dir_, tag));
+    return background_.back();
+  }
+  Outcome cmd(std::vector<std::string> args, double timeout_s = 150.0) { return run(cafarm(std::move(args)), dir_, timeout_s); }
+  // Column 0 of every row of a query through `cafarm query` (CSV, header dropped).
+  std::vector<std::string> column(const std::string& db, const std::string& sql) {
+    const Outcome o = cmd({"query", "--db", db, sql});
+    EXPECT_EQ(o.status, 0) << o.err;
+    std::vector<std::string> rows;
+    std::istringstream in(o.out);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) rows.push_back(line);
+    return rows;
+  }
+  // A sweep of 20 encounters (seed 11) with one plug-in logic and these parameters (TOML lines).
+  std::string sweep(const std::string& name, const std::string& plugin, const std::string& parameters) {
+    const std::string file = path(name + ".toml");
+    write_file(file, "name = \"" + name + "\"\n[encounters]\ncount = 20\nseed = 11\n[[conditions]]\nname = \"cooperative-0\"\n"
+                     "[[logics]]\nname = \"test-plugin\"\nkind = \"plugin\"\npath = \"" + plugin + "\"\n[logics.parameters]\n" +
+                     parameters);
+    return file;
+  }
+  std::string dir_, domain_;
+  std::deque<Process> background_;
+};
+
+// A plug-in that segfaults its worker on some encounters: each such job is
+// re-issued to another worker (run replaces its crashed local workers) and,
+// after max_attempts (3) crashes, recorded as failed with the reason; every
+// other job completes with the result the same plug-in gives in process, and
+// the campaign exits 3 saying what failed.
+TEST_F(PluginE2E, ASegfaultingPluginFailsItsJobsAfterThreeCrashesAndTheRestCompletes) {
+  const std::string crash = "crash_modulus = 6\ncrash_residue = 1\n";
+  // The same plug-in, told to fail where it would crash, lists those jobs in process.
+  const std::string listing = sweep("listing", kPlugin, crash + "crash_as_error = true\n");
+  const Outcome simulated = cmd({"simulate", "--sweep", listing, "--results", path("listing.jsonl"), "--quiet", "--digest"});
+  ASSERT_EQ(simulated.status, 3) << simulated.err;
+  std::set<std::string> crashing;
+  std::map<std::string, std::string> expected;  // job -> canonical result
+  std::istringstream lines(read_file(path("listing.jsonl")));
+  for (std::string line; std::getline(lines, line);) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    const std::string job = std::to_string(j.at("job").get<int>());
+    if (j.contains("error")) {
+      ASSERT_NE(j["error"].get<std::string>().find("would crash"), std::string::npos) << line;
+      crashing.insert(job);
+    } else {
+      expected[job] = canonical_result(j.at("result").get<JobResult>());
+    }
+  }
+  ASSERT_EQ(crashing.size(), 2u) << "the test plug-in's crash set for seed 11 changed";
+
+  const std::string s = sweep("crash", kPlugin, crash);
+  const std::string db = path("crash.db");
+  const Outcome o = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "log"}, 170.0);
+  EXPECT_EQ(o.status, 3) << o.err;
+  EXPECT_NE(o.err.find("finished with 2 failed job(s) of 20"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("died of signal 11"), std::string::npos) << o.err;
+  const std::vector<std::string> failed = column(db, "SELECT job FROM jobs WHERE state = 'failed' ORDER BY job");
+  EXPECT_EQ(std::set<std::string>(failed.begin(), failed.end()), crashing);
+  for (const std::string& error : column(db, "SELECT error FROM results WHERE error IS NOT NULL"))
+    EXPECT_NE(error.find("the worker running it was lost 3 times (a crash or a cut link each time): recorded as failed "
+                         "after 3 attempts"),
+              std::string::npos)
+        << error;
+  // Every other job: done, with the in-process result.
+  const std::vector<std::string> jobs = column(db, "SELECT job FROM results WHERE error IS NULL ORDER BY job");
+  const std::vector<std::string> texts = column(db, "SELECT canonical FROM results WHERE error IS NULL ORDER BY job");
+  ASSERT_EQ(jobs.size(), 18u);
+  ASSERT_EQ(texts.size(), 18u);
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    // The CSV field is quoted (the canonical text holds commas and quotes): unquote it.
+    const std::string& field = texts[k];
+    std::string text;
+    for (std::size_t i = 1; i + 1 < field.size(); ++i) {
+      text.push_back(field[i]);
+      if (field[i] == '"') ++i;  // "" stands for one quote
+    }
+    EXPECT_EQ(text, expected[jobs[k]]) << "job " << jobs[k];
+  }
+  const Outcome status = cmd({"status", "--db", db});
+  EXPECT_NE(status.out.find("was lost 3 times"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("\"plugin\":{\"parameters\":{\"crash_modulus\":6,\"crash_residue\":1}"), std::string::npos)
+      << status.out;
+}
+
+// The coordinator pins the plug-in's SHA-256 in the campaign (every job spec);
+// workers whose file is another build fail each job saying expected and found
+// hashes, so no result of that build is stored.
+TEST_F(PluginE2E, WorkersWithAnotherBuildOfThePluginFailEveryJobNamingBothHashes) {
+  const std::string copy = path("plugin.so");
+  std::filesystem::copy_file(kPlugin, copy);
+  const std::string pinned = file_sha256(copy);
+  const std::string s = sweep("mismatch", copy, "");
+  const std::string db = path("mismatch.db");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  // The campaign (and its pinned hash) is in the store once the coordinator logs its start.
+  ASSERT_TRUE(eventually([&] { return coordinator.err().find("campaign 1 'mismatch'") != std::string::npos; }, 60.0))
+      << coordinator.err();
+  // Another build at the same path on the workers' host: renamed over it, as install(1) does.
+  std::filesystem::copy_file(kPlugin, path("other.so"));
+  {
+    std::ofstream other(path("other.so"), std::ios::app);
+    other << "another build";
+  }
+  std::filesystem::rename(path("other.so"), copy);
+  const std::string found = file_sha256(copy);
+  ASSERT_NE(found, pinned);
+  for (int i = 0; i < 2; ++i) start({"worker", "--id", "w" + std::to_string(i)}, "worker");
+  EXPECT_EQ(wait_exit(coordinator, 150.0), 3) << coordinator.err();
+  EXPECT_EQ(column(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), std::vector<std::string>{"20"});
+  std::string says = "SHA-256 mismatch: the campaign expects ";
+  says.append(pinned).append(", this host's file has ").append(found);
+  for (const std::string& error : column(db, "SELECT error FROM results"))
+    EXPECT_NE(error.find(says), std::string::npos) << error;
+  EXPECT_NE(read_file(path("mismatch.toml")).find("test-plugin"), std::string::npos);
+  const std::vector<std::string> stored = column(db, "SELECT sweep_json FROM campaigns");
+  ASSERT_EQ(stored.size(), 1u);
+  EXPECT_NE(stored[0].find(pinned), std::string::npos) << "the campaign records the pinned hash: " << stored[0];
+}
+
+}  // namespace
+}  // namespace cafarm::e2e

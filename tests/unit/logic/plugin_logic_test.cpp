@@ -1,0 +1,206 @@
+// Unit tests of plug-in logics (logic/plugin/, sweep/plugin_logic.cpp) with the
+// C test plug-in of tests/plugins/test_logic_plugin.c and its broken builds.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "evaluation/digest.hpp"
+#include "logic/plugin/plugin_logic.hpp"
+#include "sim/job.hpp"
+#include "sweep/plugin_logic.hpp"
+#include "sweep/sweep.hpp"
+
+namespace cafarm {
+namespace {
+
+const std::string kPluginDir = CAFARM_TEST_PLUGIN_DIR;
+const std::string kPlugin = kPluginDir + "/libcafarm_test_plugin.so";
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+JobSpec plugin_job(std::uint64_t encounter, const std::string& parameters_json = "{}") {
+  JobSpec spec;
+  spec.encounter_index = encounter;
+  spec.logic = "test-plugin";
+  spec.plugin = PluginSpec{kPlugin, file_sha256(kPlugin), parameters_json};
+  return spec;
+}
+
+// A scratch directory of this test process, removed at its exit.
+const std::filesystem::path kScratch =
+    std::filesystem::temp_directory_path() / ("cafarm-plugin-test-" + std::to_string(getpid()));
+struct RemoveScratch {
+  ~RemoveScratch() {
+    std::error_code ignored;
+    std::filesystem::remove_all(kScratch, ignored);
+  }
+} remove_scratch;
+std::filesystem::path scratch(const std::string& name) {
+  std::filesystem::create_directories(kScratch);
+  return kScratch / name;
+}
+
+TEST(FileSha256, IsTheSha256OfTheBytes) {
+  const auto path = scratch("abc.txt");
+  std::ofstream(path) << "abc";
+  EXPECT_EQ(file_sha256(path.string()), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_NE(error_of([] { file_sha256("/nonexistent/x.so"); }).find("cannot read the file"), std::string::npos);
+}
+
+// The adapter hands the C plug-in everything and takes its command back: a
+// plug-in that passes the nominal command through flies the unequipped run.
+TEST(PluginLogic, APassThroughPluginGivesTheUnequippedResult) {
+  for (std::uint64_t e : {0u, 3u, 11u}) {
+    JobSpec none;
+    none.encounter_index = e;
+    EXPECT_EQ(canonical_result(run_job(plugin_job(e))), canonical_result(run_job(none))) << "encounter " << e;
+  }
+  // ... at another update period too.
+  EXPECT_EQ(canonical_result(run_job(plugin_job(2, R"({"period_s":0.5})"))), canonical_result(run_job([] {
+              JobSpec none;
+              none.encounter_index = 2;
+              return none;
+            }())));
+}
+
+TEST(PluginLogic, RefusesAnotherAbiVersionAMissingEntryAndACreateError) {
+  const std::string abi = error_of([] { check_plugin(kPluginDir + "/libcafarm_test_plugin_abi99.so", "{}"); });
+  EXPECT_NE(abi.find("built against plug-in ABI version 99, this cafarm speaks version 1"), std::string::npos) << abi;
+  const std::string entry = error_of([] { check_plugin(kPluginDir + "/libcafarm_test_plugin_no_entry.so", "{}"); });
+  EXPECT_NE(entry.find("missing symbol cafarm_logic_plugin_entry"), std::string::npos) << entry;
+  const std::string create = error_of([] { check_plugin(kPlugin, R"({"refuse":true})"); });
+  EXPECT_NE(create.find("create() refused the parameters {\"refuse\":true}: parameter 'refuse' is true"),
+            std::string::npos)
+      << create;
+  const std::string missing = error_of([] { check_plugin("/nonexistent/plugin.so", "{}"); });
+  EXPECT_NE(missing.find("plug-in /nonexistent/plugin.so: cannot read the file"), std::string::npos) << missing;
+  EXPECT_EQ(check_plugin(kPlugin, "{}"), file_sha256(kPlugin));
+}
+
+TEST(PluginLogic, AFileOfAnotherHashIsRefusedNamingBoth) {
+  const std::string expected(64, '0');
+  const std::string e = error_of([&] { make_plugin_logic(kPlugin, "{}", expected); });
+  EXPECT_NE(e.find("SHA-256 mismatch: the campaign expects " + expected + ", this host's file has " + file_sha256(kPlugin)),
+            std::string::npos)
+      << e;
+  JobSpec spec = plugin_job(0);
+  spec.plugin->sha256 = expected;
+  EXPECT_NE(error_of([&] { run_job(spec); }).find("SHA-256 mismatch"), std::string::npos);
+}
+
+TEST(PluginLogic, OutputsOutOfRangeFailTheJobWithTheReason) {
+  const std::string e = error_of([] { run_job(plugin_job(0, R"({"bad_mode":true})")); });
+  EXPECT_NE(e.find("returned mode = 7: allowed 0..3"), std::string::npos) << e;
+}
+
+// A file replaced under a running process (renamed over, as install(1) does)
+// is noticed: its new hash is compared, and the new build is what loads.
+TEST(PluginLogic, AReplacedFileIsHashedAndLoadedAgain) {
+  const auto path = scratch("replaced.so");
+  const auto temp = scratch("replaced.so.new");
+  std::filesystem::copy_file(kPlugin, path, std::filesystem::copy_options::overwrite_existing);
+  const std::string first = file_sha256(path.string());
+  EXPECT_EQ(check_plugin(path.string(), "{}"), first);
+  std::filesystem::copy_file(kPluginDir + "/libcafarm_test_plugin_abi99.so", temp,
+                             std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::rename(temp, path);
+  const std::string old_hash = error_of([&] { make_plugin_logic(path.string(), "{}", first); });
+  EXPECT_NE(old_hash.find("SHA-256 mismatch: the campaign expects " + first), std::string::npos) << old_hash;
+  const std::string reloaded = error_of([&] { check_plugin(path.string(), "{}"); });
+  EXPECT_NE(reloaded.find("ABI version 99"), std::string::npos) << reloaded;
+
+  // While an instance of the old build lives, the new file cannot be loaded under the same name.
+  std::filesystem::copy_file(kPlugin, temp, std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::rename(temp, path);
+  auto alive = make_plugin_logic(path.string(), "{}", first);
+  std::filesystem::copy_file(kPlugin, temp, std::filesystem::copy_options::overwrite_existing);
+  { std::ofstream(temp, std::ios::app) << "x"; }  // another file: another hash
+  std::filesystem::rename(temp, path);
+  const std::string stale = error_of([&] { check_plugin(path.string(), "{}"); });
+  EXPECT_NE(stale.find("the old build is still loaded: restart this process"), std::string::npos) << stale;
+  alive.reset();
+}
+
+TEST(PluginSpec, JobSpecJsonCarriesThePluginOnlyWhenThereIsOne) {
+  JobSpec builtin;
+  builtin.logic = "CAS-30-500";
+  EXPECT_EQ(nlohmann::json(builtin).dump().find("plugin"), std::string::npos);
+  const JobSpec spec = plugin_job(4, R"({"a":[1,2.5],"b":{"c":true}})");
+  const std::string text = nlohmann::json(spec).dump();
+  EXPECT_NE(text.find(R"("plugin":{"parameters":{"a":[1,2.5],"b":{"c":true}},"path":")"), std::string::npos) << text;
+  EXPECT_EQ(nlohmann::json::parse(text).get<JobSpec>(), spec);
+  JobSpec bad = spec;
+  bad.plugin->sha256 = "xyz";
+  bad.plugin->path = "relative.so";
+  const std::string e = error_of([&] { validate(bad); });
+  EXPECT_NE(e.find("plugin.path \"relative.so\": allowed an absolute path"), std::string::npos) << e;
+  EXPECT_NE(e.find("plugin.sha256 \"xyz\": allowed 64 lowercase hex digits"), std::string::npos) << e;
+  bad = spec;
+  bad.logic = "none";
+  EXPECT_NE(error_of([&] { validate(bad); }).find("must not be empty nor \"none\""), std::string::npos);
+}
+
+std::string plugin_sweep(const std::string& logic_table) {
+  return "name = \"p\"\n[encounters]\ncount = 3\nseed = 1\n[[conditions]]\nname = \"cooperative-0\"\n" + logic_table;
+}
+
+TEST(PluginSweep, AKindPluginTableBecomesTheJobsPlugin) {
+  const Sweep s = parse_sweep(plugin_sweep("[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"lib/x.so\"\n"
+                                           "[logics.parameters]\nclimb_mps = 5\nname = \"v\"\n[logics.parameters.gains]\nk = 0.5\n"),
+                              "p.toml");
+  ASSERT_EQ(s.logics, std::vector<std::string>{"mine"});
+  ASSERT_EQ(s.plugins.count("mine"), 1u);
+  EXPECT_EQ(s.plugins.at("mine").path, "lib/x.so");
+  EXPECT_EQ(s.plugins.at("mine").parameters_json, R"({"climb_mps":5,"gains":{"k":0.5},"name":"v"})");
+  ASSERT_TRUE(s.job(2).plugin.has_value());
+  EXPECT_EQ(s.job(2).logic, "mine");
+  EXPECT_EQ(sweep_from_json(sweep_to_json(s)).plugins, s.plugins);
+}
+
+TEST(PluginSweep, RefusesOtherKindsBuiltinNamesUnknownKeysAndNoPath) {
+  auto error = [](const std::string& table) {
+    return error_of([&] { parse_sweep(plugin_sweep(table), "p.toml"); });
+  };
+  EXPECT_NE(error("[[logics]]\nname = \"b\"\nkind = \"baseline\"\n").find("'logics[0].kind' = \"baseline\""), std::string::npos);
+  EXPECT_NE(error("[[logics]]\nname = \"CAS-30-500\"\nkind = \"plugin\"\npath = \"x.so\"\n").find("is a built-in logic's name"),
+            std::string::npos);
+  EXPECT_NE(error("[[logics]]\nname = \"none\"\nkind = \"plugin\"\npath = \"x.so\"\n").find("is a built-in logic's name"),
+            std::string::npos);
+  EXPECT_NE(error("[[logics]]\nname = \"m\"\nkind = \"plugin\"\npath = \"x.so\"\npaht = 1\n").find("unknown key 'logics[0].paht'"),
+            std::string::npos);
+  EXPECT_NE(error("[[logics]]\nname = \"m\"\nkind = \"plugin\"\n").find("'logics[0].path' must be the plug-in's file"),
+            std::string::npos);
+  EXPECT_NE(error("[[logics]]\nname = \"m\"\nkind = \"plugin\"\npath = \"x.so\"\n[[logics]]\nname = \"m\"\nkind = \"plugin\"\npath = \"y.so\"\n")
+                .find("is listed twice"),
+            std::string::npos);
+}
+
+// load_sweep: a relative path is the sweep file's folder's, the hash is recorded, a broken plug-in refused.
+TEST(PluginSweep, LoadSweepResolvesThePathAndPinsTheHash) {
+  const auto dir = scratch("sweepdir");
+  std::filesystem::create_directories(dir / "lib");
+  std::filesystem::copy_file(kPlugin, dir / "lib" / "p.so", std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(dir / "s.toml") << plugin_sweep("[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"lib/p.so\"\n");
+  const Sweep s = load_sweep((dir / "s.toml").string());
+  EXPECT_EQ(s.plugins.at("mine").path, (dir / "lib" / "p.so").string());
+  EXPECT_EQ(s.plugins.at("mine").sha256, file_sha256(kPlugin));
+  validate(s.job(0));
+  std::ofstream(dir / "bad.toml") << plugin_sweep("[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"lib/p.so\"\n"
+                                                  "[logics.parameters]\nrefuse = true\n");
+  const std::string e = error_of([&] { load_sweep((dir / "bad.toml").string()); });
+  EXPECT_NE(e.find("logic 'mine': plug-in " + (dir / "lib" / "p.so").string() + ": create() refused"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace cafarm
