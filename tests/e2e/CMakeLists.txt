@@ -40,3 +40,9 @@ set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUp
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(plugin_e2e_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
 endif()
+
+# examples/plugins/vertical-only built out of tree against an installed cafarm
+# and run through the farm twice (plugin_example_test.sh).
+add_test(NAME Install.ExamplePluginBuildsOutOfTreeAndRunsDeterministically
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugin_example_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(Install.ExamplePluginBuildsOutOfTreeAndRunsDeterministically PROPERTIES LABELS e2e TIMEOUT 300)
