@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <thread>
@@ -14,6 +15,7 @@
 #include "evaluation/subsets.hpp"
 #include "logic/logic_factory.hpp"
 #include "sim/in_process.hpp"
+#include "sweep/plugin_logic.hpp"
 #include "sweep/sweep.hpp"
 
 namespace cafarm::cli {
@@ -34,6 +36,8 @@ struct SimulateOptions {
   bool digest = false;
   bool quiet = false;
   std::string results_file;  // --results: one JSON line per job (spec and result or error)
+  std::string plugin;        // --plugin: a plug-in logic's file (docs/plugins.md); --logic is then its name
+  std::string plugin_parameters = "{}";  // --plugin-parameters: a JSON object for its create()
 };
 
 // Manoeuvring counts of the original trajectories (thesis Table 4.2).
@@ -63,6 +67,33 @@ Sweep sweep_from_flags(const SimulateOptions& o) {
                      "\nseed = " + std::to_string(o.seed) + "\n[[conditions]]\nname = \"command-line\"\n" +
                      "field_of_regard = " + (o.field_of_regard ? "true" : "false") + "\nnoise_level = " +
                      std::to_string(o.noise_level) + "\n" + "logics = [\"" + o.logic + "\"]\n";
+  if (!o.plugin.empty()) {
+    // A [[logics]] table of kind "plugin", its file and parameters set after parsing (no quoting of either in TOML).
+    toml = "name = \"simulate\"\n[encounters]\ncount = " + std::to_string(o.encounters) + "\nseed = " +
+           std::to_string(o.seed) + "\n[[conditions]]\nname = \"command-line\"\nfield_of_regard = " +
+           (o.field_of_regard ? "true" : "false") + "\nnoise_level = " + std::to_string(o.noise_level) +
+           "\n[[logics]]\nname = \"" + o.logic + "\"\nkind = \"plugin\"\npath = \"set below\"\n";
+    Sweep sweep;
+    try {
+      sweep = parse_sweep(toml, "command line");
+    } catch (const SweepError& e) {
+      const std::string what = e.what();
+      const std::string key = "'logics[0].name' = ";
+      const auto at = what.find(key);
+      throw SweepError("--logic (the plug-in's name): " + (at == std::string::npos ? what : what.substr(at + key.size())));
+    }
+    PluginSpec& plugin = sweep.plugins.at(o.logic);
+    plugin.path = o.plugin;
+    const nlohmann::json parameters = nlohmann::json::parse(o.plugin_parameters, nullptr, false);
+    if (!parameters.is_object())
+      throw SweepError("--plugin-parameters: " + o.plugin_parameters.substr(0, 80) + " is not a JSON object");
+    plugin.parameters_json = parameters.dump();
+    if (plugin.parameters_json.size() > kMaxPluginParametersLength)
+      throw SweepError("--plugin-parameters: " + std::to_string(plugin.parameters_json.size()) +
+                       " characters of JSON, allowed at most " + std::to_string(kMaxPluginParametersLength));
+    resolve_plugin_logics(sweep, ".", "--plugin");
+    return sweep;
+  }
   // Top-level keys must precede tables in TOML: move `logics` up front.
   const auto at = toml.find("logics = ");
   const std::string logics = toml.substr(at);
@@ -214,6 +245,12 @@ void add_simulate_command(CLI::App& app) {
   sim->add_option("--seed", options->seed, "Campaign seed, 0..2^63-1 (default 1)")
       ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{9'223'372'036'854'775'807ULL}));
   sim->add_option("--logic", options->logic, std::string("Logic (default none); ") + logic_name_forms());
+  sim->add_option("--plugin", options->plugin,
+                  "Run a plug-in logic (a .so with the C ABI of cafarm/logic_plugin.h, docs/plugins.md) instead of a "
+                  "built-in one; --logic then names it (default: the file's name)")
+      ->check(CLI::ExistingFile);
+  sim->add_option("--plugin-parameters", options->plugin_parameters,
+                  "The plug-in's parameters, a JSON object handed to its create() (default {})");
   sim->add_option("--noise-level", options->noise_level, "Tracker error level kappa, 0..100 (default 0)")
       ->check(CLI::Range(0.0, 100.0));
   sim->add_flag("--field-of-regard", options->field_of_regard, "Limit surveillance to the field of regard");
@@ -227,8 +264,13 @@ void add_simulate_command(CLI::App& app) {
   sim->callback([options, sim] {
     const bool sweep_mode = !options->sweep_file.empty();
     if (sweep_mode && (sim->count("--encounters") || sim->count("--seed") || sim->count("--logic") ||
-                       sim->count("--noise-level") || sim->count("--field-of-regard")))
-      throw CLI::ValidationError("--sweep", "cannot be combined with --encounters/--seed/--logic/--noise-level/--field-of-regard");
+                       sim->count("--noise-level") || sim->count("--field-of-regard") || sim->count("--plugin") ||
+                       sim->count("--plugin-parameters")))
+      throw CLI::ValidationError("--sweep", "cannot be combined with --encounters/--seed/--logic/--noise-level/--field-of-regard/--plugin/--plugin-parameters");
+    if (sim->count("--plugin-parameters") && !sim->count("--plugin"))
+      throw CLI::ValidationError("--plugin-parameters", "needs --plugin");
+    if (!options->plugin.empty() && !sim->count("--logic"))
+      options->logic = std::filesystem::path(options->plugin).stem().string();
     const int code = run(*options, sweep_mode);
     if (code != 0) throw CLI::RuntimeError(code);
   });

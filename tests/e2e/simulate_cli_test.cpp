@@ -74,4 +74,27 @@ TEST(SimulateCli, BadArgumentsNameTheFlagAndExitNonZero) {
   EXPECT_NE(both.out.find("--sweep"), std::string::npos) << both.out;
 }
 
+// --plugin runs a plug-in logic in process: the test plug-in passes the
+// nominal command through, so its digest is the unequipped run's at any
+// thread count; a plug-in that refuses its parameters stops simulate with
+// the plug-in's message, exit 1.
+TEST(SimulateCli, PluginFlagRunsAPluginLogic) {
+  const std::string plugin = std::string(CAFARM_TEST_PLUGIN_DIR) + "/libcafarm_test_plugin.so";
+  const CliRun none = cafarm("simulate --encounters 30 --logic none --digest --quiet");
+  const CliRun one = cafarm("simulate --encounters 30 --plugin " + plugin + " --digest --quiet");
+  const CliRun two = cafarm("simulate --encounters 30 --plugin " + plugin + " --logic pass --threads 2 --digest --quiet");
+  ASSERT_EQ(none.exit_code, 0) << none.out;
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  EXPECT_EQ(one.out, none.out);
+  EXPECT_EQ(two.out, none.out);
+  const CliRun refused = cafarm("simulate --encounters 3 --plugin " + plugin + " --plugin-parameters '{\"refuse\":true}'");
+  EXPECT_EQ(refused.exit_code, 1) << refused.out;
+  EXPECT_NE(refused.out.find("create() refused the parameters {\"refuse\":true}: parameter 'refuse' is true"),
+            std::string::npos)
+      << refused.out;
+  const CliRun builtin = cafarm("simulate --encounters 3 --plugin " + plugin + " --logic CAS-30-500");
+  EXPECT_EQ(builtin.exit_code, 1) << builtin.out;
+  EXPECT_NE(builtin.out.find("\"CAS-30-500\" is a built-in logic's name"), std::string::npos) << builtin.out;
+}
+
 }  // namespace
