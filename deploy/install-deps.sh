@@ -10,7 +10,7 @@ packages=(
   coinor-libipopt-dev                # gradient-based NLP solver for the planner
   libnlopt-cxx-dev                   # SLSQP beside Ipopt
   cyclonedds-dev cyclonedds-tools    # DDS bus (C API) and idlc
-  libssl-dev                         # SHA-256 of the results digest
+  libssl-dev                         # SHA-256 of the results digest and of plug-in logic files
   libsqlite3-dev sqlite3             # campaign store and the sqlite3 shell for users
   nlohmann-json3-dev                 # JSON in and out of the command line
   libcli11-dev                       # command-line parsing
