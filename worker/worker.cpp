@@ -11,6 +11,8 @@
 
 namespace cafarm::farm {
 
+static_assert(bus::kMaxSpecText == kMaxJobSpecText, "a sweep's check of its plug-in specs' size (kMaxJobSpecText) must be the worker's bound");
+
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }

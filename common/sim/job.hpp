@@ -35,7 +35,9 @@ struct PluginSpec {
   bool operator==(const PluginSpec&) const = default;
 };
 
-// Bounds that keep a plug-in job spec inside the bus's spec text (bus::kMaxSpecText, 4096).
+// The longest job spec text a worker parses [bytes] (bus::kMaxSpecText, which
+// worker.cpp asserts equal); the bounds below keep a plug-in's spec within it.
+inline constexpr std::size_t kMaxJobSpecText = 4096;
 inline constexpr std::size_t kMaxPluginPathLength = 1024;
 inline constexpr std::size_t kMaxPluginParametersLength = 2048;
 

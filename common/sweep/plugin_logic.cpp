@@ -80,6 +80,18 @@ void resolve_plugin_logics(Sweep& sweep, const std::string& base_dir, std::strin
       fail(origin, "logic '" + name + "': " + e.what());
     }
   }
+  // Every job spec must fit the text a worker parses (its longest condition name counts too).
+  for (std::size_t l = 0; l < sweep.logics.size(); ++l) {
+    if (sweep.plugins.count(sweep.logics[l]) == 0) continue;
+    for (std::size_t c = 0; c < sweep.conditions.size(); ++c) {
+      const std::uint64_t job = (c * sweep.logics.size() + l) * sweep.encounter_count + sweep.encounter_count - 1;
+      const std::size_t size = nlohmann::json(sweep.job(job)).dump().size();
+      if (size > kMaxJobSpecText)
+        fail(origin, "logic '" + sweep.logics[l] + "' under condition '" + sweep.conditions[c].name + "': its job spec is " +
+                         std::to_string(size) + " bytes of JSON, a worker reads at most " + std::to_string(kMaxJobSpecText) +
+                         " (shorten the plug-in's path or parameters)");
+    }
+  }
 }
 
 }  // namespace cafarm

@@ -202,5 +202,19 @@ TEST(PluginSweep, LoadSweepResolvesThePathAndPinsTheHash) {
   EXPECT_NE(e.find("logic 'mine': plug-in " + (dir / "lib" / "p.so").string() + ": create() refused"), std::string::npos) << e;
 }
 
+// A plug-in job whose spec would not fit the worker's spec text is refused when the sweep loads.
+TEST(PluginSweep, AJobSpecLongerThanAWorkerReadsIsRefused) {
+  auto dir = scratch("long");
+  for (char c : std::string("abcd")) dir /= std::string(200, c);  // an absolute path of about 850 characters
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(kPlugin, dir / "p.so", std::filesystem::copy_options::overwrite_existing);
+  const std::string sweep = "name = \"p\"\n[encounters]\ncount = 3\nseed = 1\n[[conditions]]\nname = \"" +
+                            std::string(1500, 'c') + "\"\n[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"" +
+                            (dir / "p.so").string() + "\"\n[logics.parameters]\nx = \"" + std::string(1900, 'x') + "\"\n";
+  std::ofstream(scratch("long.toml")) << sweep;
+  const std::string e = error_of([] { load_sweep(scratch("long.toml").string()); });
+  EXPECT_NE(e.find("a worker reads at most 4096 (shorten the plug-in's path or parameters)"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace cafarm
