@@ -260,7 +260,9 @@ class LocalWorkers {
         const pid_t dead = slot.pid;
         slot.pid = -1;
         if (!WIFSIGNALED(status)) {
-          std::cerr << "cafarm: local worker (pid " << dead << ") exited with status "
+          // Ctrl-C reaches the workers too: their clean exit then is no news.
+          if (!g_stop.load())
+            std::cerr << "cafarm: local worker (pid " << dead << ") exited with status "
                     << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << ": not restarted" << std::endl;
           continue;
         }

@@ -243,12 +243,14 @@ class Coordinator {
 
   // A worker lost while running a job (a crash, say a plug-in's segfault, or
   // a cut link) is an attempt of that job like a failure (max_attempts): the
-  // job goes to a worker that has not run it, and is recorded as failed with
-  // the reason after max_attempts (a job that kills its workers must not be
-  // handed to every worker in turn; issue 13). Only a job its worker held
-  // alone is known to be the one that was running: the jobs of a worker lost
-  // holding several are from then on handed out one at a time, each to a
-  // worker holding nothing else (isolated_), and counted then.
+  // job is re-issued and recorded as failed with the reason after
+  // max_attempts (a job that kills its workers must not be handed to every
+  // worker in turn; issue 13). Unlike a failure it does not bar that worker
+  // id from the job: a restarted service comes back under the same id, and a
+  // lost link is no verdict on the host. Only a job its worker held alone is
+  // known to be the one that was running: the jobs of a worker lost holding
+  // several are from then on handed out one at a time, each to a worker
+  // holding nothing else (isolated_), and counted then.
   void lost_holder(std::uint64_t job, const std::string& worker, bool alone) {
     if (job >= states_.size() || states_[job] != kLeased) return;
     if (!alone) {
@@ -256,18 +258,18 @@ class Coordinator {
       return;
     }
     const std::uint32_t lost = ++lost_holders_[job];
-    std::set<std::string>& tried = failed_on_[job];
-    tried.insert(worker);
+    const std::size_t failed_on = failed_on_.count(job) ? failed_on_[job].size() : 0;
+    const std::size_t attempts = lost + failed_on;
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
     stored.ok = false;
     stored.error = "the worker running it was lost " + std::to_string(lost) +
                    " times (a crash or a cut link each time)";
-    if (tried.size() > lost) stored.error += ", and it failed on " + std::to_string(tried.size() - lost) + " other worker(s)";
-    if (tried.size() < options_.max_attempts) {
+    if (failed_on > 0) stored.error += ", and it failed on " + std::to_string(failed_on) + " other worker(s)";
+    if (attempts < options_.max_attempts) {
       // Re-issued (take_back requeues it); recorded with this reason if no
-      // other worker turns up to run it within kRejoinGraceS.
+      // worker that may run it turns up within kRejoinGraceS.
       last_failure_[job] = std::move(stored);
       rejoin_grace_until_[job] = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                     std::chrono::duration<double>(kRejoinGraceS));
@@ -275,7 +277,7 @@ class Coordinator {
     }
     leases_.release(job);
     last_failure_.erase(job);
-    stored.error += ": recorded as failed after " + std::to_string(tried.size()) + " attempts";
+    stored.error += ": recorded as failed after " + std::to_string(attempts) + " attempts";
     if (failed_logged_ < 20) {
       ++failed_logged_;
       log("job " + std::to_string(job) + ": " + stored.error);
@@ -460,10 +462,12 @@ class Coordinator {
       last_error_of_[worker] = stored.error;
       std::set<std::string>& tried = failed_on_[job];
       tried.insert(worker);
-      const bool another = tried.size() < options_.max_attempts && eligible_worker_for(job);
+      // Its lost workers count as attempts too (lost_holder).
+      const std::size_t attempts = tried.size() + (lost_holders_.count(job) ? lost_holders_[job] : 0);
+      const bool another = attempts < options_.max_attempts && eligible_worker_for(job);
       if (failed_logged_ < 20) {
         ++failed_logged_;
-        log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(tried.size()) + " of " +
+        log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(attempts) + " of " +
             std::to_string(options_.max_attempts) + "): " + r.error + (another ? "; re-issuing it to another worker" : ""));
       }
       quarantine_if_failing(worker);
@@ -480,6 +484,9 @@ class Coordinator {
         std::string on;
         for (const std::string& w : tried) on += (on.empty() ? "" : ", ") + w;
         stored.error += " (failed on " + std::to_string(tried.size()) + " workers: " + on + ")";
+      }
+      if (const auto lost = lost_holders_.find(job); lost != lost_holders_.end()) {
+        stored.error += " (and its worker was lost " + std::to_string(lost->second) + " times before)";
       }
     } else {
       ++successes_of_[worker];
