@@ -170,5 +170,29 @@ TEST_F(PluginE2E, WorkersWithAnotherBuildOfThePluginFailEveryJobNamingBothHashes
   EXPECT_NE(stored[0].find(pinned), std::string::npos) << "the campaign records the pinned hash: " << stored[0];
 }
 
+// A plug-in that cannot be loaded (another ABI version, no entry symbol) or
+// refuses its parameters is refused before the campaign starts: `run` and
+// `coordinator` exit 1 with the message and create no store.
+TEST_F(PluginE2E, ABrokenPluginIsRefusedBeforeTheCampaignStarts) {
+  const std::string dir = CAFARM_TEST_PLUGIN_DIR;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {sweep("abi", dir + "/libcafarm_test_plugin_abi99.so", ""), "built against plug-in ABI version 99"},
+      {sweep("entry", dir + "/libcafarm_test_plugin_no_entry.so", ""), "missing symbol cafarm_logic_plugin_entry"},
+      {sweep("refuse", kPlugin, "refuse = true\n"), "create() refused the parameters {\"refuse\":true}"},
+      {sweep("missing", path("nowhere.so"), ""), "nowhere.so: cannot read the file"}};
+  for (const auto& [file, says] : cases) {
+    for (const std::string command : {"run", "coordinator"}) {
+      const std::string db = path(command + ".db");
+      std::vector<std::string> args = {command, file, "--db", db};
+      if (command == "run") args.insert(args.end(), {"--workers", "1"});
+      const Outcome o = cmd(args, 60.0);
+      EXPECT_EQ(o.status, 1) << command << " " << file << ": " << o.err;
+      EXPECT_NE(o.err.find("logic 'test-plugin': plug-in "), std::string::npos) << o.err;
+      EXPECT_NE(o.err.find(says), std::string::npos) << o.err;
+      EXPECT_FALSE(std::filesystem::exists(db)) << command << " created a store for a refused sweep";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace cafarm::e2e
