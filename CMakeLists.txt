@@ -61,7 +61,9 @@ endif()
 # `cmake --install build --prefix P`: P/bin/cafarm, its data in P/share/cafarm
 # (found relative to the binary, core/data_dir.hpp), the DDS configurations in
 # P/share/cafarm/dds, the docs in P/share/doc/cafarm, and cafarm::sim with its
-# headers and a CMake package (find_package(cafarm), examples/out-of-tree/).
+# headers and a CMake package (find_package(cafarm), examples/out-of-tree/),
+# which also has cafarm::logic_plugin, the plug-in ABI header
+# P/include/cafarm/logic_plugin.h (examples/plugins/vertical-only/).
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm)
 install(FILES ${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml ${CMAKE_SOURCE_DIR}/deploy/dds/lan.xml
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm/dds)

@@ -170,6 +170,25 @@ TEST_F(PluginE2E, WorkersWithAnotherBuildOfThePluginFailEveryJobNamingBothHashes
   EXPECT_NE(stored[0].find(pinned), std::string::npos) << "the campaign records the pinned hash: " << stored[0];
 }
 
+// The only worker fails every job (slowly: one job per batch) and is
+// quarantined with jobs still pending: instead of waiting for ever, the
+// coordinator records them as failed after 10 s, naming the worker's error.
+TEST_F(PluginE2E, JobsLeftWhenEveryWorkerIsQuarantinedAreRecordedAsFailed) {
+  const std::string s = sweep("quarantined", kPlugin, "fail_slowly_s = 0.1\n");
+  const std::string db = path("quarantined.db");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  start({"worker", "--id", "only"}, "worker");
+  EXPECT_EQ(wait_exit(coordinator, 120.0), 3) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("worker only quarantined for this campaign"), std::string::npos) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("every worker on the domain is quarantined"), std::string::npos) << coordinator.err();
+  EXPECT_EQ(column(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), std::vector<std::string>{"20"});
+  const std::vector<std::string> left = column(
+      db, "SELECT count(*) FROM results WHERE error LIKE 'no worker could run it: every worker on the domain was "
+          "quarantined for this campaign (only: %failing slowly as asked%'");
+  ASSERT_EQ(left.size(), 1u);
+  EXPECT_GT(std::stoi(left[0]), 0) << "no job was left to the quarantine rule";
+}
+
 // A plug-in that cannot be loaded (another ABI version, no entry symbol) or
 // refuses its parameters is refused before the campaign starts: `run` and
 // `coordinator` exit 1 with the message and create no store.

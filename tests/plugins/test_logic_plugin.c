@@ -8,13 +8,16 @@
  *                                       first input hashes to R modulo M (a deterministic subset)
  *   ... with "crash_as_error": true     returns an error there instead ("would crash"), to list them
  *   {"bad_mode": true}                  returns mode 7 (out of range)
+ *   {"fail_slowly_s": T}                fails its first update after sleeping T seconds (jobs that fail, slowly)
  * Built with -DTEST_PLUGIN_ABI=N it claims ABI version N; with
  * -DTEST_PLUGIN_NO_ENTRY it exports no entry symbol. */
+#define _POSIX_C_SOURCE 200809L /* nanosleep */
 #include <cafarm/logic_plugin.h>
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #ifndef TEST_PLUGIN_ABI
 #define TEST_PLUGIN_ABI CAFARM_LOGIC_PLUGIN_ABI_VERSION
@@ -23,6 +26,7 @@
 struct cafarm_logic {
   double period_s;
   int crash_as_error, bad_mode;
+  double fail_slowly_s;
   long crash_modulus, crash_residue;
   int updates;
   char error[128];
@@ -59,6 +63,7 @@ static cafarm_logic* create(const char* parameters_json) {
   l->crash_residue = (long)number_of(parameters_json, "crash_residue", 0);
   l->crash_as_error = flag_of(parameters_json, "crash_as_error");
   l->bad_mode = flag_of(parameters_json, "bad_mode");
+  l->fail_slowly_s = number_of(parameters_json, "fail_slowly_s", 0.0);
   return l;
 }
 
@@ -80,6 +85,14 @@ static int update(cafarm_logic* l, const cafarm_logic_input* in, cafarm_logic_ou
     }
     volatile int* nowhere = NULL;
     *nowhere = 1; /* the deliberate segfault */
+  }
+  if (l->fail_slowly_s > 0.0) {
+    struct timespec pause;
+    pause.tv_sec = (time_t)l->fail_slowly_s;
+    pause.tv_nsec = (long)((l->fail_slowly_s - (double)pause.tv_sec) * 1e9);
+    nanosleep(&pause, NULL);
+    snprintf(l->error, sizeof l->error, "failing slowly as asked");
+    return 1;
   }
   out->command = in->nominal;
   out->mode = l->bad_mode ? 7 : CAFARM_MODE_CONFLICT_DETECTION;
