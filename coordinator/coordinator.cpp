@@ -107,6 +107,7 @@ class Coordinator {
       if (since(last_lease_check) >= 0.5) {
         check_leases();
         record_unrunnable_failures();
+        record_jobs_nobody_may_run();
         last_lease_check = Clock::now();
       }
       if (since(last_heartbeat) >= kLockHeartbeatS) {
@@ -241,26 +242,43 @@ class Coordinator {
     return n;
   }
 
-  // A job whose worker was lost while running it, max_lost_holders times, is
-  // recorded as failed (a job that kills its workers must not be handed to
-  // every worker in turn; issue 13). Only a job its worker held alone is known
-  // to be the one that was running: the jobs of a worker lost holding several
-  // are from then on handed out one at a time, each to a worker holding
-  // nothing else (isolated_), and counted then.
+  // A worker lost while running a job (a crash, say a plug-in's segfault, or
+  // a cut link) is an attempt of that job like a failure (max_attempts): the
+  // job is re-issued and recorded as failed with the reason after
+  // max_attempts (a job that kills its workers must not be handed to every
+  // worker in turn; issue 13). Unlike a failure it does not bar that worker
+  // id from the job: a restarted service comes back under the same id, and a
+  // lost link is no verdict on the host. Only a job its worker held alone is
+  // known to be the one that was running: the jobs of a worker lost holding
+  // several are from then on handed out one at a time, each to a worker
+  // holding nothing else (isolated_), and counted then.
   void lost_holder(std::uint64_t job, const std::string& worker, bool alone) {
     if (job >= states_.size() || states_[job] != kLeased) return;
     if (!alone) {
       isolated_.insert(job);
       return;
     }
-    if (++lost_holders_[job] < options_.max_lost_holders) return;
-    leases_.release(job);
+    const std::uint32_t lost = ++lost_holders_[job];
+    const std::size_t failed_on = failed_on_.count(job) ? failed_on_[job].size() : 0;
+    const std::size_t attempts = lost + failed_on;
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
     stored.ok = false;
-    stored.error = "the worker running it was lost " + std::to_string(lost_holders_[job]) +
-                   " times (a crash or a cut link each time): recorded as failed";
+    stored.error = "the worker running it was lost " + std::to_string(lost) +
+                   " times (a crash or a cut link each time)";
+    if (failed_on > 0) stored.error += ", and it failed on " + std::to_string(failed_on) + " other worker(s)";
+    if (attempts < options_.max_attempts) {
+      // Re-issued (take_back requeues it); recorded with this reason if no
+      // worker that may run it turns up within kRejoinGraceS.
+      last_failure_[job] = std::move(stored);
+      rejoin_grace_until_[job] = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                    std::chrono::duration<double>(kRejoinGraceS));
+      return;
+    }
+    leases_.release(job);
+    last_failure_.erase(job);
+    stored.error += ": recorded as failed after " + std::to_string(attempts) + " attempts";
     if (failed_logged_ < 20) {
       ++failed_logged_;
       log("job " + std::to_string(job) + ": " + stored.error);
@@ -442,12 +460,15 @@ class Coordinator {
     leases_.release(job);
     if (!r.ok) {
       ++failures_of_[worker];
+      last_error_of_[worker] = stored.error;
       std::set<std::string>& tried = failed_on_[job];
       tried.insert(worker);
-      const bool another = tried.size() < options_.max_attempts && eligible_worker_for(job);
+      // Its lost workers count as attempts too (lost_holder).
+      const std::size_t attempts = tried.size() + (lost_holders_.count(job) ? lost_holders_[job] : 0);
+      const bool another = attempts < options_.max_attempts && eligible_worker_for(job);
       if (failed_logged_ < 20) {
         ++failed_logged_;
-        log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(tried.size()) + " of " +
+        log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(attempts) + " of " +
             std::to_string(options_.max_attempts) + "): " + r.error + (another ? "; re-issuing it to another worker" : ""));
       }
       quarantine_if_failing(worker);
@@ -464,6 +485,9 @@ class Coordinator {
         std::string on;
         for (const std::string& w : tried) on += (on.empty() ? "" : ", ") + w;
         stored.error += " (failed on " + std::to_string(tried.size()) + " workers: " + on + ")";
+      }
+      if (const auto lost = lost_holders_.find(job); lost != lost_holders_.end()) {
+        stored.error += " (and its worker was lost " + std::to_string(lost->second) + " times before)";
       }
     } else {
       ++successes_of_[worker];
@@ -486,11 +510,63 @@ class Coordinator {
         ++it;
         continue;
       }
+      // A crashed worker's replacement (a restarted local worker or service) gets time to join.
+      if (const auto grace = rejoin_grace_until_.find(job);
+          grace != rejoin_grace_until_.end() && Clock::now() < grace->second) {
+        ++it;
+        continue;
+      }
       store::StoredResult stored = std::move(it->second);
       it = last_failure_.erase(it);
       stored.error += " (no other worker could run it)";
       record_failed(std::move(stored));
     }
+  }
+
+  // Workers on the domain, every one quarantined, nothing running: the jobs
+  // left would wait for ever (e.g. every worker has another build of the
+  // campaign's plug-in). After kRejoinGraceS, for a worker that can run them
+  // to join, they are recorded as failed, with the workers' last errors.
+  void record_jobs_nobody_may_run() {
+    bool any_alive = false, any_usable = false;
+    for (const auto& [id, w] : workers_) {
+      if (!w.alive) continue;
+      any_alive = true;
+      any_usable = any_usable || quarantined_.count(id) == 0;
+    }
+    if (!any_alive || any_usable || leases_.size() > 0 || pending_count() == 0) {
+      all_quarantined_since_.reset();
+      return;
+    }
+    if (!all_quarantined_since_) {
+      all_quarantined_since_ = Clock::now();
+      log("every worker on the domain is quarantined for this campaign: the " + std::to_string(pending_count()) +
+          " jobs left are recorded as failed unless a worker that can run them joins within " +
+          std::to_string(static_cast<int>(kRejoinGraceS)) + " s");
+      return;
+    }
+    if (since(*all_quarantined_since_) < kRejoinGraceS) return;
+    std::string why = "no worker could run it: every worker on the domain was quarantined for this campaign (";
+    std::size_t named = 0;
+    for (const auto& [id, w] : workers_) {
+      if (!w.alive || named++ >= 3) continue;
+      const auto e = last_error_of_.find(id);
+      why += (named > 1 ? "; " : "") + id + ": " + (e != last_error_of_.end() ? e->second.substr(0, 600) : "?");
+    }
+    why += ")";
+    std::uint64_t n = 0;
+    for (std::uint64_t job = 0; job < states_.size(); ++job) {
+      if (states_[job] != kPending) continue;
+      last_failure_.erase(job);
+      store::StoredResult stored;
+      stored.job = job;
+      stored.ok = false;
+      stored.error = why;
+      record_failed(std::move(stored));
+      ++n;
+    }
+    log(std::to_string(n) + " jobs recorded as failed: " + why);
+    all_quarantined_since_.reset();
   }
 
   // May `worker` run `job`? Not if it failed it before, nor while quarantined.
@@ -678,6 +754,13 @@ class Coordinator {
   store::CampaignInfo campaign_;
   JobCostModel cost_;
   std::map<std::uint64_t, std::uint32_t> lost_holders_;  // job -> times its worker was lost holding it alone
+  // A job whose worker was lost waits this long for an eligible worker before
+  // it is recorded as failed for want of one (a restarted worker has a new id
+  // and announces itself within a few seconds) [s].
+  static constexpr double kRejoinGraceS = 10.0;
+  std::unordered_map<std::uint64_t, Clock::time_point> rejoin_grace_until_;
+  std::map<std::string, std::string> last_error_of_;  // worker -> the error of its last failed job
+  std::optional<Clock::time_point> all_quarantined_since_;  // record_jobs_nobody_may_run
   std::set<std::uint64_t> isolated_;                     // jobs of lost batches: handed out one at a time
   std::map<std::string, Clock::time_point> last_restart_;  // worker id -> its last accepted pid change
   std::set<std::string> flap_logged_;
