@@ -11,12 +11,14 @@
 #include <iostream>
 
 #include "coordinator.hpp"
+#include "core/allocator.hpp"
 #include "farm_support.hpp"
 #include "sim/in_process.hpp"
 #include "store.hpp"
 
 int main(int argc, char** argv) {
   using namespace cafarm;
+  keep_freed_memory();  // as the cafarm CLI does, so the forked workers are those of `cafarm worker`
   const std::uint64_t encounters = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 3800;
   const int workers = argc > 2 ? std::atoi(argv[2]) : 2;
   const std::string logic = argc > 3 ? argv[3] : "CAS-30-500";

@@ -2,7 +2,7 @@
 // main only assembles the subcommands; each lives in its own file.
 #include <CLI/CLI.hpp>
 
-#include <malloc.h>
+#include "core/allocator.hpp"
 
 #include <exception>
 #include <string>
@@ -14,13 +14,7 @@
 #endif
 
 int main(int argc, char** argv) {
-  // Keep freed heap memory in the process: every job allocates and frees the
-  // planner's and the simulation's buffers, and glibc's default trimming gave
-  // the top of the heap back to the kernel after each (a brk and a TLB
-  // shootdown across cores each time: a quarter of a deliberative run's time
-  // under perf). No result depends on it.
-  mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
-  mallopt(M_MMAP_THRESHOLD, 64 * 1024 * 1024);
+  cafarm::keep_freed_memory();  // core/allocator.hpp
   CLI::App app{
       "cafarm: a Monte Carlo farm for evaluating collision avoidance logics of unmanned aircraft\n"
       "(ICAO standard encounter model, Jetstream 31 host, surveillance and tracking, baseline\n"
