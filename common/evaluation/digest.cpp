@@ -34,11 +34,15 @@ std::string ResultsDigest::hex() {
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int length = 0;
   EVP_DigestFinal_ex(impl_->ctx, md, &length);
+  return hex_text(md, length);
+}
+
+std::string hex_text(const unsigned char* bytes, unsigned int length) {
   static const char* digits = "0123456789abcdef";
   std::string out;
   for (unsigned int i = 0; i < length; ++i) {
-    out += digits[md[i] >> 4];
-    out += digits[md[i] & 15];
+    out += digits[bytes[i] >> 4];
+    out += digits[bytes[i] & 15];
   }
   return out;
 }

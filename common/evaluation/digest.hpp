@@ -14,6 +14,9 @@ namespace cafarm {
 // The canonical text of one result (compact JSON, fixed key order).
 std::string canonical_result(const JobResult& result);
 
+// Lower-case hexadecimal text of `length` bytes (a message digest's output).
+std::string hex_text(const unsigned char* bytes, unsigned int length);
+
 class ResultsDigest {
  public:
   ResultsDigest();

@@ -18,6 +18,8 @@
 
 #include <cafarm/logic_plugin.h>
 
+#include "evaluation/digest.hpp"  // hex_text
+
 namespace cafarm {
 
 namespace {
@@ -259,13 +261,7 @@ std::string file_sha256(const std::string& path) {
   EVP_DigestFinal_ex(ctx, md, &length);
   EVP_MD_CTX_free(ctx);
   if (read_error) fail(path, "reading the file failed");
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < length; ++i) {
-    out += digits[md[i] >> 4];
-    out += digits[md[i] & 15];
-  }
-  return out;
+  return hex_text(md, length);
 }
 
 std::unique_ptr<CollisionAvoidanceLogic> make_plugin_logic(const std::string& path, const std::string& parameters_json,
