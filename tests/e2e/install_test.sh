@@ -16,9 +16,7 @@ set -euo pipefail
 build=$1
 source=$2
 # As root: a network namespace with only `lo`, so no DDS packet can leave the machine.
-if [ "$(id -u)" -eq 0 ] && [ -z "${CAFARM_IN_PRIVATE_NET:-}" ] && unshare -n true 2>/dev/null; then
-  exec env CAFARM_IN_PRIVATE_NET=1 unshare -n bash -c 'ip link set lo up && exec bash "$0" "$@"' "$0" "$@"
-fi
+. "$(dirname "$0")/private_net.sh"
 work=$(mktemp -d /tmp/cafarm-install-test.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "install_test: FAIL: $*" >&2; exit 1; }
