@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   sweep.encounter_count = encounters;
   sweep.seed = 5;
   sweep.conditions = {ConditionSpec{}};
-  sweep.logics = {logic};
+  sweep.logics = {SweepLogic{logic, "", {}}};
 
   // Farm first (the workers are forked before anything else is created here).
   const auto pids = bench::fork_workers(workers, farm::default_job_runner(), domain);
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto outcomes = run_sweep_in_process(sweep, in);
   const double in_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::string in_digest = digest_outcomes(outcomes);
+  const std::string in_digest = digest_outcomes(sweep, outcomes);
 
   const double ratio = farm_s / in_s;
   std::printf("farm_overhead: %llu jobs of %s, %d workers/threads\n", static_cast<unsigned long long>(encounters),

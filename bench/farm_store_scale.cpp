@@ -47,7 +47,7 @@ Sweep scale_sweep(std::uint64_t results) {
     s.noise_level = noise[c];
     sweep.conditions.push_back(s);
   }
-  sweep.logics = {"none", "CAS-30-500", "CAS-30-500@2Hz", "CAS-30-500-TP"};
+  for (const char* name : {"none", "CAS-30-500", "CAS-30-500@2Hz", "CAS-30-500-TP"}) sweep.logics.push_back({name, "", {}});
   const std::uint64_t groups = sweep.conditions.size() * sweep.logics.size();
   sweep.encounter_count = (results + groups - 1) / groups;
   return sweep;

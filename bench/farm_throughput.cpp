@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   sweep.encounter_count = jobs;
   sweep.seed = 1;
   sweep.conditions = {ConditionSpec{}};
-  sweep.logics = {"none"};
+  sweep.logics = {SweepLogic{"none", "", {}}};
   const std::string path = bench::temp_db("throughput");
   double rate = 0;
   {

@@ -128,7 +128,7 @@ int run(const SimulateOptions& o, bool sweep_mode) {
 
   if (!o.results_file.empty()) write_job_lines(sweep, outcomes, o.results_file);
   if (o.digest) {
-    std::cout << digest_outcomes(outcomes) << "\n";
+    std::cout << digest_outcomes(sweep, outcomes) << "\n";
     return failed == 0 ? 0 : 3;  // README "Exit status": finished with failed jobs
   }
   const std::vector<OutcomeCounts> counts = count_outcomes(sweep, outcomes);
@@ -145,7 +145,7 @@ int run(const SimulateOptions& o, bool sweep_mode) {
         nlohmann::json row = metrics_row(counts[c * sweep.logics.size() + l]);
         row["subset_sd"] = to_json(subset_spread(by_subset[c * sweep.logics.size() + l]));
         row["condition"] = sweep.conditions[c].name;
-        row["logic"] = sweep.logics[l];
+        row["logic"] = sweep.logics[l].name;
         out["results"].push_back(row);
       }
   } else {

@@ -50,10 +50,10 @@ JobSpec spec_from_sweep(const TraceOptions& o) {
   if (c == conditions.size())
     throw CLI::ValidationError("--condition", "'" + o.condition + "' is not in " + o.sweep_file +
                                                   "; allowed: " + allowed_names(conditions));
-  while (l < sweep.logics.size() && sweep.logics[l] != o.logic) ++l;
+  while (l < sweep.logics.size() && sweep.logics[l].name != o.logic) ++l;
   if (l == sweep.logics.size())
     throw CLI::ValidationError("--logic", "'" + o.logic + "' is not in " + o.sweep_file +
-                                              "; allowed: " + allowed_names(sweep.logics));
+                                              "; allowed: " + allowed_names(sweep.logic_names()));
   if (o.encounter >= sweep.encounter_count)
     throw CLI::ValidationError("--encounter", std::to_string(o.encounter) + ": allowed 0.." +
                                                   std::to_string(sweep.encounter_count - 1));

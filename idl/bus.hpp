@@ -141,9 +141,11 @@ std::string this_host_name();
 std::string worker_id_error(const Security& security, const std::string& worker_id);
 
 // Longest job spec a worker parses, and longest result text the coordinator
-// parses [bytes]: real ones are a few hundred bytes and about 1 kB (issue 13:
+// parses [bytes]: a shorthand logic's spec is a few hundred bytes, a [[logics]]
+// table's carries its resolved parameters (about 10 kB for a deliberative
+// logic); a result is about 1 kB (issue 13:
 // no sample may make a process parse megabytes).
-inline constexpr std::size_t kMaxSpecText = 4096;
+inline constexpr std::size_t kMaxSpecText = 65536;
 inline constexpr std::size_t kMaxResultText = 65536;
 
 class Participant;  // defined in bus.cpp

@@ -395,7 +395,7 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
     }
     Stmt logic(db_, "INSERT INTO logics (campaign_id, logic_id, name) VALUES (?, ?, ?)");
     for (std::size_t i = 0; i < sweep.logics.size(); ++i) {
-      logic.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, sweep.logics[i]);
+      logic.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, sweep.logics[i].name);
       logic.run();
     }
     // Every group's totals start at zero (schema_v4.sql); write() adds to them.
@@ -749,6 +749,7 @@ std::vector<FailedJob> Store::failed_jobs(std::int64_t id, std::size_t limit) co
 
 std::string Store::digest(std::int64_t id) const {
   ResultsDigest digest;
+  for (const std::string& line : campaign(id).sweep.digest_parameter_lines()) digest.add_parameter_line(line);
   Stmt s(db_, "SELECT job, canonical, error FROM results WHERE campaign_id = ? ORDER BY job");
   s.bind(1, id);
   while (s.step()) {

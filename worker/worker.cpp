@@ -35,7 +35,7 @@ bus::Result run_one(const JobRunner& runner, const bus::Job& job) {
   r.spec_json = job.spec_json.size() <= bus::kMaxSpecText ? job.spec_json : job.spec_json.substr(0, 256);
   const auto start = Clock::now();
   try {
-    // A job spec is a few hundred bytes (a logic name is at most 128): a longer one is refused unparsed.
+    // A job spec is at most kMaxSpecText (a resolved logic table included): a longer one is refused unparsed.
     if (job.spec_json.size() > bus::kMaxSpecText)
       throw std::invalid_argument("job spec of " + std::to_string(job.spec_json.size()) + " bytes: allowed at most " +
                                   std::to_string(bus::kMaxSpecText));

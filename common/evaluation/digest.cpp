@@ -25,6 +25,11 @@ ResultsDigest::ResultsDigest() : impl_(std::make_unique<Impl>()) {
 
 ResultsDigest::~ResultsDigest() = default;
 
+void ResultsDigest::add_parameter_line(const std::string& line) {
+  const std::string text = line + "\n";
+  EVP_DigestUpdate(impl_->ctx, text.data(), text.size());
+}
+
 void ResultsDigest::add(std::uint64_t job, const std::string& canonical_result_text) {
   const std::string line = std::to_string(job) + "\t" + canonical_result_text + "\n";
   EVP_DigestUpdate(impl_->ctx, line.data(), line.size());

@@ -15,9 +15,6 @@
 namespace cafarm {
 
 namespace {
-void check(std::vector<std::string>& errors, bool ok, const char* field, const std::string& range) {
-  if (!ok) errors.push_back(std::string("IntruderParams.") + field + " must be " + range);
-}
 inline double clamp_to(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 // wrap_pi without the fmod when the angle is already in (-pi, pi].
 // ned_velocity (core/frames.hpp) with the exact shortcut at a zero track.
@@ -39,16 +36,37 @@ inline Vec3 ned_velocity_fast(double ground_speed_mps, double track_rad, double 
 inline double wrap_fast(double a) { return (a > -std::numbers::pi && a <= std::numbers::pi) ? a : wrap_pi(a); }
 }  // namespace
 
+const params::Registry<IntruderParams>& intruder_registry() {
+  using namespace params;
+  static const Registry<IntruderParams> r = [] {
+    Registry<IntruderParams> g;
+    g.number("sigma_ground_speed_kt", "sigma_ground_speed_mps", [](auto& p) -> auto& { return p.sigma_ground_speed_mps; },
+             {.unit = unit::kt, .lo = 0, .hi = 1000, .doc = "sigma_Vg: command disturbance (open)", .ref = "eq. 3.3.2"})
+        .number("sigma_track_deg", "sigma_track_rad", [](auto& p) -> auto& { return p.sigma_track_rad; },
+                {.unit = unit::deg, .lo = 0, .hi = 180, .doc = "sigma_chi: command disturbance (open)", .ref = "eq. 3.3.2"})
+        .number("sigma_vertical_speed_ft_min", "sigma_vertical_speed_mps",
+                [](auto& p) -> auto& { return p.sigma_vertical_speed_mps; },
+                {.unit = unit::ft_min, .lo = 0, .hi = 1e5, .doc = "sigma_Vv: command disturbance (open)", .ref = "eq. 3.3.2"})
+        .number("ground_speed_min_kt", "ground_speed_min_mps", [](auto& p) -> auto& { return p.ground_speed_min_mps; },
+                {.unit = unit::kt, .lo = 0, .hi = 2000, .doc = "limiter: lowest ground speed (< ground_speed_max_kt)", .ref = "Table 3.3"})
+        .number("ground_speed_max_kt", "ground_speed_max_mps", [](auto& p) -> auto& { return p.ground_speed_max_mps; },
+                {.unit = unit::kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "limiter: highest ground speed", .ref = "Table 3.3"})
+        .number("turn_rate_max_deg_s", "turn_rate_max_rad_s", [](auto& p) -> auto& { return p.turn_rate_max_rad_s; },
+                {.unit = unit::deg_s, .lo = 0, .hi = 360, .lo_open = true, .doc = "limiter: largest turn rate", .ref = "Table 3.3"})
+        .number("vertical_speed_min_ft_min", "vertical_speed_min_mps", [](auto& p) -> auto& { return p.vertical_speed_min_mps; },
+                {.unit = unit::ft_min, .lo = -1e5, .hi = 1e5, .doc = "limiter: lowest vertical speed (< the highest)", .ref = "Table 3.7"})
+        .number("vertical_speed_max_ft_min", "vertical_speed_max_mps", [](auto& p) -> auto& { return p.vertical_speed_max_mps; },
+                {.unit = unit::ft_min, .lo = -1e5, .hi = 1e5, .doc = "limiter: highest vertical speed", .ref = "Table 3.7"});
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> IntruderParams::validate() const {
-  std::vector<std::string> e;
-  check(e, sigma_ground_speed_mps >= 0.0, "sigma_ground_speed_mps", ">= 0");
-  check(e, sigma_track_rad >= 0.0, "sigma_track_rad", ">= 0");
-  check(e, sigma_vertical_speed_mps >= 0.0, "sigma_vertical_speed_mps", ">= 0");
-  check(e, ground_speed_min_mps >= 0.0 && ground_speed_min_mps < ground_speed_max_mps,
-        "ground_speed_min_mps/ground_speed_max_mps", "0 <= min < max");
-  check(e, turn_rate_max_rad_s > 0.0, "turn_rate_max_rad_s", "> 0");
-  check(e, vertical_speed_min_mps < vertical_speed_max_mps, "vertical_speed_min_mps/vertical_speed_max_mps",
-        "min < max");
+  std::vector<std::string> e = intruder_registry().validate(*this, "intruder.");
+  check(e, ground_speed_min_mps < ground_speed_max_mps, "intruder.ground_speed_min_kt: allowed < ground_speed_max_kt");
+  check(e, vertical_speed_min_mps < vertical_speed_max_mps,
+        "intruder.vertical_speed_min_ft_min: allowed < vertical_speed_max_ft_min");
   return e;
 }
 

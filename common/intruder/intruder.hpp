@@ -18,6 +18,7 @@
 
 #include "core/frames.hpp"
 #include "core/signals.hpp"
+#include "core/param_registry.hpp"
 #include "core/units.hpp"
 
 namespace cafarm {
@@ -45,7 +46,12 @@ struct IntruderParams {
 
   // Empty when valid; otherwise one readable message per offending field.
   std::vector<std::string> validate() const;
+  bool operator==(const IntruderParams&) const = default;
 };
+
+// The declaration of the intruder model's parameters beside the condition's
+// intruder_disturbance switch: the `intruder.*` keys of a [[conditions]] table.
+const params::Registry<IntruderParams>& intruder_registry();
 
 struct IntruderState {
   Vec3 position_m = Vec3::Zero();  // p_I [m] @frame N

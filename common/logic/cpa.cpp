@@ -61,20 +61,29 @@ bool conflict_detected(const CpaGeometry& g, const ConflictDetectionParams& p) {
   return in_trigger_zone(g, p) && alert_condition(g, p);
 }
 
+const params::Registry<ConflictDetectionParams>& detection_registry() {
+  using namespace params;
+  static const Registry<ConflictDetectionParams> r = [] {
+    Registry<ConflictDetectionParams> g;
+    g.number("time_threshold_s", "time_threshold_s", [](auto& p) -> auto& { return p.time_threshold_s; },
+             {.unit = unit::s, .lo = 0, .hi = 3600, .lo_open = true,
+              .doc = "t_TH: alert when the linear CPA is at most this far ahead", .ref = "eq. 3.6.10, Table 4.4"})
+        .number("distance_threshold_ft", "distance_threshold_m", [](auto& p) -> auto& { return p.distance_threshold_m; },
+                {.unit = unit::ft, .lo = 0, .hi = 1e6, .lo_open = true,
+                 .doc = "R_TH: alert when the linear miss distance is at most this", .ref = "eq. 3.6.10, Table 4.4"})
+        .number("trigger_range_nm", "trigger_range_m", [](auto& p) -> auto& { return p.trigger_range_m; },
+                {.unit = unit::nm, .lo = 0, .hi = 1000, .lo_open = true,
+                 .doc = "r_TH: trigger-zone range (open value: the FOR range)", .ref = "eq. 3.6.11, Table 3.8"})
+        .number("trigger_altitude_ft", "trigger_altitude_m", [](auto& p) -> auto& { return p.trigger_altitude_m; },
+                {.unit = unit::ft, .lo = 0, .hi = 1e6, .lo_open = true,
+                 .doc = "dh_TH: trigger-zone altitude difference (open value)", .ref = "eq. 3.6.11"});
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> ConflictDetectionParams::validate(const std::string& prefix) const {
-  std::vector<std::string> errors;
-  auto positive = [&](const char* field, double value, double unit, const char* unit_name) {
-    if (!(std::isfinite(value) && value > 0.0)) {
-      std::ostringstream m;
-      m << prefix << field << " = " << value / unit << " " << unit_name << ": allowed > 0 and finite";
-      errors.push_back(m.str());
-    }
-  };
-  positive("time_threshold_s", time_threshold_s, 1.0, "s");
-  positive("distance_threshold_m", distance_threshold_m, units::ft, "ft");
-  positive("trigger_range_m", trigger_range_m, units::nm, "NM");
-  positive("trigger_altitude_m", trigger_altitude_m, units::ft, "ft");
-  return errors;
+  return detection_registry().validate(*this, prefix);
 }
 
 }  // namespace cafarm

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/frames.hpp"
+#include "core/param_registry.hpp"
 #include "core/units.hpp"
 
 namespace cafarm {
@@ -70,10 +71,13 @@ struct ConflictDetectionParams {
   // calibrated against the alert counts of Table 4.5.
   double trigger_altitude_m = 3000.0 * units::ft;
 
-  // Empty when valid; otherwise one message per offending field, each field
-  // name preceded by `prefix` (e.g. "detection.").
+  // Empty when valid; otherwise one message per offending field, each key
+  // preceded by `prefix` (e.g. "detection."), from detection_registry().
   std::vector<std::string> validate(const std::string& prefix = "") const;
 };
+
+// The declaration of the four detection parameters (t_TH, R_TH, the trigger zone).
+const params::Registry<ConflictDetectionParams>& detection_registry();
 
 // eq. 3.6.10: d_c,lin <= R_TH and 0 < t_c,lin <= t_TH.
 bool alert_condition(const CpaGeometry& g, const ConflictDetectionParams& p);

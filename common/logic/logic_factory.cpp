@@ -37,6 +37,77 @@ std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, con
   throw std::invalid_argument("unknown logic name \"" + name + "\": " + logic_name_forms());
 }
 
+const std::vector<std::string>& logic_kinds() {
+  static const std::vector<std::string> kinds = {"none", "baseline", "deliberative", "plugin"};
+  return kinds;
+}
+
+namespace {
+
+PluginLogicFactory& plugin_factory() {
+  static PluginLogicFactory factory;
+  return factory;
+}
+
+std::unique_ptr<CollisionAvoidanceLogic> make_plugin(const nlohmann::json& parameters) {
+  if (!plugin_factory()) throw std::invalid_argument("plug-in logics are not available in this build");
+  if (!parameters.is_object() || !parameters.contains("path") || !parameters.at("path").is_string())
+    throw std::invalid_argument("plugin logic: 'path' must be a string");
+  const std::string sha256 = parameters.contains("sha256") ? parameters.at("sha256").get<std::string>() : "";
+  const nlohmann::json user = parameters.contains("parameters") ? parameters.at("parameters") : nlohmann::json::object();
+  return plugin_factory()(parameters.at("path").get<std::string>(), user.dump(), sha256);
+}
+
+template <class P>
+P params_from_json(const params::Registry<P>& registry, const nlohmann::json& parameters, const P& defaults,
+                   const std::string& kind) {
+  P p = defaults;
+  registry.from_json(parameters, p, kind + " parameters");
+  const std::vector<std::string> errors = p.validate();
+  if (!errors.empty()) throw std::invalid_argument(kind + " parameters: " + joined_messages(errors));
+  return p;
+}
+
+[[noreturn]] void unknown_kind(const std::string& kind) {
+  throw std::invalid_argument("logic kind \"" + kind + "\": allowed none, baseline, deliberative, plugin");
+}
+
+}  // namespace
+
+void set_plugin_logic_factory(PluginLogicFactory factory) { plugin_factory() = std::move(factory); }
+
+std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& kind, const nlohmann::json& parameters) {
+  if (kind == "none") {
+    if (!parameters.empty()) throw std::invalid_argument("logic kind \"none\" takes no parameters");
+    return std::make_unique<NoLogic>();
+  }
+  if (kind == "baseline")
+    return std::make_unique<BaselineLogic>(params_from_json(baseline_registry(), parameters, BaselineParams{}, kind));
+  if (kind == "deliberative")
+    return std::make_unique<DeliberativeLogic>(
+        params_from_json(deliberative_registry(), parameters, DeliberativeParams{}, kind));
+  if (kind == "plugin") return make_plugin(parameters);
+  unknown_kind(kind);
+}
+
+void validate_logic(const std::string& kind, const nlohmann::json& parameters) {
+  if (kind == "baseline") {
+    (void)params_from_json(baseline_registry(), parameters, BaselineParams{}, kind);
+  } else if (kind == "deliberative") {
+    (void)params_from_json(deliberative_registry(), parameters, DeliberativeParams{}, kind);
+  } else {
+    (void)make_logic(kind, parameters);
+  }
+}
+
+nlohmann::json resolve_logic_name(const std::string& name) {
+  validate_logic_name(name);
+  if (name == "none") return {{"kind", "none"}, {"parameters", nlohmann::json::object()}};
+  if (looks_like_deliberative_name(name))
+    return {{"kind", "deliberative"}, {"parameters", deliberative_registry().to_json(DeliberativeParams::from_name(name))}};
+  return {{"kind", "baseline"}, {"parameters", baseline_registry().to_json(BaselineParams::from_name(name))}};
+}
+
 void validate_logic_name(const std::string& name, const LogicDefaults& defaults) {
   check_logic_name_length(name);
   if (name == "none") return;

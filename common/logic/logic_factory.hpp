@@ -14,8 +14,12 @@
 //                             ingredients (DeliberativeParams::from_name)
 // Numbers are digits with an optional decimal part, > 0. Anything else throws
 // std::invalid_argument listing the allowed forms.
+#include <functional>
 #include <memory>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "logic/baseline/baseline_params.hpp"
 #include "logic/deliberative/deliberative_params.hpp"
@@ -47,5 +51,26 @@ void validate_logic_name(const std::string& name, const LogicDefaults& defaults 
 
 // Text of the allowed forms, for messages and --help.
 const char* logic_name_forms();
+
+// --- Logics as [[logics]] tables (docs/sweeps.md) ---
+// A kind and its resolved parameters: for "baseline" and "deliberative" the
+// JSON of baseline_registry() / deliberative_registry() (SI, every member);
+// for "none" an empty object; for "plugin" {"path", "parameters"} (see below).
+const std::vector<std::string>& logic_kinds();  // none, baseline, deliberative, plugin
+std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& kind, const nlohmann::json& parameters);
+// Throws std::invalid_argument exactly when make_logic would (for a plug-in: builds it once).
+void validate_logic(const std::string& kind, const nlohmann::json& parameters);
+// The resolved parameters of a shorthand name, as its table would carry them
+// ({"kind", "parameters"}); what `cafarm logics --name` prints.
+nlohmann::json resolve_logic_name(const std::string& name);
+
+// --- Plug-in logics: the one hook for the loader (common/logic/plugin/) ---
+// A `kind = "plugin"` logic is {"path": <shared object>, "parameters": <the
+// [logics.parameters] table>, "sha256": <the file's hash the campaign recorded,
+// or "">}. It is built by the factory the plug-in loader installs; without
+// one, make_logic refuses it with "plug-in logics are not available in this build".
+using PluginLogicFactory = std::function<std::unique_ptr<CollisionAvoidanceLogic>(
+    const std::string& path, const std::string& parameters_json, const std::string& expected_sha256)>;
+void set_plugin_logic_factory(PluginLogicFactory factory);
 
 }  // namespace cafarm

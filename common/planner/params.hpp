@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/param_registry.hpp"
 #include "core/units.hpp"
 
 namespace cafarm::planner {
@@ -108,8 +109,11 @@ struct PlannerParams {
   double feasible_tolerance_pct = 1.0;
   double acceptable_tolerance_pct = 10.0;
 
-  // Readable errors naming the field and the allowed range; empty when valid.
+  // Readable errors naming the field and the allowed range; empty when valid:
+  // the registry's ranges, then relation_errors().
   std::vector<std::string> validate() const;
+  // The relations between fields that per-field ranges cannot say (min <= max, ...).
+  std::vector<std::string> relation_errors() const;
 };
 
 // Semi-axes of the protected volume around the linearly projected intruder
@@ -140,5 +144,12 @@ struct HookeJeevesParams {
 
   std::vector<std::string> validate() const;
 };
+
+// The declarations of every planner and Hooke-Jeeves parameter (the
+// `planner.*` keys of a deliberative logic table; docs/parameters.md).
+const params::Registry<PlannerParams>& planner_registry();
+const params::Registry<HookeJeevesParams>& hooke_jeeves_registry();
+// Names of the cost components in CostIndex order ("route", ..., "accel_down").
+const std::vector<std::string>& cost_term_names();
 
 }  // namespace cafarm::planner

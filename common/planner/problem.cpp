@@ -5,21 +5,9 @@
 #include <sstream>
 
 #include "core/isa.hpp"
+#include "core/validation.hpp"
 
 namespace cafarm::planner {
-
-namespace {
-
-template <class T>
-void check_range(std::vector<std::string>& errors, const char* field, T value, T lo, T hi) {
-  if (!(value >= lo && value <= hi)) {
-    std::ostringstream os;
-    os << field << " = " << value << " is outside the allowed range [" << lo << ", " << hi << "]";
-    errors.push_back(os.str());
-  }
-}
-
-}  // namespace
 
 VolumeAxes protected_volume_axes(const PlannerParams& p, double t_s) {
   // Written so that zero margins and offset give eq. 5.2.9-5.2.11 bit for bit:
@@ -32,72 +20,183 @@ VolumeAxes protected_volume_axes(const PlannerParams& p, double t_s) {
   return VolumeAxes{p.volume_scale * std::sqrt(2.0) * r * growth, p.volume_scale * std::sqrt(2.0) * h * growth};
 }
 
+const std::vector<std::string>& cost_term_names() {
+  static const std::vector<std::string> names = {"route", "converging", "invisibility", "track",
+                                                 "flight_path", "accel_north", "accel_east", "accel_down"};
+  return names;
+}
+
+const params::Registry<PlannerParams>& planner_registry() {
+  using namespace params;
+  static const Registry<PlannerParams> r = [] {
+    Registry<PlannerParams> g;
+    auto num = [&g](const char* key, const char* member, auto access, Decl d) { g.number(key, member, access, d); };
+    num("horizon_s", "horizon_s", [](auto& p) -> auto& { return p.horizon_s; },
+        {.unit = unit::s, .lo = 1, .hi = 300, .doc = "t_f: planning horizon", .ref = "§5.2.1"});
+    g.integer("collocation_points", "collocation_points", [](auto& p) -> auto& { return p.collocation_points; },
+              {.lo = 3, .hi = 1000, .doc = "N: uniform collocation points over the horizon", .ref = "eq. 5.3.22"});
+    num("mass_kg", "mass_kg", [](auto& p) -> auto& { return p.mass_kg; },
+        {.unit = unit::kg, .lo = 1, .hi = 1e6, .doc = "m: planning model mass", .ref = "Table B.1"});
+    num("wing_area_m2", "wing_area_m2", [](auto& p) -> auto& { return p.wing_area_m2; },
+        {.unit = unit::m2, .lo = 0.1, .hi = 1e4, .doc = "S: wing area", .ref = "Table B.1"});
+    num("cd0", "cd0", [](auto& p) -> auto& { return p.cd0; },
+        {.lo = 0, .hi = 1, .doc = "C_D0: zero-lift drag coefficient (BADA JS32 cruise)", .ref = "Table B.1"});
+    num("k_induced", "k_induced", [](auto& p) -> auto& { return p.k_induced; },
+        {.lo = 0, .hi = 1, .doc = "k = C_D2: induced drag factor", .ref = "Table B.1"});
+    num("ctc1_W", "ctc1_W", [](auto& p) -> auto& { return p.ctc1_W; },
+        {.unit = unit::W, .lo = 1, .hi = 1e9, .doc = "C_Tc1: turboprop thrust coefficient", .ref = "eq. 3.4.3, Table B.1"});
+    num("ctc2_m", "ctc2_m", [](auto& p) -> auto& { return p.ctc2_m; },
+        {.unit = unit::m, .lo = 1000, .hi = 1e6, .doc = "C_Tc2: thrust altitude coefficient", .ref = "eq. 3.4.3"});
+    num("ctc3_N", "ctc3_N", [](auto& p) -> auto& { return p.ctc3_N; },
+        {.unit = unit::N, .lo = -1e7, .hi = 1e7, .doc = "C_Tc3: thrust offset", .ref = "eq. 3.4.3"});
+    num("ctcr", "ctcr", [](auto& p) -> auto& { return p.ctcr; },
+        {.lo = 0.01, .hi = 2, .doc = "C_Tcr: max cruise thrust factor", .ref = "Table B.1 (BADA)"});
+    num("cl0", "cl0", [](auto& p) -> auto& { return p.cl0; },
+        {.lo = -2, .hi = 2, .doc = "C_L0: zero-incidence lift coefficient (estimate)", .ref = "Table B.1"});
+    num("cl_alpha_per_rad", "cl_alpha_per_rad", [](auto& p) -> auto& { return p.cl_alpha_per_rad; },
+        {.unit = unit::per_rad, .lo = 0.1, .hi = 20, .doc = "C_L_alpha: lift slope (estimate)", .ref = "Table B.1"});
+    num("alpha_max_deg", "alpha_max_rad", [](auto& p) -> auto& { return p.alpha_max_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 34, .doc = "alpha_max: gives n_z,max", .ref = "Remark 5.1, Table B.1"});
+    num("alpha_min_deg", "alpha_min_rad", [](auto& p) -> auto& { return p.alpha_min_rad; },
+        {.unit = unit::deg, .lo = -34, .hi = 34, .doc = "alpha_min (<= alpha_max_deg): gives n_z,min", .ref = "Table B.1"});
+    num("load_factor_structural", "load_factor_structural", [](auto& p) -> auto& { return p.load_factor_structural; },
+        {.lo = 1, .hi = 10, .doc = "n_max^str: structural load factor limit", .ref = "Table B.1"});
+    num("throttle_min", "throttle_min", [](auto& p) -> auto& { return p.throttle_min; },
+        {.lo = 0, .hi = 2, .doc = "lowest throttle (<= throttle_max)", .ref = "eq. 3.4.6"});
+    num("throttle_max", "throttle_max", [](auto& p) -> auto& { return p.throttle_max; },
+        {.lo = 0, .hi = 2, .doc = "highest throttle", .ref = "eq. 3.4.6"});
+    num("bank_max_deg", "bank_max_rad", [](auto& p) -> auto& { return p.bank_max_rad; },
+        {.unit = unit::deg, .lo = 0.5, .hi = 85, .doc = "mu_max = -mu_min", .ref = "eq. 5.2.5, Table B.1"});
+    num("bank_rate_max_deg_s", "bank_rate_max_rad_s", [](auto& p) -> auto& { return p.bank_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0.05, .hi = 110, .doc = "mu-dot_max", .ref = "eq. 5.2.7, Table B.1"});
+    num("speed_min_mps", "speed_min_mps", [](auto& p) -> auto& { return p.speed_min_mps; },
+        {.unit = unit::mps, .lo = 1, .hi = 400, .doc = "V_a,min for CR (< speed_max_mps)", .ref = "Table B.1"});
+    num("speed_max_mps", "speed_max_mps", [](auto& p) -> auto& { return p.speed_max_mps; },
+        {.unit = unit::mps, .lo = 1, .hi = 400, .doc = "V_a,max for CR", .ref = "Table B.1"});
+    num("vertical_speed_max_ft_min", "vertical_speed_max_mps", [](auto& p) -> auto& { return p.vertical_speed_max_mps; },
+        {.unit = unit::ft_min, .lo = 2, .hi = 19685, .doc = "V_V,max for CR = -V_V,min", .ref = "Table B.1"});
+    num("speed_rate_max_ft_s2", "speed_rate_max_mps2", [](auto& p) -> auto& { return p.speed_rate_max_mps2; },
+        {.unit = unit::ft_s2, .lo = 0.01, .hi = 65, .doc = "V-dot_max = -V-dot_min (open)", .ref = "Table 3.7"});
+    num("altitude_min_ft", "altitude_min_m", [](auto& p) -> auto& { return p.altitude_min_m; },
+        {.unit = unit::ft, .lo = -2000, .hi = 65000, .doc = "lowest planned altitude (open)", .ref = "eq. 3.4.7"});
+    num("altitude_max_ft", "altitude_max_m", [](auto& p) -> auto& { return p.altitude_max_m; },
+        {.unit = unit::ft, .lo = 0, .hi = 65000, .doc = "h_max (> altitude_min_ft + 1 m)", .ref = "Table B.1"});
+    num("separation_horizontal_ft", "separation_horizontal_m", [](auto& p) -> auto& { return p.separation_horizontal_m; },
+        {.unit = unit::ft, .lo = 1, .hi = 3e5, .doc = "R: horizontal semi-axis of the protected volume", .ref = "eq. 5.2.9, Table C.1"});
+    num("separation_vertical_ft", "separation_vertical_m", [](auto& p) -> auto& { return p.separation_vertical_m; },
+        {.unit = unit::ft, .lo = 1, .hi = 3e5, .doc = "H: vertical semi-axis of the protected volume", .ref = "eq. 5.2.9, Table C.1"});
+    num("volume_scale", "volume_scale", [](auto& p) -> auto& { return p.volume_scale; },
+        {.lo = 0.01, .hi = 100, .doc = "lambda: scale of the protected volume", .ref = "eq. 5.2.10, Table C.1"});
+    num("growth_factor", "growth_factor", [](auto& p) -> auto& { return p.growth_factor; },
+        {.lo = 1, .hi = 100, .doc = "g: growth of the volume per tau", .ref = "eq. 5.2.11, Table C.1"});
+    num("growth_time_constant_s", "growth_time_constant_s", [](auto& p) -> auto& { return p.growth_time_constant_s; },
+        {.unit = unit::s, .lo = 0.1, .hi = 1e4, .doc = "tau: growth time constant", .ref = "eq. 5.2.11, Table C.1"});
+    num("volume_margin_horizontal_m", "volume_margin_horizontal_m",
+        [](auto& p) -> auto& { return p.volume_margin_horizontal_m; },
+        {.unit = unit::m, .lo = 0, .hi = 1e5, .doc = "margin added to R (the TPX error budget sets it per update)", .ref = "§5.2.2"});
+    num("volume_margin_vertical_m", "volume_margin_vertical_m", [](auto& p) -> auto& { return p.volume_margin_vertical_m; },
+        {.unit = unit::m, .lo = 0, .hi = 1e5, .doc = "margin added to H (the TPX error budget sets it per update)", .ref = "§5.2.2"});
+    num("volume_margin_rate_mps", "volume_margin_rate_mps", [](auto& p) -> auto& { return p.volume_margin_rate_mps; },
+        {.unit = unit::mps, .lo = 0, .hi = 1e3, .doc = "margin added to R and H per s of prediction", .ref = "§5.2.2"});
+    num("volume_growth_offset_s", "volume_growth_offset_s", [](auto& p) -> auto& { return p.volume_growth_offset_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .doc = "time already elapsed in the conflict, in the growth", .ref = "§5.2.2"});
+    num("volume_margin_vertical_accel_mps2", "volume_margin_vertical_accel_mps2",
+        [](auto& p) -> auto& { return p.volume_margin_vertical_accel_mps2; },
+        {.unit = unit::mps2, .lo = 0, .hi = 100, .doc = "a_V: H grows by a_V min(t, t_a)^2 / 2", .ref = "not in the thesis"});
+    num("volume_margin_accel_time_max_s", "volume_margin_accel_time_max_s",
+        [](auto& p) -> auto& { return p.volume_margin_accel_time_max_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .doc = "t_a: longest time a_V acts", .ref = "not in the thesis"});
+    num("for_range_nm", "for_range_m", [](auto& p) -> auto& { return p.for_range_m; },
+        {.unit = unit::nm, .lo = 0, .hi = 1000, .lo_open = true, .doc = "FOR range of the invisibility cost L3", .ref = "eq. 5.2.28, Table 3.8"});
+    num("for_azimuth_deg", "for_azimuth_rad", [](auto& p) -> auto& { return p.for_azimuth_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 180, .lo_open = true, .doc = "FOR azimuth limit of L3", .ref = "eq. 5.2.28, Table 3.8"});
+    num("for_elevation_deg", "for_elevation_rad", [](auto& p) -> auto& { return p.for_elevation_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 90, .lo_open = true, .doc = "FOR elevation limit of L3", .ref = "eq. 5.2.28, Table 3.8"});
+    num("final_azimuth_max_deg", "final_azimuth_max_rad", [](auto& p) -> auto& { return p.final_azimuth_max_rad; },
+        {.unit = unit::deg, .lo = 0.5, .hi = 180, .doc = "Phi_pf,max: final point azimuth bound", .ref = "eq. 5.4.3, Table C.1"});
+    num("jerk_max_mps3", "jerk_max_mps3", [](auto& p) -> auto& { return p.jerk_max_mps3; },
+        {.unit = unit::mps3, .lo = 1e-3, .hi = 1e4, .doc = "jerk bound (Table C.1 prints m^4/s)", .ref = "eq. 5.4.7, Table C.1"});
+    num("track_change_max_deg", "track_change_max_rad", [](auto& p) -> auto& { return p.track_change_max_rad; },
+        {.unit = unit::deg, .lo = 0.5, .hi = 180, .doc = "Delta chi: largest track change", .ref = "eq. 5.4.5, Table C.1"});
+    num("final_accel_long_max_mps2", "final_accel_long_max_mps2", [](auto& p) -> auto& { return p.final_accel_long_max_mps2; },
+        {.unit = unit::mps2, .lo = 1e-3, .hi = 100, .doc = "a_max^long: final longitudinal acceleration bound (open)", .ref = "eq. 5.4.9"});
+    num("final_accel_norm_max_mps2", "final_accel_norm_max_mps2", [](auto& p) -> auto& { return p.final_accel_norm_max_mps2; },
+        {.unit = unit::mps2, .lo = 1e-3, .hi = 100, .doc = "a_max^norm: final normal acceleration bound (open)", .ref = "eq. 5.4.9"});
+    static const Unit scale_units[kNumCostTerms] = {unit::m2s, unit::m, unit::s, unit::deg, unit::deg,
+                                                   unit::mps2, unit::mps2, unit::mps2};
+    static const char* scale_suffix[kNumCostTerms] = {"_m2s", "_m", "_s", "_deg", "_deg", "_mps2", "_mps2", "_mps2"};
+    for (int k = 0; k < kNumCostTerms; ++k) {
+      const std::string name = cost_term_names()[static_cast<std::size_t>(k)];
+      g.number("cost_weights." + name, "cost_weights." + name,
+               [k](auto& p) -> auto& { return p.cost_weights[static_cast<std::size_t>(k)]; },
+               {.lo = 0, .hi = 1, .doc = "w_i: weight of this cost component", .ref = "eq. 5.4.14, Figure 5.7"});
+    }
+    for (int k = 0; k < kNumCostTerms; ++k) {
+      const std::string name = cost_term_names()[static_cast<std::size_t>(k)];
+      g.number("cost_scales." + name + scale_suffix[k], "cost_scales." + name,
+               [k](auto& p) -> auto& { return p.cost_scales[static_cast<std::size_t>(k)]; },
+               {.unit = scale_units[k], .lo = 0, .hi = 1e12, .lo_open = true,
+                .doc = "normalisation of this cost component (open)", .ref = "eq. 5.4.15"});
+    }
+    num("smooth_abs_eps", "smooth_abs_eps", [](auto& p) -> auto& { return p.smooth_abs_eps; },
+        {.lo = 1e-12, .hi = 1, .doc = "|x| ~ sqrt(x^2 + eps^2) - eps, so gradients exist (open)", .ref = "eq. 5.4.14"});
+    num("penalty_rho", "penalty_rho", [](auto& p) -> auto& { return p.penalty_rho; },
+        {.lo = 0, .hi = 1e12, .doc = "rho: stage-2 penalty factor (open)", .ref = "eq. 5.4.21"});
+    num("penalty_kappa", "penalty_kappa", [](auto& p) -> auto& { return p.penalty_kappa; },
+        {.lo = 0, .hi = 1e6, .doc = "kappa: stage-2 penalty exponent (open)", .ref = "eq. 5.4.21"});
+    num("feasible_tolerance_pct", "feasible_tolerance_pct", [](auto& p) -> auto& { return p.feasible_tolerance_pct; },
+        {.unit = unit::pct, .lo = 0, .hi = 1e6, .doc = "largest violation of a feasible plan (<= acceptable_tolerance_pct)", .ref = "Table 5.3"});
+    num("acceptable_tolerance_pct", "acceptable_tolerance_pct", [](auto& p) -> auto& { return p.acceptable_tolerance_pct; },
+        {.unit = unit::pct, .lo = 0, .hi = 1e6, .doc = "largest violation of an acceptable plan", .ref = "Table 5.3"});
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> PlannerParams::validate() const {
-  std::vector<std::string> e;
-  check_range(e, "horizon_s", horizon_s, 1.0, 300.0);
-  check_range(e, "collocation_points", collocation_points, 3, 1000);
-  check_range(e, "mass_kg", mass_kg, 1.0, 1e6);
-  check_range(e, "wing_area_m2", wing_area_m2, 0.1, 1e4);
-  check_range(e, "cd0", cd0, 0.0, 1.0);
-  check_range(e, "k_induced", k_induced, 0.0, 1.0);
-  check_range(e, "ctc1_W", ctc1_W, 1.0, 1e9);
-  check_range(e, "ctc2_m", ctc2_m, 1000.0, 1e6);
-  check_range(e, "ctcr", ctcr, 0.01, 2.0);
-  check_range(e, "cl_alpha_per_rad", cl_alpha_per_rad, 0.1, 20.0);
-  check_range(e, "alpha_max_rad", alpha_max_rad, 0.0, 0.6);
-  check_range(e, "alpha_min_rad", alpha_min_rad, -0.6, alpha_max_rad);
-  check_range(e, "load_factor_structural", load_factor_structural, 1.0, 10.0);
-  check_range(e, "throttle_max", throttle_max, throttle_min, 2.0);
-  check_range(e, "bank_max_rad", bank_max_rad, 0.01, 1.5);
-  check_range(e, "bank_rate_max_rad_s", bank_rate_max_rad_s, 0.001, 2.0);
-  check_range(e, "speed_min_mps", speed_min_mps, 1.0, speed_max_mps);
-  check_range(e, "speed_max_mps", speed_max_mps, speed_min_mps, 400.0);
-  check_range(e, "vertical_speed_max_mps", vertical_speed_max_mps, 0.01, 100.0);
-  check_range(e, "speed_rate_max_mps2", speed_rate_max_mps2, 0.001, 20.0);
-  check_range(e, "altitude_max_m", altitude_max_m, altitude_min_m + 1.0, 20000.0);
-  check_range(e, "separation_horizontal_m", separation_horizontal_m, 0.1, 1e5);
-  check_range(e, "separation_vertical_m", separation_vertical_m, 0.1, 1e5);
-  check_range(e, "volume_scale", volume_scale, 0.01, 100.0);
-  check_range(e, "growth_factor", growth_factor, 1.0, 100.0);
-  check_range(e, "growth_time_constant_s", growth_time_constant_s, 0.1, 1e4);
-  check_range(e, "volume_margin_horizontal_m", volume_margin_horizontal_m, 0.0, 1e5);
-  check_range(e, "volume_margin_vertical_m", volume_margin_vertical_m, 0.0, 1e5);
-  check_range(e, "volume_margin_rate_mps", volume_margin_rate_mps, 0.0, 1e3);
-  check_range(e, "volume_growth_offset_s", volume_growth_offset_s, 0.0, 1e4);
-  check_range(e, "volume_margin_vertical_accel_mps2", volume_margin_vertical_accel_mps2, 0.0, 100.0);
-  check_range(e, "volume_margin_accel_time_max_s", volume_margin_accel_time_max_s, 0.0, 1e4);
-  check_range(e, "final_azimuth_max_rad", final_azimuth_max_rad, 0.01, 3.14159);
-  check_range(e, "jerk_max_mps3", jerk_max_mps3, 1e-3, 1e4);
-  check_range(e, "track_change_max_rad", track_change_max_rad, 0.01, 3.14159);
-  check_range(e, "final_accel_long_max_mps2", final_accel_long_max_mps2, 1e-3, 100.0);
-  check_range(e, "final_accel_norm_max_mps2", final_accel_norm_max_mps2, 1e-3, 100.0);
-  for (int k = 0; k < kNumCostTerms; ++k) {
-    const std::string w = "cost_weights[" + std::to_string(k) + "]";
-    const std::string s = "cost_scales[" + std::to_string(k) + "]";
-    check_range(e, w.c_str(), cost_weights[k], 0.0, 1.0);  // w_i in [0, 1] (eq. 5.4.14)
-    check_range(e, s.c_str(), cost_scales[k], 1e-9, 1e12);
-  }
-  check_range(e, "smooth_abs_eps", smooth_abs_eps, 1e-12, 1.0);
-  check_range(e, "penalty_rho", penalty_rho, 0.0, 1e12);
-  check_range(e, "penalty_kappa", penalty_kappa, 0.0, 1e6);
-  check_range(e, "feasible_tolerance_pct", feasible_tolerance_pct, 0.0, acceptable_tolerance_pct);
-  check_range(e, "acceptable_tolerance_pct", acceptable_tolerance_pct, feasible_tolerance_pct, 1e6);
+  std::vector<std::string> e = planner_registry().validate(*this);
+  for (std::string& m : relation_errors()) e.push_back(std::move(m));
   return e;
 }
 
-std::vector<std::string> HookeJeevesParams::validate() const {
+std::vector<std::string> PlannerParams::relation_errors() const {
   std::vector<std::string> e;
-  check_range(e, "step_base", step_base, 1.0001, 100.0);
-  check_range(e, "step_count", step_count, 1, 1000);
-  for (int k = 0; k < kNumVariables; ++k) {
-    const std::string d = "directions[" + std::to_string(k) + "]";
-    check_range(e, d.c_str(), directions[k], 1e-12, 10.0);
-  }
-  check_range(e, "objective_tolerance", objective_tolerance, 0.0, 1e6);
-  check_range(e, "stage1_max_evaluations", stage1_max_evaluations, 1, 100000000);
-  check_range(e, "stage2_max_evaluations", stage2_max_evaluations, 0, 100000000);
+  check(e, alpha_min_rad <= alpha_max_rad, "alpha_min_deg: allowed <= alpha_max_deg");
+  check(e, throttle_min <= throttle_max, "throttle_min: allowed <= throttle_max");
+  check(e, speed_min_mps < speed_max_mps, "speed_min_mps: allowed < speed_max_mps");
+  check(e, altitude_max_m >= altitude_min_m + 1.0, "altitude_max_ft: allowed > altitude_min_ft + 1 m");
+  check(e, feasible_tolerance_pct <= acceptable_tolerance_pct,
+        "feasible_tolerance_pct: allowed <= acceptable_tolerance_pct");
   return e;
 }
+
+const params::Registry<HookeJeevesParams>& hooke_jeeves_registry() {
+  using namespace params;
+  static const Registry<HookeJeevesParams> r = [] {
+    Registry<HookeJeevesParams> g;
+    g.number("step_base", "step_base", [](auto& p) -> auto& { return p.step_base; },
+             {.lo = 1.0001, .hi = 100, .doc = "h_i = step_base^-i", .ref = "Algorithm C.1, Table C.1"})
+        .integer("step_count", "step_count", [](auto& p) -> auto& { return p.step_count; },
+                 {.lo = 1, .hi = 1000, .doc = "number of step sizes i = 0 .. count-1", .ref = "Table C.1"});
+    for (int k = 0; k < kNumVariables; ++k) {
+      const std::string name = "directions." + std::to_string(k);
+      g.number(name, name, [k](auto& p) -> auto& { return p.directions[static_cast<std::size_t>(k)]; },
+               {.lo = 1e-12, .hi = 10, .doc = "V: search direction of this scaled variable", .ref = "§C.2"});
+    }
+    g.number("objective_tolerance", "objective_tolerance", [](auto& p) -> auto& { return p.objective_tolerance; },
+             {.lo = 0, .hi = 1e6, .doc = "epsilon_f: stop when the objective improves less", .ref = "Table C.1"})
+        .number("objective_target", "objective_target", [](auto& p) -> auto& { return p.objective_target; },
+                {.lo = -1e12, .hi = 1e12, .doc = "f_tar: stop when the objective reaches it", .ref = "Table C.1"})
+        .integer("stage1_max_evaluations", "stage1_max_evaluations", [](auto& p) -> auto& { return p.stage1_max_evaluations; },
+                 {.lo = 1, .hi = 1e8, .doc = "evaluation budget of stage 1", .ref = "Table C.1, §5.5"})
+        .integer("stage2_max_evaluations", "stage2_max_evaluations", [](auto& p) -> auto& { return p.stage2_max_evaluations; },
+                 {.lo = 0, .hi = 1e8, .doc = "evaluation budget of stage 2", .ref = "§5.5"});
+    return g;
+  }();
+  return r;
+}
+
+std::vector<std::string> HookeJeevesParams::validate() const { return hooke_jeeves_registry().validate(*this); }
 
 std::string to_string(ResultClass c) {
   switch (c) {

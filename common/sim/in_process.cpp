@@ -69,8 +69,9 @@ std::vector<std::vector<OutcomeCounts>> count_outcomes_by_subset(const Sweep& sw
   return counts;
 }
 
-std::string digest_outcomes(const std::vector<JobOutcome>& outcomes) {
+std::string digest_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes) {
   ResultsDigest digest;
+  for (const std::string& line : sweep.digest_parameter_lines()) digest.add_parameter_line(line);
   for (std::uint64_t job = 0; job < outcomes.size(); ++job) {
     if (outcomes[job].error.empty())
       digest.add(job, outcomes[job].result);

@@ -43,6 +43,6 @@ std::vector<std::vector<OutcomeCounts>> count_outcomes_by_subset(const Sweep& sw
 
 // SHA-256 digest of the results in job order (evaluation/digest.hpp); a failed
 // job contributes its error text, so a failure also changes the digest.
-std::string digest_outcomes(const std::vector<JobOutcome>& outcomes);
+std::string digest_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes);
 
 }  // namespace cafarm

@@ -34,22 +34,75 @@ Outcome outcome_from_name(const std::string& name) {
 }
 }  // namespace
 
+const params::Registry<ConditionSpec>& condition_registry() {
+  using namespace params;
+  static const Registry<ConditionSpec> r = [] {
+    Registry<ConditionSpec> g;
+    g.boolean("field_of_regard", "field_of_regard", [](auto& c) -> auto& { return c.field_of_regard; },
+              "FOR switch: the intruder is seen only inside the field of regard", "eq. 3.5.12, Table 4.3")
+        .boolean("noise", "noise", [](auto& c) -> auto& { return c.noise; },
+                 "tracker error switch (default: noise_level > 0)", "eq. 3.5.13, Table 4.3")
+        .number("noise_level", "noise_level", [](auto& c) -> auto& { return c.noise_level; },
+                {.lo = 0, .hi = 100, .doc = "kappa: the tracker error level", .ref = "eq. 3.5.13, Table 4.3"})
+        .boolean("roll_stabilised_for", "roll_stabilised_for", [](auto& c) -> auto& { return c.roll_stabilised_for; },
+                 "FOR fixed to the roll-stabilised frame instead of the body", "§3.5.2")
+        .boolean("intruder_disturbance", "intruder_disturbance", [](auto& c) -> auto& { return c.intruder_disturbance; },
+                 "intruder command disturbance switch", "eq. 3.3.1-3.3.2");
+    return g;
+  }();
+  return r;
+}
+
+SurveillanceParams ConditionSpec::surveillance_params() const {
+  SurveillanceParams p = surveillance;
+  p.field_of_regard_enabled = field_of_regard;
+  p.noise_enabled = noise;
+  p.noise_level = noise_level;
+  p.for_frame = roll_stabilised_for ? ForFrame::roll_stabilised : ForFrame::body_fixed;
+  return p;
+}
+
+IntruderParams ConditionSpec::intruder_params() const {
+  IntruderParams p = intruder;
+  p.command_disturbance = intruder_disturbance;
+  return p;
+}
+
+namespace {
+// The model parameters of a condition, written only when they differ from
+// the defaults: the JSON of a condition without them (every shipped sweep's)
+// is what it was before conditions had them.
+const nlohmann::json& default_surveillance_json() {
+  static const nlohmann::json j = surveillance_registry().to_json(SurveillanceParams{});
+  return j;
+}
+const nlohmann::json& default_intruder_json() {
+  static const nlohmann::json j = intruder_registry().to_json(IntruderParams{});
+  return j;
+}
+}  // namespace
+
 void to_json(nlohmann::json& j, const ConditionSpec& c) {
-  j = nlohmann::json{{"name", c.name},
-                     {"field_of_regard", c.field_of_regard},
-                     {"noise", c.noise},
-                     {"noise_level", c.noise_level},
-                     {"roll_stabilised_for", c.roll_stabilised_for},
-                     {"intruder_disturbance", c.intruder_disturbance}};
+  j = condition_registry().to_json(c);
+  j["name"] = c.name;
+  nlohmann::json surveillance = surveillance_registry().to_json(c.surveillance);
+  if (surveillance != default_surveillance_json()) j["surveillance"] = std::move(surveillance);
+  nlohmann::json intruder = intruder_registry().to_json(c.intruder);
+  if (intruder != default_intruder_json()) j["intruder"] = std::move(intruder);
 }
 
 void from_json(const nlohmann::json& j, ConditionSpec& c) {
+  c = ConditionSpec{};
   c.name = j.at("name").get<std::string>();
-  c.field_of_regard = j.at("field_of_regard").get<bool>();
-  c.noise = j.at("noise").get<bool>();
-  c.noise_level = j.at("noise_level").get<double>();
-  c.roll_stabilised_for = j.at("roll_stabilised_for").get<bool>();
-  c.intruder_disturbance = j.at("intruder_disturbance").get<bool>();
+  for (const auto& f : condition_registry().fields())
+    if (!j.contains(f.member)) throw std::invalid_argument("condition: missing '" + f.member + "'");
+  nlohmann::json switches = j;
+  switches.erase("name");
+  switches.erase("surveillance");
+  switches.erase("intruder");
+  condition_registry().from_json(switches, c, "condition");
+  if (j.contains("surveillance")) surveillance_registry().from_json(j.at("surveillance"), c.surveillance, "condition.surveillance");
+  if (j.contains("intruder")) intruder_registry().from_json(j.at("intruder"), c.intruder, "condition.intruder");
 }
 
 void to_json(nlohmann::json& j, const JobSpec& s) {
@@ -58,6 +111,10 @@ void to_json(nlohmann::json& j, const JobSpec& s) {
                      {"condition", s.condition},
                      {"logic", s.logic},
                      {"step_s", s.step_s}};
+  if (!s.logic_kind.empty()) {
+    j["logic_kind"] = s.logic_kind;
+    j["logic_parameters"] = s.logic_parameters;
+  }
 }
 
 void from_json(const nlohmann::json& j, JobSpec& s) {
@@ -66,6 +123,12 @@ void from_json(const nlohmann::json& j, JobSpec& s) {
   s.condition = j.at("condition").get<ConditionSpec>();
   s.logic = j.at("logic").get<std::string>();
   s.step_s = j.at("step_s").get<double>();
+  s.logic_kind.clear();
+  s.logic_parameters = nlohmann::json();
+  if (j.contains("logic_kind")) {
+    s.logic_kind = j.at("logic_kind").get<std::string>();
+    s.logic_parameters = j.at("logic_parameters");
+  }
 }
 
 void to_json(nlohmann::json& j, const JobResult& r) {

@@ -11,6 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "intruder/intruder.hpp"
+#include "surveillance/surveillance.hpp"
+
 namespace cafarm {
 
 // A surveillance condition (thesis Table 4.3, Figure 3.14).
@@ -21,15 +24,37 @@ struct ConditionSpec {
   double noise_level = 0.0;           // kappa, the tracker error level [-]
   bool roll_stabilised_for = false;   // FOR fixed to the roll-stabilised frame instead of the body
   bool intruder_disturbance = false;  // intruder command disturbance switch (eq. 3.3.1-3.3.2)
+  // The models' other parameters (a [[conditions]] table's surveillance.* and
+  // intruder.* keys). The switches above override the surveillance ones of
+  // the same meaning; intruder.command_disturbance is intruder_disturbance.
+  SurveillanceParams surveillance;
+  IntruderParams intruder;
   bool operator==(const ConditionSpec&) const = default;
+
+  // What the models are built with (run_job): the parameters with the switches applied.
+  SurveillanceParams surveillance_params() const;
+  IntruderParams intruder_params() const;
 };
+
+// The declaration of a condition's switches (the keys of a [[conditions]] table
+// beside name, surveillance.* and intruder.*). `noise`, when not given, is noise_level > 0.
+const params::Registry<ConditionSpec>& condition_registry();
 
 struct JobSpec {
   std::uint64_t campaign_seed = 1;
   std::uint64_t encounter_index = 0;
   ConditionSpec condition;
-  std::string logic = "none";  // "none", "CAS-<t s>-<d ft>[@<rate>Hz]", ... (see logic_factory.hpp)
+  // The logic's label. Without logic_kind it is a shorthand name, which
+  // alone determines the logic: "none", "CAS-<t s>-<d ft>[@<rate>Hz]", ...
+  // (logic_factory.hpp); job specs of shorthands are what they were before
+  // [[logics]] tables existed. With logic_kind (a [[logics]] table that is not
+  // a shorthand), logic_parameters carries the kind's resolved parameters
+  // (logic_factory.hpp make_logic), so a worker needs nothing else.
+  std::string logic = "none";
+  std::string logic_kind;
+  nlohmann::json logic_parameters;
   double step_s = 0.1;         // simulation step [s]
+  bool logic_is_none() const { return logic_kind.empty() ? logic == "none" : logic_kind == "none"; }
   bool operator==(const JobSpec&) const = default;
 };
 

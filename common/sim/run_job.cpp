@@ -28,21 +28,11 @@ const HostAircraft& default_host() {
   return host;
 }
 
-SurveillanceParams surveillance_params(const ConditionSpec& c) {
-  SurveillanceParams p;
-  p.field_of_regard_enabled = c.field_of_regard;
-  p.noise_enabled = c.noise;
-  p.noise_level = c.noise_level;
-  p.for_frame = c.roll_stabilised_for ? ForFrame::roll_stabilised : ForFrame::body_fixed;
-  return p;
+// What identifies a job's logic: the shorthand name, or kind and resolved parameters.
+std::string logic_key(const JobSpec& spec) {
+  if (spec.logic_kind.empty()) return spec.logic;
+  return spec.logic_kind + "\n" + spec.logic_parameters.dump();
 }
-
-IntruderParams intruder_params(const ConditionSpec& c) {
-  IntruderParams p;
-  p.command_disturbance = c.intruder_disturbance;
-  return p;
-}
-
 
 }  // namespace
 
@@ -63,17 +53,22 @@ void validate(const JobSpec& spec) {
     errors.push_back("step_s = " + step.str() +
                      ": allowed 0.1 s / k for an integer k in 1..100 (e.g. 0.1, 0.05, 0.02, 0.01, 0.001)");
   }
-  if (!(spec.condition.noise_level >= 0.0 && spec.condition.noise_level <= 100.0))
-    errors.push_back("condition.noise_level = " + std::to_string(spec.condition.noise_level) + ": allowed [0, 100]");
+  for (const auto& e : condition_registry().validate(spec.condition, "condition.")) errors.push_back(e);
   check(!spec.condition.name.empty(), "condition.name: must not be empty");
-  for (const auto& e : surveillance_params(spec.condition).validate()) errors.push_back("condition: " + e);
-  // The logic name is parsed once per thread and name (its validation builds
-  // every message eagerly); a name that failed is re-checked each time.
+  for (const auto& e : spec.condition.surveillance_params().validate()) errors.push_back("condition: " + e);
+  for (const auto& e : spec.condition.intruder_params().validate()) errors.push_back("condition: " + e);
+  // The logic is checked once per thread and logic (its validation builds
+  // every message eagerly); a logic that failed is re-checked each time.
+  check(spec.logic_kind.empty() || !spec.logic.empty(), "logic: the label must not be empty");
   thread_local std::string last_valid_logic;
-  if (spec.logic != last_valid_logic) {
+  const std::string key = logic_key(spec);
+  if (key != last_valid_logic) {
     try {
-      validate_logic_name(spec.logic);
-      last_valid_logic = spec.logic;
+      if (spec.logic_kind.empty())
+        validate_logic_name(spec.logic);
+      else
+        validate_logic(spec.logic_kind, spec.logic_parameters);
+      last_valid_logic = key;
     } catch (const std::invalid_argument& e) {
       errors.push_back(std::string("logic: ") + e.what());
     }
@@ -90,17 +85,22 @@ namespace {
 // A fresh logic for `name`: a copy of a per-thread prototype built by
 // make_logic (a copy of a never-updated baseline logic is exactly a new one,
 // without parsing the name and validating the parameters for every job).
-std::unique_ptr<CollisionAvoidanceLogic> fresh_logic(const std::string& name) {
-  thread_local std::string prototype_name;
+std::unique_ptr<CollisionAvoidanceLogic> build_logic(const JobSpec& spec) {
+  return spec.logic_kind.empty() ? make_logic(spec.logic) : make_logic(spec.logic_kind, spec.logic_parameters);
+}
+
+std::unique_ptr<CollisionAvoidanceLogic> fresh_logic(const JobSpec& spec) {
+  thread_local std::string prototype_key;
   thread_local std::unique_ptr<CollisionAvoidanceLogic> prototype;
-  if (prototype == nullptr || name != prototype_name) {
+  const std::string key = logic_key(spec);
+  if (prototype == nullptr || key != prototype_key) {
     prototype.reset();
-    prototype = make_logic(name);
-    prototype_name = name;
+    prototype = build_logic(spec);
+    prototype_key = key;
   }
   if (const auto* baseline = dynamic_cast<const BaselineLogic*>(prototype.get()))
     return std::make_unique<BaselineLogic>(*baseline);
-  return make_logic(name);
+  return build_logic(spec);
 }
 
 }  // namespace
@@ -116,7 +116,7 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
   default_encounter_model().generate_into(spec.campaign_seed, spec.encounter_index, encounter_buffer);
   const Encounter& encounter = encounter_buffer;
   commands.filled = false;  // a new encounter
-  const IntruderModel intruder(intruder_params(spec.condition));
+  const IntruderModel intruder(spec.condition.intruder_params());
   const RunModels unequipped_models{default_host(), intruder, nullptr};
 
   // Random streams of this job (core/random.hpp): keyed by the encounter and
@@ -132,16 +132,16 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
   const RunSummary unequipped = run_encounter(
       encounter, unequipped_models, nullptr,
       RunStreams{nullptr, spec.condition.intruder_disturbance ? &disturbance_unequipped : nullptr}, spec.step_s,
-      trace != nullptr ? &unequipped_trace : nullptr, spec.logic != "none" ? &commands : nullptr);
+      trace != nullptr ? &unequipped_trace : nullptr, !spec.logic_is_none() ? &commands : nullptr);
   result.nmac_unequipped = unequipped.nmac;
   result.min_horizontal_unequipped_m = unequipped.min_horizontal_m;
   result.min_vertical_unequipped_m = unequipped.min_vertical_m;
 
   RunSummary equipped = unequipped;
   // Without a logic the equipped run is the unequipped run.
-  if (spec.logic != "none") {
-    std::unique_ptr<CollisionAvoidanceLogic> logic = fresh_logic(spec.logic);
-    const SurveillanceModel surveillance(surveillance_params(spec.condition));
+  if (!spec.logic_is_none()) {
+    std::unique_ptr<CollisionAvoidanceLogic> logic = fresh_logic(spec);
+    const SurveillanceModel surveillance(spec.condition.surveillance_params());
     RandomStream noise(spec.campaign_seed, spec.encounter_index, streams::surveillance, condition_key);
     RandomStream disturbance_equipped = disturbance_stream();
     equipped = run_encounter(encounter, RunModels{default_host(), intruder, &surveillance}, logic.get(),

@@ -15,13 +15,6 @@ constexpr double kPi = 3.14159265358979323846;
 // times like 0.1 k carry rounding error, far below any sensible step.
 constexpr double kTimeTolerance_s = 1e-6;
 
-void check(std::vector<std::string>& errors, bool ok, const char* field, const char* allowed, double value) {
-  if (ok) return;
-  std::ostringstream m;
-  m << "surveillance." << field << " = " << value << ": allowed " << allowed;
-  errors.push_back(m.str());
-}
-
 }  // namespace
 
 SphericalCoordinates to_spherical(const Vec3& p_m) {
@@ -33,38 +26,67 @@ SphericalCoordinates to_spherical(const Vec3& p_m) {
   return s;
 }
 
+const params::Registry<SurveillanceParams>& surveillance_registry() {
+  using namespace params;
+  static const Registry<SurveillanceParams> r = [] {
+    Registry<SurveillanceParams> g;
+    auto num = [&g](const std::string& key, const std::string& member, auto access, Decl d) {
+      g.number(key, member, access, d);
+    };
+    num("for_range_nm", "for_range_m", [](auto& p) -> auto& { return p.for_range_m; },
+        {.unit = unit::nm, .lo = 0, .hi = 1000, .lo_open = true, .doc = "r_max: FOR range limit", .ref = "eq. 3.5.12, Table 3.4"});
+    num("for_azimuth_deg", "for_azimuth_rad", [](auto& p) -> auto& { return p.for_azimuth_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 180, .lo_open = true, .doc = "Phi_lim: FOR azimuth limit", .ref = "eq. 3.5.12, Table 3.4"});
+    num("for_elevation_deg", "for_elevation_rad", [](auto& p) -> auto& { return p.for_elevation_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 90, .lo_open = true, .doc = "Theta_lim: FOR elevation limit", .ref = "eq. 3.5.12, Table 3.4"});
+    for (const auto& [axis, get] : {std::pair{"north", 0}, {"east", 1}, {"down", 2}}) {
+      const int k = get;
+      num(std::string("sigma_") + axis + "_ft", std::string("sigma_") + axis + "_m",
+          [k](auto& p) -> auto& { return k == 0 ? p.sigma_north_m : k == 1 ? p.sigma_east_m : p.sigma_down_m; },
+          {.unit = unit::ft, .lo = 0, .hi = 1e5, .doc = "position measurement error, 1 sigma, per level of noise", .ref = "eq. 3.5.13, Table 3.5"});
+    }
+    for (const auto& [axis, get] : {std::pair{"north", 0}, {"east", 1}, {"down", 2}}) {
+      const int k = get;
+      num(std::string("sigma_") + axis + "_ft_s", std::string("sigma_") + axis + "_mps",
+          [k](auto& p) -> auto& { return k == 0 ? p.sigma_north_mps : k == 1 ? p.sigma_east_mps : p.sigma_down_mps; },
+          {.unit = unit::ft_s, .lo = 0, .hi = 1e4, .doc = "velocity measurement error, 1 sigma, per level of noise", .ref = "eq. 3.5.13, Table 3.5"});
+    }
+    num("ul_new_track", "ul_new_track", [](auto& p) -> auto& { return p.ul_new_track; },
+        {.lo = 0, .hi = 100, .doc = "uncertainty level UL of New_Track (open)", .ref = "eq. 3.5.13"});
+    num("ul_updated_track", "ul_updated_track", [](auto& p) -> auto& { return p.ul_updated_track; },
+        {.lo = 0, .hi = 100, .doc = "uncertainty level UL of Updated_Track (open)", .ref = "eq. 3.5.13"});
+    num("ul_predicted_track", "ul_predicted_track", [](auto& p) -> auto& { return p.ul_predicted_track; },
+        {.lo = 0, .hi = 100, .doc = "uncertainty level UL of Predicted_Track (open)", .ref = "eq. 3.5.13"});
+    num("tracker_update_interval_s", "tracker_update_interval_s", [](auto& p) -> auto& { return p.tracker_update_interval_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e6, .lo_open = true, .doc = "track status update interval (footnote: 1-5 s)", .ref = "§3.5.3"});
+    num("valid_measurement_fraction", "valid_measurement_fraction",
+        [](auto& p) -> auto& { return p.valid_measurement_fraction; },
+        {.lo = 0, .hi = 1, .lo_open = true, .doc = "share of a window's samples inside the FOR for a valid measurement", .ref = "Figure 3.17"});
+    num("max_predicted_time_s", "max_predicted_time_s", [](auto& p) -> auto& { return p.max_predicted_time_s; },
+        {.unit = unit::s, .lo = 0, .hi = 600, .doc = "Predicted_Track this long drops the track", .ref = "Figure 3.17"});
+    // Stability region of the steady-state alpha-beta-gamma filter (relations in validate()).
+    num("alpha", "alpha", [](auto& p) -> auto& { return p.alpha; },
+        {.lo = 0, .hi = 1, .lo_open = true, .doc = "filter gain alpha (<= 1: no over-correction)", .ref = "eq. 3.5.15"});
+    num("beta", "beta", [](auto& p) -> auto& { return p.beta; },
+        {.lo = 0, .hi = 4, .hi_open = true, .doc = "filter gain beta (< 4 - 2 alpha)", .ref = "eq. 3.5.15"});
+    num("gamma", "gamma", [](auto& p) -> auto& { return p.gamma; },
+        {.lo = 0, .hi = 8, .hi_open = true, .doc = "filter gain gamma (0 or < 4 alpha beta / (2 - alpha))", .ref = "eq. 3.5.15"});
+    g.choice("filter_rate", "filter_rate", [](auto& p) -> auto& { return p.filter_rate; },
+             {"every_measurement", "every_tracker_update"}, "when the filter runs", "§3.5.3");
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> SurveillanceParams::validate() const {
-  std::vector<std::string> e;
-  check(e, std::isfinite(noise_level) && noise_level >= 0.0, "noise_level", ">= 0 (kappa)", noise_level);
-  check(e, std::isfinite(for_range_m) && for_range_m > 0.0, "for_range_m", "> 0", for_range_m);
-  check(e, for_azimuth_rad > 0.0 && for_azimuth_rad <= kPi, "for_azimuth_rad", "in (0, pi]", for_azimuth_rad);
-  check(e, for_elevation_rad > 0.0 && for_elevation_rad <= kPi / 2.0, "for_elevation_rad", "in (0, pi/2]",
-        for_elevation_rad);
-  check(e, for_frame == ForFrame::body_fixed || for_frame == ForFrame::roll_stabilised, "for_frame",
-        "body_fixed (0) or roll_stabilised (1)", static_cast<double>(for_frame));
-  const double sigmas[6] = {sigma_north_m, sigma_east_m, sigma_down_m, sigma_north_mps, sigma_east_mps, sigma_down_mps};
-  const char* sigma_names[6] = {"sigma_north_m",   "sigma_east_m",   "sigma_down_m",
-                                "sigma_north_mps", "sigma_east_mps", "sigma_down_mps"};
-  for (int i = 0; i < 6; ++i) check(e, std::isfinite(sigmas[i]) && sigmas[i] >= 0.0, sigma_names[i], ">= 0", sigmas[i]);
-  check(e, std::isfinite(ul_new_track) && ul_new_track >= 0.0, "ul_new_track", ">= 0", ul_new_track);
-  check(e, std::isfinite(ul_updated_track) && ul_updated_track >= 0.0, "ul_updated_track", ">= 0", ul_updated_track);
-  check(e, std::isfinite(ul_predicted_track) && ul_predicted_track >= 0.0, "ul_predicted_track", ">= 0",
-        ul_predicted_track);
-  check(e, std::isfinite(tracker_update_interval_s) && tracker_update_interval_s > 0.0, "tracker_update_interval_s",
-        "> 0", tracker_update_interval_s);
-  check(e, valid_measurement_fraction > 0.0 && valid_measurement_fraction <= 1.0, "valid_measurement_fraction",
-        "in (0, 1]", valid_measurement_fraction);
-  check(e, std::isfinite(max_predicted_time_s) && max_predicted_time_s >= 0.0, "max_predicted_time_s", ">= 0",
-        max_predicted_time_s);
-  // Stability region of the steady-state alpha-beta-gamma filter:
-  // 0 < alpha < 2, 0 < beta < 4 - 2 alpha, 0 < gamma < 4 alpha beta / (2 - alpha);
-  // here alpha <= 1 (no over-correction) and beta = gamma = 0 is allowed (no filtering).
-  check(e, alpha > 0.0 && alpha <= 1.0, "alpha", "in (0, 1]", alpha);
-  check(e, beta >= 0.0 && beta < 4.0 - 2.0 * alpha, "beta", "in [0, 4 - 2 alpha)", beta);
-  check(e, gamma == 0.0 || (gamma > 0.0 && gamma < 4.0 * alpha * beta / (2.0 - alpha)), "gamma",
-        "0 or in (0, 4 alpha beta / (2 - alpha))", gamma);
-  check(e, filter_rate == FilterRate::every_measurement || filter_rate == FilterRate::every_tracker_update,
-        "filter_rate", "every_measurement (0) or every_tracker_update (1)", static_cast<double>(filter_rate));
+  std::vector<std::string> e = surveillance_registry().validate(*this, "surveillance.");
+  check(e, std::isfinite(noise_level) && noise_level >= 0.0,
+        "surveillance.noise_level = " + number_text(noise_level) + ": allowed >= 0 (kappa)");
+  check(e, for_frame == ForFrame::body_fixed || for_frame == ForFrame::roll_stabilised,
+        "surveillance.for_frame: allowed body_fixed or roll_stabilised");
+  check(e, !(beta >= 4.0 - 2.0 * alpha), "surveillance.beta = " + number_text(beta) + ": allowed < 4 - 2 alpha");
+  check(e, gamma == 0.0 || gamma < 4.0 * alpha * beta / (2.0 - alpha),
+        "surveillance.gamma = " + number_text(gamma) + ": allowed 0 or < 4 alpha beta / (2 - alpha)");
   return e;
 }
 

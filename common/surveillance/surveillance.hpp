@@ -32,6 +32,7 @@
 #include <Eigen/Core>
 
 #include "core/frames.hpp"
+#include "core/param_registry.hpp"
 #include "core/signals.hpp"
 #include "core/units.hpp"
 
@@ -114,6 +115,11 @@ struct SurveillanceParams {
 
   bool operator==(const SurveillanceParams&) const = default;
 };
+
+// The declaration of the surveillance model's parameters beside the condition's
+// switches (field_of_regard, noise, noise_level, roll_stabilised_for are the
+// condition's own keys): the `surveillance.*` keys of a [[conditions]] table.
+const params::Registry<SurveillanceParams>& surveillance_registry();
 
 // The measurement error kappa * UL * xi of eq. 3.5.13 for unit normals xi
 // (N, E, D position [m], then N, E, D velocity [m/s]).

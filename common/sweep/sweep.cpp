@@ -1,7 +1,9 @@
 #include "sweep/sweep.hpp"
 
 #include "core/json_integer.hpp"
+#include "logic/logic_factory.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -67,14 +69,6 @@ double optional_number(const toml::table& t, std::string_view key, const std::st
   return v;
 }
 
-bool optional_bool(const toml::table& t, std::string_view key, const std::string& path, bool fallback,
-                   std::string_view origin) {
-  const toml::node* node = t.get(key);
-  if (node == nullptr) return fallback;
-  if (!node->is_boolean()) fail(origin, "'" + path + "' must be true or false");
-  return node->as_boolean()->get();
-}
-
 std::string require_string(const toml::table& t, std::string_view key, const std::string& path,
                            std::string_view origin) {
   const toml::node* node = t.get(key);
@@ -83,17 +77,158 @@ std::string require_string(const toml::table& t, std::string_view key, const std
   return node->as_string()->get();
 }
 
+// The value of `node` for field `f`, in SI; refuses a wrong type or a value out of range.
+template <class S>
+double field_value(const params::Field<S>& f, const toml::node& node, const std::string& path, std::string_view origin) {
+  using params::Type;
+  double v = 0.0;
+  switch (f.type) {
+    case Type::boolean:
+      if (!node.is_boolean()) fail(origin, "'" + path + "' must be true or false");
+      return node.as_boolean()->get() ? 1.0 : 0.0;
+    case Type::choice:
+      if (node.is_string())
+        for (std::size_t i = 0; i < f.choices.size(); ++i)
+          if (f.choices[i] == node.as_string()->get()) return static_cast<double>(i);
+      fail(origin, "'" + path + "' must be one of " + f.range_text());
+    case Type::integer:
+      if (!node.is_integer()) fail(origin, "'" + path + "' must be an integer in " + f.range_text());
+      v = static_cast<double>(node.as_integer()->get());
+      break;
+    case Type::number:
+      if (!node.is_number()) fail(origin, "'" + path + "' must be a number in " + f.range_text());
+      v = node.is_integer() ? static_cast<double>(node.as_integer()->get()) : node.as_floating_point()->get();
+      v *= f.unit.si;  // units at the edge: the key names the unit it is given in
+      break;
+  }
+  const std::string problem = f.check(v, path.substr(0, path.size() - f.key.size()));
+  if (!problem.empty()) fail(origin, problem);
+  return v;
+}
+
+// The keys of `table` (dotted keys are nested tables in TOML) onto `s`
+// through registry `r`; `path` prefixes the keys in messages, `skip` names
+// keys the caller reads itself. Unknown keys are refused, naming the key of
+// the same name in the right unit when there is one.
+template <class S>
+void apply_table(const toml::table& table, const params::Registry<S>& r, S& s, const std::string& key_prefix,
+                 const std::string& path, std::initializer_list<std::string_view> skip, std::string_view origin,
+                 std::string_view where_listed) {
+  for (const auto& [k, node] : table) {
+    const std::string key = key_prefix + std::string(k.str());
+    bool skipped = false;
+    for (auto name : skip) skipped = skipped || (key_prefix.empty() && k.str() == name);
+    if (skipped) continue;
+    if (node.is_table()) {
+      bool prefix = false;
+      for (const auto& f : r.fields()) prefix = prefix || f.key.rfind(key + ".", 0) == 0;
+      if (prefix) {
+        apply_table(*node.as_table(), r, s, key + ".", path, {}, origin, where_listed);
+        continue;
+      }
+    }
+    const params::Field<S>* f = r.find(key);
+    if (f == nullptr) {
+      if (const params::Field<S>* other = r.same_name_other_unit(key))
+        fail(origin, "unknown key '" + path + key + "': this parameter is given in " +
+                         (other->unit.name[0] != '\0' ? other->unit.name : "its own unit") + ", as '" + path +
+                         other->key + "'");
+      fail(origin, "unknown key '" + path + key + "' (the keys allowed here: " + std::string(where_listed) + ")");
+    }
+    f->set(s, field_value(*f, node, path + key, origin));
+  }
+}
+
 ConditionSpec parse_condition(const toml::table& t, const std::string& path, std::string_view origin) {
-  reject_unknown_keys(t, origin, path + ".",
-                      {"name", "field_of_regard", "noise", "noise_level", "roll_stabilised_for", "intruder_disturbance"});
   ConditionSpec c;
   c.name = require_string(t, "name", path + ".name", origin);
-  c.field_of_regard = optional_bool(t, "field_of_regard", path + ".field_of_regard", false, origin);
-  c.noise_level = optional_number(t, "noise_level", path + ".noise_level", 0.0, 0.0, 100.0, false, origin);
-  c.noise = optional_bool(t, "noise", path + ".noise", c.noise_level > 0.0, origin);
-  c.roll_stabilised_for = optional_bool(t, "roll_stabilised_for", path + ".roll_stabilised_for", false, origin);
-  c.intruder_disturbance = optional_bool(t, "intruder_disturbance", path + ".intruder_disturbance", false, origin);
+  apply_table(t, condition_registry(), c, "", path + ".", {"name", "surveillance", "intruder"}, origin,
+              "name, the condition keys, surveillance.*, intruder.*; docs/parameters.md");
+  // Noise is on when a level is given, unless `noise` says otherwise.
+  if (t.get("noise") == nullptr) c.noise = c.noise_level > 0.0;
+  for (const auto& [model, node] : {std::pair{"surveillance", t.get("surveillance")}, {"intruder", t.get("intruder")}}) {
+    if (node == nullptr) continue;
+    const std::string where = path + "." + model + ".";
+    if (!node->is_table()) fail(origin, "'" + path + "." + model + "' must be a table");
+    if (std::string_view(model) == "surveillance")
+      apply_table(*node->as_table(), surveillance_registry(), c.surveillance, "", where, {}, origin,
+                  "docs/parameters.md, Surveillance");
+    else
+      apply_table(*node->as_table(), intruder_registry(), c.intruder, "", where, {}, origin,
+                  "docs/parameters.md, Intruder");
+  }
   return c;
+}
+
+// A [[logics]] table: a shorthand (no `kind`: `name` is a shorthand name) or
+// a kind with its parameters, resolved over the kind's defaults.
+SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std::string_view origin) {
+  SweepLogic l;
+  l.name = require_string(t, "name", path + ".name", origin);
+  if (t.get("kind") == nullptr) {
+    if (t.size() != 1) fail(origin, "missing key '" + path + ".kind' (none, baseline, deliberative or plugin)");
+    return l;  // a shorthand, checked as one by the caller
+  }
+  const std::string kind = require_string(t, "kind", path + ".kind", origin);
+  const auto& kinds = logic_kinds();
+  if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end())
+    fail(origin, "'" + path + ".kind' = \"" + kind + "\": allowed none, baseline, deliberative, plugin");
+  const std::string where = path + ".";
+  std::string canonical;        // the shorthand name of the resolved parameters, if any
+  nlohmann::json as_shorthand;  // that shorthand's parameters
+  if (kind == "none") {
+    reject_unknown_keys(t, origin, where, {"name", "kind"});
+    l.parameters = nlohmann::json::object();
+    canonical = "none";
+    as_shorthand = l.parameters;
+  } else if (kind == "baseline") {
+    BaselineParams p;
+    apply_table(t, baseline_registry(), p, "", where, {"name", "kind"}, origin,
+                "name, kind and the parameters of `cafarm logics --kind baseline`");
+    if (const auto errors = p.validate(); !errors.empty()) fail(origin, "'" + path + "': " + joined_messages(errors));
+    l.parameters = baseline_registry().to_json(p);
+    canonical = p.name();
+    as_shorthand = baseline_registry().to_json(BaselineParams::from_name(canonical));
+  } else if (kind == "deliberative") {
+    DeliberativeParams p;
+    apply_table(t, deliberative_registry(), p, "", where, {"name", "kind"}, origin,
+                "name, kind and the parameters of `cafarm logics --kind deliberative`");
+    if (const auto errors = p.validate(); !errors.empty()) fail(origin, "'" + path + "': " + joined_messages(errors));
+    l.parameters = deliberative_registry().to_json(p);
+    canonical = p.name();
+    try {
+      as_shorthand = deliberative_registry().to_json(DeliberativeParams::from_name(canonical));
+    } catch (const std::invalid_argument&) {
+      // A rate or threshold no shorthand can spell: not a shorthand.
+    }
+  } else {
+    // kind = "plugin": the path and the user's table go to the plug-in as they are (logic_factory.hpp).
+    reject_unknown_keys(t, origin, where, {"name", "kind", "path", "parameters"});
+    nlohmann::json user = nlohmann::json::object();
+    if (const toml::node* u = t.get("parameters")) {
+      if (!u->is_table()) fail(origin, "'" + where + "parameters' must be a table");
+      std::ostringstream text;
+      text << toml::json_formatter{*u->as_table()};
+      user = nlohmann::json::parse(text.str());
+    }
+    l.parameters = {{"path", require_string(t, "path", where + "path", origin)}, {"parameters", user}};
+  }
+  l.kind = kind;
+  if (!canonical.empty() && l.name == canonical && as_shorthand == l.parameters) {
+    l.kind.clear();  // exactly the shorthand of its own name: stored and run as that shorthand
+    l.parameters = nlohmann::json();
+    return l;
+  }
+  bool name_is_shorthand = true;
+  try {
+    validate_logic_name(l.name);
+  } catch (const std::invalid_argument&) {
+    name_is_shorthand = false;
+  }
+  if (name_is_shorthand)
+    fail(origin, "'" + path + ".name' = \"" + l.name + "\" is the shorthand of other parameters than this table's: "
+                     "give the table a name of its own");
+  return l;
 }
 
 }  // namespace
@@ -103,7 +238,10 @@ JobSpec Sweep::job(std::uint64_t job) const {
   JobSpec spec;
   spec.campaign_seed = seed;
   spec.condition = conditions.at(job / per_condition);
-  spec.logic = logics.at((job % per_condition) / encounter_count);
+  const SweepLogic& logic = logics.at((job % per_condition) / encounter_count);
+  spec.logic = logic.name;
+  spec.logic_kind = logic.kind;
+  spec.logic_parameters = logic.parameters;
   spec.encounter_index = job % encounter_count;
   spec.step_s = step_s;
   return spec;
@@ -185,24 +323,34 @@ Sweep parse_sweep(std::string_view toml_text, std::string_view origin) {
 
   const toml::node* logics = root.get("logics");
   if (logics == nullptr || !logics->is_array() || logics->as_array()->empty())
-    fail(origin, "missing key 'logics' (a non-empty array of logic names such as \"none\" or \"CAS-30-500\")");
+    fail(origin, "missing key 'logics' (a non-empty array of logic names such as \"none\" or \"CAS-30-500\", "
+                 "or [[logics]] tables; docs/sweeps.md)");
   std::set<std::string> seen;
   i = 0;
   for (const auto& node : *logics->as_array()) {
     const std::string path = "logics[" + std::to_string(i++) + "]";
-    if (!node.is_string() || node.as_string()->get().empty()) fail(origin, "'" + path + "' must be a logic name string");
-    std::string name = node.as_string()->get();
-    // The name itself is checked against the logic factory when the job is validated.
+    SweepLogic logic;
+    if (node.is_table()) {
+      logic = parse_logic_table(*node.as_table(), path, origin);
+    } else {
+      if (!node.is_string() || node.as_string()->get().empty())
+        fail(origin, "'" + path + "' must be a logic name string or a table");
+      logic.name = node.as_string()->get();
+    }
+    // A shorthand is checked against the logic factory when the job is validated,
+    // and so is a table (a plug-in without the loader is refused here).
     JobSpec probe;
-    probe.logic = name;
+    probe.logic = logic.name;
+    probe.logic_kind = logic.kind;
+    probe.logic_parameters = logic.parameters;
     probe.condition = sweep.conditions.front();
     try {
       validate(probe);
     } catch (const std::invalid_argument& e) {
       fail(origin, "'" + path + "': " + e.what());
     }
-    if (!seen.insert(name).second) fail(origin, "'" + path + "' = \"" + name + "\" is listed twice");
-    sweep.logics.push_back(std::move(name));
+    if (!seen.insert(logic.name).second) fail(origin, "'" + path + "' = \"" + logic.name + "\" is listed twice");
+    sweep.logics.push_back(std::move(logic));
   }
   // What one machine can hold: a campaign's results live in memory (simulate)
   // or in the store (~300 bytes a job) and every job is a row of the job table.
@@ -238,7 +386,14 @@ std::string sweep_to_json(const Sweep& sweep) {
   j["seed"] = sweep.seed;
   j["step_s"] = sweep.step_s;
   j["conditions"] = sweep.conditions;
-  j["logics"] = sweep.logics;
+  // A shorthand as its name (the stored JSON of shipped sweeps is unchanged), a table as an object.
+  j["logics"] = nlohmann::json::array();
+  for (const SweepLogic& l : sweep.logics) {
+    if (l.kind.empty())
+      j["logics"].push_back(l.name);
+    else
+      j["logics"].push_back({{"name", l.name}, {"kind", l.kind}, {"parameters", l.parameters}});
+  }
   return j.dump();
 }
 
@@ -250,8 +405,34 @@ Sweep sweep_from_json(const std::string& json) {
   s.seed = json_integer<std::uint64_t>(j, "seed");
   s.step_s = j.at("step_s").get<double>();
   s.conditions = j.at("conditions").get<std::vector<ConditionSpec>>();
-  s.logics = j.at("logics").get<std::vector<std::string>>();
+  for (const nlohmann::json& l : j.at("logics")) {
+    if (l.is_string())
+      s.logics.push_back({l.get<std::string>(), "", nlohmann::json()});
+    else
+      s.logics.push_back({l.at("name").get<std::string>(), l.at("kind").get<std::string>(), l.at("parameters")});
+  }
   return s;
+}
+
+std::vector<std::string> Sweep::logic_names() const {
+  std::vector<std::string> names;
+  for (const SweepLogic& l : logics) names.push_back(l.name);
+  return names;
+}
+
+std::vector<std::string> Sweep::digest_parameter_lines() const {
+  std::vector<std::string> lines;
+  for (std::size_t c = 0; c < conditions.size(); ++c) {
+    const nlohmann::json j = conditions[c];
+    if (j.contains("surveillance") || j.contains("intruder"))
+      lines.push_back("condition\t" + std::to_string(c) + "\t" + j.dump());
+  }
+  for (std::size_t l = 0; l < logics.size(); ++l) {
+    if (logics[l].kind.empty()) continue;
+    lines.push_back("logic\t" + std::to_string(l) + "\t" + logics[l].name + "\t" + logics[l].kind + "\t" +
+                    logics[l].parameters.dump());
+  }
+  return lines;
 }
 
 }  // namespace cafarm

@@ -13,7 +13,12 @@
 //   name = "cooperative-1"
 //   field_of_regard = false
 //   noise_level = 1.0   # kappa; noise is on when > 0 unless `noise` says otherwise
-//   [[logics]]  ... or   logics = ["CAS-30-500", "CAS-15-500"]
+//   surveillance.sigma_north_ft = 100   # optional model parameters (docs/parameters.md)
+//   logics = ["CAS-30-500", "CAS-15-500"]   # shorthand names, or tables:
+//   [[logics]]
+//   name = "TP-H300"
+//   kind = "deliberative"   # none | baseline | deliberative | plugin
+//   planner.separation_vertical_ft = 300
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -33,13 +38,33 @@ class SweepError : public std::runtime_error {
 // The most jobs one campaign may have (parse_sweep refuses more, naming the count).
 inline constexpr std::uint64_t kMaxSweepJobs = 50'000'000;
 
+// One logic of a sweep: a shorthand name (kind empty: the name alone
+// determines it, logic_factory.hpp) or a [[logics]] table's kind and resolved
+// parameters (logic_factory.hpp make_logic). A table that resolves to exactly
+// the parameters of its own name as a shorthand is stored as that shorthand,
+// so its jobs are the shorthand's, byte for byte.
+struct SweepLogic {
+  std::string name;
+  std::string kind;
+  nlohmann::json parameters;
+  bool operator==(const SweepLogic&) const = default;
+};
+
 struct Sweep {
   std::string name;
   std::uint64_t encounter_count = 0;
   std::uint64_t seed = 1;
   double step_s = 0.1;
   std::vector<ConditionSpec> conditions;
-  std::vector<std::string> logics;
+  std::vector<SweepLogic> logics;
+
+  std::vector<std::string> logic_names() const;
+  // What the results digest covers beside the results (evaluation/digest.hpp):
+  // one line per [[logics]] table that is not a shorthand and per condition
+  // with model parameters off their defaults, in sweep order; none for a
+  // sweep of shorthands and plain conditions, whose digests are therefore
+  // those of before tables existed.
+  std::vector<std::string> digest_parameter_lines() const;
 
   std::uint64_t job_count() const { return encounter_count * conditions.size() * logics.size(); }
   // Job number `job` of the expansion, ordered condition-major, then logic,

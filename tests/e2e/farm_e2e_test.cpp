@@ -413,7 +413,7 @@ TEST_F(FarmE2E, AnOversizedJobGetsAnErrorResultAndTheWorkerSurvives) {
   }, 30.0)) << worker.err();
   ASSERT_EQ(answers.front().results.size(), 1u);
   EXPECT_FALSE(answers.front().results.front().ok);
-  EXPECT_NE(answers.front().results.front().error.find("allowed at most 4096"), std::string::npos)
+  EXPECT_NE(answers.front().results.front().error.find("allowed at most " + std::to_string(bus::kMaxSpecText)), std::string::npos)
       << answers.front().results.front().error;
   // Still serving: a real campaign completes on it.
   const std::string s = sweep("after-rogue", 20, "\"CAS-30-500\"");

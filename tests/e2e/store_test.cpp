@@ -41,7 +41,7 @@ class StoreTest : public ::testing::Test {
     b.noise = true;
     b.noise_level = 1.0;
     sweep_.conditions = {a, b};
-    sweep_.logics = {"none", "CAS-30-500"};
+    sweep_.logics = {SweepLogic{"none", "", {}}, SweepLogic{"CAS-30-500", "", {}}};
   }
   void TearDown() override {
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
@@ -111,7 +111,7 @@ TEST_F(StoreTest, MetricsViewEqualsTheLibraryMetricsAndResultsAreRecordedOnce) {
     nlohmann::json expected = metrics_row(counts[k]);
     nlohmann::json row = rows[k];
     EXPECT_EQ(row["condition"], sweep_.conditions[k / 2].name);
-    EXPECT_EQ(row["logic"], sweep_.logics[k % 2]);
+    EXPECT_EQ(row["logic"], sweep_.logics[k % 2].name);
     for (const char* key : {"n", "cr", "cd", "fa", "md", "in", "la", "nmac", "alerts", "necessary_alerts",
                             "secondary_conflicts", "clear_of_conflict"})
       EXPECT_EQ(row[key].get<std::int64_t>(), expected[key].get<std::int64_t>()) << key << " row " << k;

@@ -20,46 +20,83 @@ constexpr const char* kNameForm =
 
 }  // namespace
 
+const params::Registry<BaselineParams>& baseline_registry() {
+  using namespace params;
+  static const Registry<BaselineParams> r = [] {
+    Registry<BaselineParams> g;
+    g.mount("", "detection.", detection_registry(), [](auto& p) -> auto& { return p.detection; })
+        // At least one update every 10 s (a 50 s window needs several), at most the 1000 Hz a 1 ms step allows.
+        .number("update_rate_hz", "update_rate_hz", [](auto& p) -> auto& { return p.update_rate_hz; },
+                {.unit = unit::hz, .lo = 0.1, .hi = 1000, .doc = "update rate of the logic (the planning rate of a deliberative logic)",
+                 .ref = "§6.3, Table 6.2"})
+        .number("bubble_radius_ft", "bubble_radius_m", [](auto& p) -> auto& { return p.bubble_radius_m; },
+                {.unit = unit::ft, .lo = 0, .hi = 1e6, .lo_open = true, .doc = "R': enlarged safety bubble of the resolution",
+                 .ref = "§3.6.2, Table 3.8"})
+        .number("limits.speed_min_kt", "limits.speed_min_mps", [](auto& p) -> auto& { return p.limits.speed_min_mps; },
+                {.unit = unit::kt, .lo = 0, .hi = 1000, .lo_open = true, .doc = "lowest inertial speed of a resolution",
+                 .ref = "Table 3.8, Table B.1"})
+        .number("limits.speed_max_kt", "limits.speed_max_mps", [](auto& p) -> auto& { return p.limits.speed_max_mps; },
+                {.unit = unit::kt, .lo = 0, .hi = 1000, .lo_open = true, .doc = "highest inertial speed of a resolution (> limits.speed_min_kt)",
+                 .ref = "Table 3.8, Table B.1"})
+        .number("limits.vertical_speed_min_ft_min", "limits.vertical_speed_min_mps",
+                [](auto& p) -> auto& { return p.limits.vertical_speed_min_mps; },
+                {.unit = unit::ft_min, .lo = -1e5, .hi = 0, .doc = "lowest vertical speed of a resolution (positive up)",
+                 .ref = "Table 3.8"})
+        .number("limits.vertical_speed_max_ft_min", "limits.vertical_speed_max_mps",
+                [](auto& p) -> auto& { return p.limits.vertical_speed_max_mps; },
+                {.unit = unit::ft_min, .lo = 0, .hi = 1e5, .doc = "highest vertical speed of a resolution", .ref = "Table 3.8"})
+        .number("clear_range_ft", "clear_range_m", [](auto& p) -> auto& { return p.clear_range_m; },
+                {.unit = unit::ft, .lo = 0, .hi = 1e6, .doc = "range beyond which a threat counts as cleared",
+                 .ref = "Table 3.6, Table 3.8"})
+        .number("clear_confirm_time_s", "clear_confirm_time_s", [](auto& p) -> auto& { return p.clear_confirm_time_s; },
+                {.unit = unit::s, .lo = 0, .hi = 600, .doc = "how long Conflict Resolved must hold to clear (open; calibrated)",
+                 .ref = "Table 3.8, docs/calibration.md"})
+        .number("extrapolation_error_rate_mps", "extrapolation_error_rate_mps",
+                [](auto& p) -> auto& { return p.extrapolation_error_rate_mps; },
+                {.unit = unit::mps, .lo = 0, .hi = 1e3, .doc = "widening of the clearance on an extrapolated track, per s of age (+blind)",
+                 .ref = "not in the thesis"})
+        .number("extrapolation_error_accel_mps2", "extrapolation_error_accel_mps2",
+                [](auto& p) -> auto& { return p.extrapolation_error_accel_mps2; },
+                {.unit = unit::mps2, .lo = 0, .hi = 100, .doc = "the same, from an unseen acceleration (+blind)",
+                 .ref = "not in the thesis"})
+        .number("extrapolation_error_accel_time_max_s", "extrapolation_error_accel_time_max_s",
+                [](auto& p) -> auto& { return p.extrapolation_error_accel_time_max_s; },
+                {.unit = unit::s, .lo = 0, .hi = 600, .doc = "longest time the unseen acceleration acts", .ref = "not in the thesis"})
+        .number("indeterminate_xi_rad", "indeterminate_xi_rad", [](auto& p) -> auto& { return p.indeterminate_xi_rad; },
+                {.unit = unit::rad, .lo = 0, .hi = 0.1, .hi_open = true,
+                 .doc = "below this angle between r and V_AB the tangential solution is indeterminate", .ref = "eq. 3.6.14"})
+        .boolean("predicted_track_valid", "predicted_track_valid", [](auto& p) -> auto& { return p.predicted_track_valid; },
+                 "a coasting (Predicted_Track) track counts as valid for the FOR guards", "Figure 3.17, Table 3.6")
+        .boolean("redetection_counts_as_new_conflict", "redetection_counts_as_new_conflict",
+                 [](auto& p) -> auto& { return p.redetection_counts_as_new_conflict; },
+                 "a conflict detected again in ConflictClearance counts in N_con", "§4.3.1")
+        .boolean("prefer_right_turn_on_tie", "prefer_right_turn_on_tie",
+                 [](auto& p) -> auto& { return p.prefer_right_turn_on_tie; },
+                 "constrained solution: turn right when both tangents need the same turn", "§3.6.2")
+        .integer("fallback_heading_samples", "fallback_heading_samples",
+                 [](auto& p) -> auto& { return p.fallback_heading_samples; },
+                 {.lo = 8, .hi = 100000, .doc = "headings sampled when every heading is in conflict", .ref = "§3.6.2"});
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> BaselineParams::validate() const {
-  std::vector<std::string> errors = detection.validate("detection.");
-  auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  // At least one update every 10 s (a 50 s encounter window needs several), at most the 1000 Hz a 1 ms step allows.
-  check(errors, finite_positive(update_rate_hz) && update_rate_hz >= 0.1 && update_rate_hz <= 1000.0,
-        "update_rate_hz = " + number_text(update_rate_hz) + ": allowed [0.1, 1000] Hz");
-  check(errors, finite_positive(bubble_radius_m),
-        "bubble_radius_m = " + number_text(bubble_radius_m / units::ft) + " ft: allowed > 0");
+  std::vector<std::string> errors = baseline_registry().validate(*this);
+  for (std::string& e : relation_errors()) errors.push_back(std::move(e));
+  return errors;
+}
+
+std::vector<std::string> BaselineParams::relation_errors() const {
+  std::vector<std::string> errors;
   const ResolutionLimits& l = limits;
-  check(errors, std::isfinite(l.speed_min_mps) && l.speed_min_mps > 0.0,
-        "limits.speed_min_mps = " + number_text(l.speed_min_mps / units::kt) + " kt: allowed > 0");
-  check(errors, std::isfinite(l.speed_max_mps) && l.speed_max_mps > l.speed_min_mps,
-        "limits.speed_max_mps = " + number_text(l.speed_max_mps / units::kt) +
-            " kt: allowed > limits.speed_min_mps (" + number_text(l.speed_min_mps / units::kt) + " kt)");
-  check(errors, std::isfinite(l.vertical_speed_min_mps) && l.vertical_speed_min_mps <= 0.0,
-        "limits.vertical_speed_min_mps = " + number_text(l.vertical_speed_min_mps / units::ft_per_min) +
-            " ft/min: allowed <= 0");
-  check(errors, std::isfinite(l.vertical_speed_max_mps) && l.vertical_speed_max_mps >= 0.0,
-        "limits.vertical_speed_max_mps = " + number_text(l.vertical_speed_max_mps / units::ft_per_min) +
-            " ft/min: allowed >= 0");
+  check(errors, l.speed_max_mps > l.speed_min_mps,
+        "limits.speed_max_kt = " + number_text(l.speed_max_mps / units::kt) +
+            ": allowed > limits.speed_min_kt (" + number_text(l.speed_min_mps / units::kt) + ")");
   // A kept vertical speed must leave room for a horizontal speed (constrained solution).
   check(errors,
         std::max(std::abs(l.vertical_speed_min_mps), std::abs(l.vertical_speed_max_mps)) < l.speed_min_mps,
-        "limits: the largest |vertical speed| must be below limits.speed_min_mps");
-  check(errors, std::isfinite(clear_range_m) && clear_range_m >= 0.0,
-        "clear_range_m = " + number_text(clear_range_m / units::ft) + " ft: allowed >= 0");
-  check(errors, std::isfinite(clear_confirm_time_s) && clear_confirm_time_s >= 0.0,
-        "clear_confirm_time_s = " + number_text(clear_confirm_time_s) + " s: allowed >= 0");
-  check(errors, std::isfinite(extrapolation_error_rate_mps) && extrapolation_error_rate_mps >= 0.0,
-        "extrapolation_error_rate_mps = " + number_text(extrapolation_error_rate_mps) + " m/s: allowed >= 0");
-  check(errors, std::isfinite(extrapolation_error_accel_mps2) && extrapolation_error_accel_mps2 >= 0.0,
-        "extrapolation_error_accel_mps2 = " + number_text(extrapolation_error_accel_mps2) + " m/s^2: allowed >= 0");
-  check(errors,
-        std::isfinite(extrapolation_error_accel_time_max_s) && extrapolation_error_accel_time_max_s >= 0.0,
-        "extrapolation_error_accel_time_max_s = " + number_text(extrapolation_error_accel_time_max_s) +
-            " s: allowed >= 0");
-  check(errors, std::isfinite(indeterminate_xi_rad) && indeterminate_xi_rad >= 0.0 && indeterminate_xi_rad < 0.1,
-        "indeterminate_xi_rad = " + number_text(indeterminate_xi_rad) + ": allowed [0, 0.1) rad");
-  check(errors, fallback_heading_samples >= 8 && fallback_heading_samples <= 100000,
-        "fallback_heading_samples = " + std::to_string(fallback_heading_samples) + ": allowed [8, 100000]");
+        "limits: the largest |vertical speed| must be below limits.speed_min_kt");
   return errors;
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/param_registry.hpp"
 #include "core/units.hpp"
 #include "logic/cpa.hpp"
 
@@ -77,8 +78,11 @@ struct BaselineParams {
 
   double update_period_s() const { return 1.0 / update_rate_hz; }
 
-  // Empty when valid; otherwise one readable message per offending field.
+  // Empty when valid; otherwise one readable message per offending field:
+  // the registry's ranges, then relation_errors().
   std::vector<std::string> validate() const;
+  // The relations between fields that per-field ranges cannot say (speed_max > speed_min, ...).
+  std::vector<std::string> relation_errors() const;
 
   // Table 4.4 preset: CAS-<time_threshold_s>-<distance_threshold_ft>, other
   // fields at their defaults (or taken from `base`).
@@ -95,6 +99,11 @@ struct BaselineParams {
   // (the rate suffix only when the rate is not 10 Hz).
   std::string name() const;
 };
+
+// The declaration of every baseline parameter (key, unit, range, doc, thesis
+// reference): the keys of a `kind = "baseline"` logic table (docs/parameters.md).
+// record_conflict_picture is a diagnostic switch, not a model parameter.
+const params::Registry<BaselineParams>& baseline_registry();
 
 // True when `name` starts like a baseline name ("CAS-"), whether or not it is well formed.
 bool looks_like_baseline_name(const std::string& name);

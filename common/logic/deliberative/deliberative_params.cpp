@@ -40,20 +40,196 @@ std::vector<bool*> ingredient_flags(Improvements& i) {
 }
 
 
-bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
-
-void check_pid(std::vector<std::string>& errors, const PidGains& g, const std::string& field) {
-  check(errors, finite_nonnegative(g.kp), field + ".kp = " + number_text(g.kp) + ": allowed >= 0");
-  check(errors, finite_nonnegative(g.ki), field + ".ki = " + number_text(g.ki) + ": allowed >= 0");
-  check(errors, finite_nonnegative(g.kd), field + ".kd = " + number_text(g.kd) + ": allowed >= 0");
-  check(errors, std::isfinite(g.upper) && std::isfinite(g.lower) && g.lower < g.upper,
-        field + ".lower/upper = " + number_text(g.lower) + "/" + number_text(g.upper) +
-            ": allowed finite with lower < upper");
-  check(errors, g.lower <= 0.0 && g.upper >= 0.0,
-        field + ".lower/upper = " + number_text(g.lower) + "/" + number_text(g.upper) + ": must bracket 0");
+// One PID loop's five fields; `gain_unit` etc. in the loop's own units (Table 6.1).
+params::Registry<PidGains> pid_registry(params::Unit kp_unit, params::Unit ki_unit, params::Unit kd_unit,
+                                        params::Unit out_unit, const char* ref) {
+  using namespace params;
+  Registry<PidGains> g;
+  auto suffix = [](Unit u) -> std::string {
+    if (u.name == unit::deg_per_m.name) return "_deg_per_m";
+    if (u.name == unit::deg_per_m_s.name) return "_deg_per_m_s";
+    if (u.name == unit::deg_s_per_m.name) return "_deg_s_per_m";
+    if (u.name == unit::deg.name) return "_deg";
+    if (u.name == unit::mps.name) return "_mps";
+    if (u.name == unit::per_s.name) return "_per_s";
+    if (u.name == unit::s.name) return "_s";
+    return "";
+  };
+  g.number("kp" + suffix(kp_unit), "kp", [](auto& p) -> auto& { return p.kp; },
+           {.unit = kp_unit, .lo = 0, .hi = 1e6, .doc = "proportional gain", .ref = ref})
+      .number("ki" + suffix(ki_unit), "ki", [](auto& p) -> auto& { return p.ki; },
+              {.unit = ki_unit, .lo = 0, .hi = 1e6, .doc = "integral gain", .ref = ref})
+      .number("kd" + suffix(kd_unit), "kd", [](auto& p) -> auto& { return p.kd; },
+              {.unit = kd_unit, .lo = 0, .hi = 1e6, .doc = "derivative gain", .ref = ref})
+      .number("upper" + suffix(out_unit), "upper", [](auto& p) -> auto& { return p.upper; },
+              {.unit = out_unit, .lo = 0, .hi = 1e6, .doc = "output saturation, upper (> lower)", .ref = ref})
+      .number("lower" + suffix(out_unit), "lower", [](auto& p) -> auto& { return p.lower; },
+              {.unit = out_unit, .lo = -1e6, .hi = 0, .doc = "output saturation, lower", .ref = ref});
+  return g;
 }
 
+}  // namespace
+
+const params::Registry<DeliberativeParams>& deliberative_registry() {
+  using namespace params;
+  static const Registry<DeliberativeParams> r = [] {
+    Registry<DeliberativeParams> g;
+    auto num = [&g](const std::string& key, const std::string& member, auto access, Decl d) {
+      g.number(key, member, access, d);
+    };
+    auto flag = [&g](const std::string& key, const std::string& member, auto access, const char* doc, const char* ref) {
+      g.boolean(key, member, access, doc, ref);
+    };
+    g.mount("", "baseline.", baseline_registry(), [](auto& p) -> auto& { return p.baseline; });
+    g.text_choice("solver", "solver", [](auto& p) -> auto& { return p.solver; }, planner::solver_names(),
+                  "the planner's solver (never ipopt concurrently; docs/planner.md)", "§5.4, docs/planner.md");
+    g.integer("planner_max_evaluations", "planner_max_evaluations",
+              [](auto& p) -> auto& { return p.planner_max_evaluations; },
+              {.lo = 1, .hi = 1000000, .doc = "planner budget in problem evaluations (deterministic)", .ref = "docs/planner.md"});
+    num("trajectory_sample_s", "trajectory_sample_s", [](auto& p) -> auto& { return p.trajectory_sample_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1, .lo_open = true, .doc = "sample interval of a planned trajectory kept for the tracker",
+         .ref = "§6.2.2"});
+    flag("condition_projected_state", "condition_projected_state", [](auto& p) -> auto& { return p.condition_projected_state; },
+         "bring the projected host velocity inside the planner's limits before planning (open)", "§5.5.1");
+    g.mount("planner.", "planner.", planner::planner_registry(), [](auto& p) -> auto& { return p.planner; });
+    num("tracker.rate_hz", "tracker.rate_hz", [](auto& p) -> auto& { return p.tracker.rate_hz; },
+        {.unit = unit::hz, .lo = 0, .hi = 1000, .lo_open = true,
+         .doc = "tracker rate (the planning period must be a whole multiple of its period)", .ref = "§6.2.3"});
+    static const Registry<PidGains> along =
+        pid_registry(unit::per_s, unit::none, unit::none, unit::mps, "Table 6.1 (e_x -> V_H,fb)");
+    static const Registry<PidGains> cross =
+        pid_registry(unit::deg_per_m, unit::deg_per_m_s, unit::deg_s_per_m, unit::deg, "Table 6.1 (e_y -> chi_fb)");
+    static const Registry<PidGains> vertical =
+        pid_registry(unit::per_s, unit::none, unit::none, unit::mps, "Table 6.1 (e_z -> V_V,fb)");
+    g.mount("tracker.along.", "tracker.along.", along, [](auto& p) -> auto& { return p.tracker.along; });
+    g.mount("tracker.cross.", "tracker.cross.", cross, [](auto& p) -> auto& { return p.tracker.cross; });
+    g.mount("tracker.vertical.", "tracker.vertical.", vertical, [](auto& p) -> auto& { return p.tracker.vertical; });
+    g.choice("tracker.anti_windup", "tracker.anti_windup", [](auto& p) -> auto& { return p.tracker.anti_windup; },
+             {"clamping", "back_calculation"}, "anti-windup of the PID integrators (open)", "Figure 6.8");
+    num("tracker.back_calculation_gain_per_s", "tracker.back_calculation_gain",
+        [](auto& p) -> auto& { return p.tracker.back_calculation_gain; },
+        {.unit = unit::per_s, .lo = 0, .hi = 1e6, .doc = "K_b, with anti_windup = back_calculation", .ref = "Figure 6.8"});
+    num("tracker.vertical_speed_limit_ft_min", "tracker.vertical_speed_limit_mps",
+        [](auto& p) -> auto& { return p.tracker.vertical_speed_limit_mps; },
+        {.unit = unit::ft_min, .lo = 0, .hi = 1e5, .lo_open = true, .doc = "the host's vertical-speed envelope the command is limited to",
+         .ref = "Table 3.7"});
+    num("weights.direct_collision", "weights.direct_collision", [](auto& p) -> auto& { return p.weights.direct_collision; },
+        {.lo = 0, .hi = 1e6, .doc = "Plan Selector weight of the direct collision risk (open)", .ref = "§6.2.2, Figure 6.5"});
+    num("weights.trajectory_collision", "weights.trajectory_collision",
+        [](auto& p) -> auto& { return p.weights.trajectory_collision; },
+        {.lo = 0, .hi = 1e6, .doc = "weight of the largest obstacle violation (open)", .ref = "§6.2.2"});
+    num("weights.flyability", "weights.flyability", [](auto& p) -> auto& { return p.weights.flyability; },
+        {.lo = 0, .hi = 1e6, .doc = "weight of the largest performance violation (open)", .ref = "§6.2.2"});
+    num("weights.deviation", "weights.deviation", [](auto& p) -> auto& { return p.weights.deviation; },
+        {.lo = 0, .hi = 1e6, .doc = "weight of the deviation risk (open)", .ref = "§6.2.2"});
+    num("weights.trajectory_collision_scale_pct", "weights.trajectory_collision_scale_pct",
+        [](auto& p) -> auto& { return p.weights.trajectory_collision_scale_pct; },
+        {.unit = unit::pct, .lo = 0, .hi = 1e6, .lo_open = true, .doc = "normalisation of the obstacle violation", .ref = "§6.2.2"});
+    num("weights.flyability_scale_pct", "weights.flyability_scale_pct",
+        [](auto& p) -> auto& { return p.weights.flyability_scale_pct; },
+        {.unit = unit::pct, .lo = 0, .hi = 1e6, .lo_open = true, .doc = "normalisation of the performance violation", .ref = "§6.2.2"});
+    num("weights.deviation_scale_ft", "weights.deviation_scale_m", [](auto& p) -> auto& { return p.weights.deviation_scale_m; },
+        {.unit = unit::ft, .lo = 0, .hi = 1e7, .lo_open = true, .doc = "normalisation of the deviation risk", .ref = "§6.2.2"});
+    num("weights.violation_dead_zone_pct", "weights.violation_dead_zone_pct",
+        [](auto& p) -> auto& { return p.weights.violation_dead_zone_pct; },
+        {.unit = unit::pct, .lo = 0, .hi = 1e6, .doc = "violations up to this count as zero", .ref = "Table 5.3"});
+    g.choice("initial_plan", "initial_plan", [](auto& p) -> auto& { return p.initial_plan; },
+             {"straight_line", "baseline_resolution"},
+             "what the host flies before the first resolution trajectory (docs/deliberative.md)", "Figure 6.5, §3.6.2");
+    // The ingredients, by their shorthand names (DeliberativeParams::from_name).
+    flag("improvements.volume", "improvements.error_budget_volume",
+         [](auto& p) -> auto& { return p.improvements.error_budget_volume; },
+         "protected volume sized for the error budget, growing from the conflict's opening", "§5.2.2, docs/deliberative.md");
+    flag("improvements.reactive", "improvements.reactive_candidate",
+         [](auto& p) -> auto& { return p.improvements.reactive_candidate; },
+         "the baseline's resolution as one more candidate plan", "§3.6.2, docs/deliberative.md");
+    flag("improvements.hysteresis", "improvements.sense_hysteresis",
+         [](auto& p) -> auto& { return p.improvements.sense_hysteresis; },
+         "keep the side the selected plan passes the intruder on", "docs/deliberative.md");
+    flag("improvements.dense", "improvements.dense_check", [](auto& p) -> auto& { return p.improvements.dense_check; },
+         "the Plan Assessor checks the volume every 0.1 s", "docs/deliberative.md");
+    flag("improvements.envelope", "improvements.host_envelope", [](auto& p) -> auto& { return p.improvements.host_envelope; },
+         "the tracker's vertical integral respects the host's envelope", "Table 3.7, docs/deliberative.md");
+    flag("improvements.fallback", "improvements.fallback", [](auto& p) -> auto& { return p.improvements.fallback; },
+         "with no safe candidate, manoeuvre commands judged on the predicted response", "docs/deliberative.md");
+    flag("improvements.accel", "improvements.intruder_acceleration",
+         [](auto& p) -> auto& { return p.improvements.intruder_acceleration; },
+         "the intruder's estimated acceleration in the Assessor's predictions", "docs/deliberative.md");
+    flag("improvements.detect10", "improvements.fast_detection", [](auto& p) -> auto& { return p.improvements.fast_detection; },
+         "detection and state machine at the tracker rate (not a TPX ingredient)", "docs/deliberative.md");
+    flag("improvements.blind", "improvements.track_loss_clearance",
+         [](auto& p) -> auto& { return p.improvements.track_loss_clearance; },
+         "track-loss-aware clearance (not a TPX ingredient)", "docs/deliberative.md");
+    num("error_budget.sigma_multiplier", "error_budget.sigma_multiplier",
+        [](auto& p) -> auto& { return p.error_budget.sigma_multiplier; },
+        {.lo = 0, .hi = 10, .doc = "k: margins are k sigma of the track's errors", .ref = "§5.2.2"});
+    num("error_budget.intruder_vertical_accel_mps2", "error_budget.intruder_vertical_accel_mps2",
+        [](auto& p) -> auto& { return p.error_budget.intruder_vertical_accel_mps2; },
+        {.unit = unit::mps2, .lo = 0, .hi = 50, .doc = "unpredicted intruder vertical acceleration absorbed", .ref = "Table 4.2"});
+    num("error_budget.host_vertical_lag_s", "error_budget.host_vertical_lag_s",
+        [](auto& p) -> auto& { return p.error_budget.host_vertical_lag_s; },
+        {.unit = unit::s, .lo = 0, .hi = 60, .doc = "the host's vertical response lag", .ref = "Table 3.7"});
+    num("error_budget.growth_offset_max_s", "error_budget.growth_offset_max_s",
+        [](auto& p) -> auto& { return p.error_budget.growth_offset_max_s; },
+        {.unit = unit::s, .lo = 0, .hi = 600, .doc = "cap of the growth offset", .ref = "docs/deliberative.md"});
+    num("error_budget.accel_time_max_s", "error_budget.accel_time_max_s",
+        [](auto& p) -> auto& { return p.error_budget.accel_time_max_s; },
+        {.unit = unit::s, .lo = 0, .hi = 60, .doc = "the acceleration acts over at most this much prediction", .ref = "docs/deliberative.md"});
+    num("error_budget.accel_window_s", "error_budget.accel_window_s",
+        [](auto& p) -> auto& { return p.error_budget.accel_window_s; },
+        {.unit = unit::s, .lo = 0, .hi = 30, .lo_open = true, .doc = "window of the intruder acceleration estimate", .ref = "docs/deliberative.md"});
+    num("error_budget.accel_projection_max_s", "error_budget.accel_projection_max_s",
+        [](auto& p) -> auto& { return p.error_budget.accel_projection_max_s; },
+        {.unit = unit::s, .lo = 0, .hi = 60, .doc = "the estimate is applied for at most this long", .ref = "docs/deliberative.md"});
+    num("error_budget.reacquisition_settle_s", "error_budget.reacquisition_settle_s",
+        [](auto& p) -> auto& { return p.error_budget.reacquisition_settle_s; },
+        {.unit = unit::s, .lo = 0, .hi = 60, .doc = "+blind: a re-acquired track counts after this long", .ref = "Figure 3.17"});
+    num("error_budget.tracking_tolerance_ft", "error_budget.tracking_tolerance_m",
+        [](auto& p) -> auto& { return p.error_budget.tracking_tolerance_m; },
+        {.unit = unit::ft, .lo = 0, .hi = 3e5, .lo_open = true, .doc = "a candidate is safe only while the host is this close to it",
+         .ref = "docs/deliberative.md"});
+    num("fallback.response.tau_track_s", "fallback.response.tau_track_s",
+        [](auto& p) -> auto& { return p.fallback.response.tau_track_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "the logic's model of tau_heading", .ref = "eq. 3.4.23"});
+    num("fallback.response.tau_flight_path_s", "fallback.response.tau_flight_path_s",
+        [](auto& p) -> auto& { return p.fallback.response.tau_flight_path_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "the logic's model of tau_gamma", .ref = "eq. 3.4.23"});
+    num("fallback.response.tau_speed_s", "fallback.response.tau_speed_s",
+        [](auto& p) -> auto& { return p.fallback.response.tau_speed_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "the logic's model of tau_airspeed", .ref = "eq. 3.4.23"});
+    num("fallback.response.turn_rate_max_deg_s", "fallback.response.turn_rate_max_rad_s",
+        [](auto& p) -> auto& { return p.fallback.response.turn_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0, .hi = 180, .lo_open = true, .doc = "largest turn rate", .ref = "Table 3.7"});
+    num("fallback.response.bank_max_deg", "fallback.response.bank_max_rad",
+        [](auto& p) -> auto& { return p.fallback.response.bank_max_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 85, .lo_open = true, .doc = "bank limit of a coordinated turn", .ref = "Table B.1"});
+    num("fallback.response.bank_rate_max_deg_s", "fallback.response.bank_rate_max_rad_s",
+        [](auto& p) -> auto& { return p.fallback.response.bank_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0, .hi = 180, .lo_open = true, .doc = "bank-rate limit", .ref = "Table B.1"});
+    num("fallback.response.flight_path_rate_max_deg_s", "fallback.response.flight_path_rate_max_rad_s",
+        [](auto& p) -> auto& { return p.fallback.response.flight_path_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0, .hi = 90, .lo_open = true, .doc = "flight-path-rate limit", .ref = "Table 3.7 note b"});
+    num("fallback.response.speed_rate_max_ft_s2", "fallback.response.speed_rate_max_mps2",
+        [](auto& p) -> auto& { return p.fallback.response.speed_rate_max_mps2; },
+        {.unit = unit::ft_s2, .lo = 0, .hi = 1000, .lo_open = true, .doc = "speed-rate limit", .ref = "Table 3.7"});
+    num("fallback.response.vertical_speed_max_ft_min", "fallback.response.vertical_speed_max_mps",
+        [](auto& p) -> auto& { return p.fallback.response.vertical_speed_max_mps; },
+        {.unit = unit::ft_min, .lo = 0, .hi = 1e5, .lo_open = true, .doc = "envelope protection of the vertical speed", .ref = "Table 3.7"});
+    num("fallback.turn_deg", "fallback.turn_rad", [](auto& p) -> auto& { return p.fallback.turn_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 180, .lo_open = true, .doc = "track change of the hard turns", .ref = "docs/deliberative.md"});
+    num("fallback.horizon_s", "fallback.horizon_s", [](auto& p) -> auto& { return p.fallback.horizon_s; },
+        {.unit = unit::s, .lo = 0, .hi = 120, .lo_open = true, .doc = "prediction horizon of the fallback", .ref = "docs/deliberative.md"});
+    num("fallback.dt_s", "fallback.dt_s", [](auto& p) -> auto& { return p.fallback.dt_s; },
+        {.unit = unit::s, .lo = 0, .hi = 120, .lo_open = true, .doc = "prediction and scoring step (<= fallback.horizon_s)",
+         .ref = "docs/deliberative.md"});
+    num("fallback.switch_margin", "fallback.switch_margin", [](auto& p) -> auto& { return p.fallback.switch_margin; },
+        {.lo = 0, .hi = 10, .doc = "another command must beat the held one's normalised miss by this", .ref = "docs/deliberative.md"});
+    return g;
+  }();
+  return r;
+}
+
+namespace {
 }  // namespace
 
 int DeliberativeParams::tracker_steps_per_plan() const {
@@ -61,78 +237,22 @@ int DeliberativeParams::tracker_steps_per_plan() const {
 }
 
 std::vector<std::string> DeliberativeParams::validate() const {
-  std::vector<std::string> errors;
-  for (const std::string& e : baseline.validate()) errors.push_back("baseline." + e);
-  for (const std::string& e : planner.validate()) errors.push_back("planner." + e);
-  const std::vector<std::string> solvers = planner::solver_names();
-  if (std::find(solvers.begin(), solvers.end(), solver) == solvers.end()) {
-    std::string allowed;
-    for (const std::string& n : solvers) allowed += (allowed.empty() ? "" : ", ") + n;
-    errors.push_back("solver = \"" + solver + "\": allowed " + allowed);
-  }
-  check(errors, planner_max_evaluations >= 1 && planner_max_evaluations <= 1000000,
-        "planner_max_evaluations = " + std::to_string(planner_max_evaluations) + ": allowed [1, 1000000]");
-  check(errors, finite_positive(trajectory_sample_s) && trajectory_sample_s <= 1.0,
-        "trajectory_sample_s = " + number_text(trajectory_sample_s) + " s: allowed (0, 1]");
-  check(errors, finite_positive(tracker.rate_hz) && tracker.rate_hz <= 1000.0,
-        "tracker.rate_hz = " + number_text(tracker.rate_hz) + " Hz: allowed (0, 1000]");
-  if (finite_positive(tracker.rate_hz) && finite_positive(baseline.update_rate_hz)) {
+  std::vector<std::string> errors = deliberative_registry().validate(*this);
+  // The relations between fields the per-field ranges cannot say.
+  for (std::string& e : baseline.relation_errors()) errors.push_back(std::move(e));
+  for (const std::string& e : planner.relation_errors()) errors.push_back("planner." + e);
+  if (std::isfinite(tracker.rate_hz) && tracker.rate_hz > 0.0 && std::isfinite(baseline.update_rate_hz) &&
+      baseline.update_rate_hz > 0.0) {
     // The state machine and the planner run on every n-th tracker update.
     const double ratio = planning_period_s() / tracker.period_s();
     check(errors, std::lround(ratio) >= 1 && std::abs(ratio - std::lround(ratio)) < 1e-9,
-          "planning rate " + number_text(baseline.update_rate_hz) + " Hz: the planning period must be a " +
-              "whole multiple (>= 1) of the tracker period (tracker.rate_hz = " + number_text(tracker.rate_hz) +
-              " Hz)");
+          "update_rate_hz = " + number_text(baseline.update_rate_hz) + " (the planning rate): the planning period must be a " +
+              "whole multiple (>= 1) of the tracker period (tracker.rate_hz = " + number_text(tracker.rate_hz) + ")");
   }
-  check_pid(errors, tracker.along, "tracker.along");
-  check_pid(errors, tracker.cross, "tracker.cross");
-  check_pid(errors, tracker.vertical, "tracker.vertical");
-  check(errors, finite_nonnegative(tracker.back_calculation_gain),
-        "tracker.back_calculation_gain = " + number_text(tracker.back_calculation_gain) + ": allowed >= 0");
-  check(errors, finite_positive(tracker.vertical_speed_limit_mps),
-        "tracker.vertical_speed_limit_mps = " + number_text(tracker.vertical_speed_limit_mps) + ": allowed > 0");
-  const ErrorBudget& b = error_budget;
-  check_range(errors, "error_budget.sigma_multiplier", b.sigma_multiplier, 0.0, 10.0);
-  check_range(errors, "error_budget.intruder_vertical_accel_mps2", b.intruder_vertical_accel_mps2, 0.0, 50.0, false,
-              "m/s^2");
-  check_range(errors, "error_budget.host_vertical_lag_s", b.host_vertical_lag_s, 0.0, 60.0, false, "s");
-  check_range(errors, "error_budget.growth_offset_max_s", b.growth_offset_max_s, 0.0, 600.0, false, "s");
-  check_range(errors, "error_budget.accel_time_max_s", b.accel_time_max_s, 0.0, 60.0, false, "s");
-  check_range(errors, "error_budget.accel_window_s", b.accel_window_s, 0.0, 30.0, true, "s");
-  check_range(errors, "error_budget.accel_projection_max_s", b.accel_projection_max_s, 0.0, 60.0, false, "s");
-  check_range(errors, "error_budget.reacquisition_settle_s", b.reacquisition_settle_s, 0.0, 60.0, false, "s");
-  check_range(errors, "error_budget.tracking_tolerance_m", b.tracking_tolerance_m, 0.0, 1e5, true, "m");
-  const ResponseModel& r = fallback.response;
-  for (const auto& [value, field] : {std::pair{r.tau_track_s, "tau_track_s"}, {r.tau_flight_path_s, "tau_flight_path_s"},
-                                     {r.tau_speed_s, "tau_speed_s"}, {r.turn_rate_max_rad_s, "turn_rate_max_rad_s"},
-                                     {r.bank_max_rad, "bank_max_rad"}, {r.bank_rate_max_rad_s, "bank_rate_max_rad_s"},
-                                     {r.flight_path_rate_max_rad_s, "flight_path_rate_max_rad_s"},
-                                     {r.speed_rate_max_mps2, "speed_rate_max_mps2"},
-                                     {r.vertical_speed_max_mps, "vertical_speed_max_mps"}}) {
-    check_range(errors, std::string("fallback.response.") + field, value, 0.0, 1e4, true);
-  }
-  check_range(errors, "fallback.turn_rad", fallback.turn_rad, 0.0, 3.14159266, true, "rad");
-  check_range(errors, "fallback.switch_margin", fallback.switch_margin, 0.0, 10.0);
-  check_range(errors, "fallback.horizon_s", fallback.horizon_s, 0.0, 120.0, true, "s");
-  check_range(errors, "fallback.dt_s", fallback.dt_s, 0.0, fallback.horizon_s, true, "s");
-  const AssessorWeights& w = weights;
-  check(errors, finite_nonnegative(w.direct_collision),
-        "weights.direct_collision = " + number_text(w.direct_collision) + ": allowed >= 0");
-  check(errors, finite_nonnegative(w.trajectory_collision),
-        "weights.trajectory_collision = " + number_text(w.trajectory_collision) + ": allowed >= 0");
-  check(errors, finite_nonnegative(w.flyability),
-        "weights.flyability = " + number_text(w.flyability) + ": allowed >= 0");
-  check(errors, finite_nonnegative(w.deviation),
-        "weights.deviation = " + number_text(w.deviation) + ": allowed >= 0");
-  check(errors, finite_positive(w.trajectory_collision_scale_pct),
-        "weights.trajectory_collision_scale_pct = " + number_text(w.trajectory_collision_scale_pct) +
-            ": allowed > 0");
-  check(errors, finite_positive(w.flyability_scale_pct),
-        "weights.flyability_scale_pct = " + number_text(w.flyability_scale_pct) + ": allowed > 0");
-  check(errors, finite_positive(w.deviation_scale_m),
-        "weights.deviation_scale_m = " + number_text(w.deviation_scale_m) + ": allowed > 0");
-  check(errors, finite_nonnegative(w.violation_dead_zone_pct),
-        "weights.violation_dead_zone_pct = " + number_text(w.violation_dead_zone_pct) + ": allowed >= 0");
+  for (const auto& [g, name] : {std::pair{&tracker.along, "tracker.along"}, {&tracker.cross, "tracker.cross"},
+                                {&tracker.vertical, "tracker.vertical"}})
+    check(errors, g->lower < g->upper, std::string(name) + ": allowed lower < upper");
+  check(errors, fallback.dt_s <= fallback.horizon_s, "fallback.dt_s: allowed <= fallback.horizon_s");
   return errors;
 }
 

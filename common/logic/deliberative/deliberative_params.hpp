@@ -272,6 +272,13 @@ struct DeliberativeParams {
   static const std::vector<std::string>& ingredient_names();
 };
 
+// The declaration of every deliberative parameter: the baseline's (detection,
+// state machine; update_rate_hz is the planning rate), `planner.*`, `tracker.*`,
+// `weights.*`, `improvements.*`, `error_budget.*`, `fallback.*`: the keys of a
+// `kind = "deliberative"` logic table (docs/parameters.md).
+// tracker.envelope_aware_integration is not a key: improvements.envelope sets it.
+const params::Registry<DeliberativeParams>& deliberative_registry();
+
 // True when `name` starts like a deliberative name ("CAS-" and "-TP"),
 // whether or not it is well formed.
 bool looks_like_deliberative_name(const std::string& name);

@@ -108,7 +108,7 @@ TEST(InProcess, ResultsAreIdenticalForEveryThreadCount) {
     EXPECT_EQ(a[i].error, "");
     EXPECT_EQ(a[i].result, b[i].result) << "job " << i;
   }
-  EXPECT_EQ(digest_outcomes(a), digest_outcomes(b));
+  EXPECT_EQ(digest_outcomes(sweep, a), digest_outcomes(sweep, b));
 }
 
 TEST(InProcess, JobResultDependsOnlyOnItsSpec) {
@@ -129,9 +129,9 @@ TEST(InProcess, BadSpecIsRefusedNamingTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("step_s"), std::string::npos) << e.what();
   }
-  spec = JobSpec{};
-  spec.logic = "CAS-30";
-  EXPECT_THROW(run_job(spec), std::invalid_argument);
+  JobSpec bad_logic;
+  bad_logic.logic = "CAS-30";
+  EXPECT_THROW(run_job(bad_logic), std::invalid_argument);
 }
 
 // The standard set's NMAC rate and manoeuvring rates against thesis Table 4.2,

@@ -27,8 +27,8 @@ TEST(IntruderParams, DefaultsAndValidation) {
   p.turn_rate_max_rad_s = 0.0;
   const auto errors = p.validate();
   ASSERT_EQ(errors.size(), 2u);
-  EXPECT_NE(errors[0].find("sigma_track_rad"), std::string::npos);
-  EXPECT_NE(errors[1].find("turn_rate_max_rad_s"), std::string::npos);
+  EXPECT_NE(errors[0].find("sigma_track_deg"), std::string::npos);
+  EXPECT_NE(errors[1].find("turn_rate_max_deg_s"), std::string::npos);
   EXPECT_THROW(IntruderModel{p}, std::invalid_argument);
 }
 

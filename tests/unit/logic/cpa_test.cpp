@@ -131,7 +131,7 @@ TEST(Cpa, DetectionParamsValidate) {
   const auto errors = p.validate("detection.");
   ASSERT_EQ(errors.size(), 2u);
   EXPECT_NE(errors[0].find("detection.time_threshold_s"), std::string::npos);
-  EXPECT_NE(errors[1].find("detection.trigger_range_m"), std::string::npos);
+  EXPECT_NE(errors[1].find("detection.trigger_range_nm"), std::string::npos);
 }
 
 }  // namespace

@@ -157,7 +157,7 @@ TEST(DeliberativeParams, MalformedNamesAreRefusedNamingTheFormOrField) {
     EXPECT_NE(e.find("CAS-<time threshold s>-<distance threshold ft>-TP"), std::string::npos) << bad << ": " << e;
   }
   EXPECT_FALSE(error_of("CAS-30-500-tp").empty());
-  EXPECT_NE(error_of("CAS-0-500-TP").find("detection.time_threshold_s"), std::string::npos);
+  EXPECT_NE(error_of("CAS-0-500-TP").find("time_threshold_s = 0"), std::string::npos);
   // 3 Hz is not a whole number of 0.1 s tracker periods.
   const std::string e = error_of("CAS-30-500-TP@3Hz");
   EXPECT_NE(e.find("planning rate"), std::string::npos) << e;
@@ -167,10 +167,11 @@ TEST(DeliberativeParams, MalformedNamesAreRefusedNamingTheFormOrField) {
   p.weights.deviation_scale_m = 0.0;
   p.solver = "magic";
   const auto errors = p.validate();
-  ASSERT_EQ(errors.size(), 4u);  // upper < lower, and no longer brackets 0
+  ASSERT_EQ(errors.size(), 4u);  // upper out of its range, then upper < lower (a relation, last)
   EXPECT_NE(errors[0].find("solver"), std::string::npos);
-  EXPECT_NE(errors[1].find("tracker.cross"), std::string::npos);
-  EXPECT_NE(errors[3].find("weights.deviation_scale_m"), std::string::npos);
+  EXPECT_NE(errors[1].find("tracker.cross.upper_deg"), std::string::npos) << errors[1];
+  EXPECT_NE(errors[2].find("weights.deviation_scale_ft"), std::string::npos) << errors[2];
+  EXPECT_NE(errors[3].find("tracker.cross: allowed lower < upper"), std::string::npos) << errors[3];
 }
 
 TEST(DeliberativeLogic, PassesTheNominalWithoutConflict) {

@@ -78,7 +78,7 @@ TEST(BaselineParams, MalformedNamesAreRejectedWithTheForm) {
     BaselineParams::from_name("CAS-0-500");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("detection.time_threshold_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("time_threshold_s = 0"), std::string::npos) << e.what();
   }
   EXPECT_THROW(BaselineParams::from_name("CAS-30-500@0Hz"), std::invalid_argument);
 }
@@ -89,8 +89,9 @@ TEST(BaselineParams, ValidateNamesTheField) {
   p.clear_confirm_time_s = -1.0;
   const auto errors = p.validate();
   ASSERT_EQ(errors.size(), 2u);
-  EXPECT_NE(errors[0].find("limits.speed_max_mps"), std::string::npos);
-  EXPECT_NE(errors[1].find("clear_confirm_time_s"), std::string::npos);
+  // Ranges of single fields first, then the relations between fields.
+  EXPECT_NE(errors[0].find("clear_confirm_time_s = -1: allowed [0, 600] s"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[1].find("limits.speed_max_kt"), std::string::npos) << errors[1];
 }
 
 TEST(LogicFactory, NoneNeverAlertsAndPassesTheNominal) {

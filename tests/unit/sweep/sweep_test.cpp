@@ -42,7 +42,7 @@ TEST(Sweep, ParsesConditionsLogicsAndDefaults) {
   EXPECT_FALSE(s.conditions[0].field_of_regard);
   EXPECT_FALSE(s.conditions[1].noise);
   EXPECT_TRUE(s.conditions[1].field_of_regard);
-  EXPECT_EQ(s.logics, (std::vector<std::string>{"none", "CAS-30-500"}));
+  EXPECT_EQ(s.logic_names(), (std::vector<std::string>{"none", "CAS-30-500"}));
   EXPECT_EQ(s.job_count(), 40u);
 }
 
