@@ -14,6 +14,9 @@ void add_planner_commands(CLI::App& app);
 // `cafarm trace`: one job's time history (cli/trace.cpp).
 void add_trace_command(CLI::App& app);
 
+// `cafarm logics`: logic kinds and their parameters (cli/logics.cpp).
+void add_logics_command(CLI::App& app);
+
 // Prints "cafarm: error: <message>" to stderr; the caller returns non-zero.
 void print_error(const std::string& message);
 

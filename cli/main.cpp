@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   cafarm::cli::add_simulate_command(app);
   cafarm::cli::add_planner_commands(app);
   cafarm::cli::add_trace_command(app);
+  cafarm::cli::add_logics_command(app);
 #ifdef CAFARM_WITH_FARM
   cafarm::add_farm_commands(app);
 #endif

@@ -105,7 +105,8 @@ struct Field {
     if (type == Type::number || type == Type::integer) {
       // Bounds go to SI with the same factor a given value does, so a bound written in the sweep passes.
       const double l = lo * unit.si, h = hi * unit.si;
-      ok = std::isfinite(si) && (lo_open ? si > l : si >= l) && (hi_open ? si < h : si <= h);
+      // Not NaN; infinity only where a bound is (a host's "no rate limit").
+      ok = !std::isnan(si) && (lo_open ? si > l : si >= l) && (hi_open ? si < h : si <= h);
       if (ok && type == Type::integer) ok = std::floor(si) == si;
     } else if (type == Type::choice) {
       ok = si >= 0.0 && si < static_cast<double>(choices.size()) && std::floor(si) == si;

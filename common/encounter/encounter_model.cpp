@@ -18,16 +18,56 @@ int EncounterModelParams::samples() const {
   return static_cast<int>(std::lround((window_end_s - window_start_s) / dt_s)) + 1;
 }
 
+const params::Registry<EncounterModelParams>& encounter_model_registry() {
+  using namespace params;
+  static const Registry<EncounterModelParams> r = [] {
+    Registry<EncounterModelParams> g;
+    auto num = [&g](const char* key, auto access, Decl d) { g.number(key, key, access, d); };
+    // This struct keeps the rejection limits in the thesis's units (Table 3.7), not SI.
+    constexpr Unit ft_min{"ft/min", 1.0}, kt{"kt", 1.0}, ft{"ft", 1.0};
+    num("window_start_s", [](auto& p) -> auto& { return p.window_start_s; },
+        {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "t_s: start of the encounter window", .ref = "eq. 3.2.1"});
+    num("tca_s", [](auto& p) -> auto& { return p.tca_s; },
+        {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "tca: reference time of the encounter characteristics (inside the window)", .ref = "eq. 3.2.1"});
+    num("window_end_s", [](auto& p) -> auto& { return p.window_end_s; },
+        {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "t_e: end of the window (> window_start_s)", .ref = "eq. 3.2.1"});
+    num("dt_s", [](auto& p) -> auto& { return p.dt_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1, .lo_open = true, .doc = "sample period of the nominal trajectories (divides the window)", .ref = "eq. 3.2.2"});
+    num("host_vertical_speed_min_ft_min", [](auto& p) -> auto& { return p.host_vertical_speed_min_ft_min; },
+        {.unit = ft_min, .lo = -1e5, .hi = 0, .hi_open = true, .doc = "rejection sampling: lowest host vertical speed", .ref = "Table 3.7"});
+    num("host_vertical_speed_max_ft_min", [](auto& p) -> auto& { return p.host_vertical_speed_max_ft_min; },
+        {.unit = ft_min, .lo = 0, .hi = 1e5, .lo_open = true, .doc = "rejection sampling: highest host vertical speed", .ref = "Table 3.7"});
+    num("host_ground_speed_min_kt", [](auto& p) -> auto& { return p.host_ground_speed_min_kt; },
+        {.unit = kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "rejection sampling: lowest host ground speed (< the highest)", .ref = "Table 3.7"});
+    num("host_ground_speed_max_kt", [](auto& p) -> auto& { return p.host_ground_speed_max_kt; },
+        {.unit = kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "rejection sampling: highest host ground speed", .ref = "Table 3.7"});
+    num("intruder_ground_speed_min_kt", [](auto& p) -> auto& { return p.intruder_ground_speed_min_kt; },
+        {.unit = kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "rejection sampling: lowest intruder ground speed (< the highest)", .ref = "Table 3.7"});
+    num("intruder_ground_speed_max_kt", [](auto& p) -> auto& { return p.intruder_ground_speed_max_kt; },
+        {.unit = kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "rejection sampling: highest intruder ground speed", .ref = "Table 3.7"});
+    num("accel_start_earliest_rel_tca_s", [](auto& p) -> auto& { return p.accel_start_earliest_rel_tca_s; },
+        {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "vertical acceleration starts no earlier than tca + this", .ref = "ICAO SEM"});
+    num("accel_start_latest_rel_tca_s", [](auto& p) -> auto& { return p.accel_start_latest_rel_tca_s; },
+        {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "... no later than tca + this", .ref = "ICAO SEM"});
+    num("accel_end_latest_rel_tca_s", [](auto& p) -> auto& { return p.accel_end_latest_rel_tca_s; },
+        {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "the final rate is reached no later than tca + this", .ref = "ICAO SEM"});
+    num("crossing_separation_ft", [](auto& p) -> auto& { return p.crossing_separation_ft; },
+        {.unit = ft, .lo = 0, .hi = 1e5, .doc = "a crossing has more than this at both ends of the window, order reversed", .ref = "ICAO SEM"});
+    g.integer("max_redraws", "max_redraws", [](auto& p) -> auto& { return p.max_redraws; },
+              {.lo = 1, .hi = 1e8, .doc = "rejection sampling gives up after this many redraws of one characteristic", .ref = "-"});
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> EncounterModelParams::validate() const {
-  std::vector<std::string> e;
+  std::vector<std::string> e = encounter_model_registry().validate(*this);
   auto need = [&e](bool ok, const std::string& message) {
     if (!ok) e.push_back(message);
   };
-  need(std::isfinite(dt_s) && dt_s > 0.0 && dt_s <= 1.0, "dt_s must be in (0, 1] s");
-  need(std::isfinite(window_start_s) && std::isfinite(window_end_s) && window_end_s > window_start_s,
-       "window_end_s must be greater than window_start_s");
-  need(std::isfinite(tca_s) && tca_s > window_start_s && tca_s < window_end_s,
-       "tca_s must lie inside (window_start_s, window_end_s)");
+  // The relations between fields the per-field ranges cannot say.
+  need(window_end_s > window_start_s, "window_end_s: allowed > window_start_s");
+  need(tca_s > window_start_s && tca_s < window_end_s, "tca_s: allowed inside (window_start_s, window_end_s)");
   if (e.empty()) {
     const double steps = (window_end_s - window_start_s) / dt_s;
     need(std::abs(steps - std::round(steps)) < 1e-9, "dt_s must divide window_end_s - window_start_s");
@@ -35,12 +75,9 @@ std::vector<std::string> EncounterModelParams::validate() const {
     need(std::abs(tca_steps - std::round(tca_steps)) < 1e-9, "tca_s - window_start_s must be a multiple of dt_s");
     need(steps <= 1e6, "the window holds more than 1e6 samples");
   }
-  need(host_vertical_speed_min_ft_min < 0.0 && host_vertical_speed_max_ft_min > 0.0,
-       "host_vertical_speed_min_ft_min must be < 0 and host_vertical_speed_max_ft_min > 0");
-  need(host_ground_speed_min_kt > 0.0 && host_ground_speed_max_kt > host_ground_speed_min_kt,
-       "host_ground_speed_min_kt must be > 0 and below host_ground_speed_max_kt");
-  need(intruder_ground_speed_min_kt > 0.0 && intruder_ground_speed_max_kt > intruder_ground_speed_min_kt,
-       "intruder_ground_speed_min_kt must be > 0 and below intruder_ground_speed_max_kt");
+  need(host_ground_speed_max_kt > host_ground_speed_min_kt, "host_ground_speed_min_kt: allowed < host_ground_speed_max_kt");
+  need(intruder_ground_speed_max_kt > intruder_ground_speed_min_kt,
+       "intruder_ground_speed_min_kt: allowed < intruder_ground_speed_max_kt");
   need(accel_start_earliest_rel_tca_s <= accel_start_latest_rel_tca_s,
        "accel_start_earliest_rel_tca_s must be <= accel_start_latest_rel_tca_s");
   need(accel_end_latest_rel_tca_s >= accel_start_latest_rel_tca_s,
@@ -49,8 +86,6 @@ std::vector<std::string> EncounterModelParams::validate() const {
            tca_s + accel_end_latest_rel_tca_s <= window_end_s + 1e-9,
        "the vertical acceleration interval [tca + accel_start_earliest_rel_tca_s, tca + "
        "accel_end_latest_rel_tca_s] must lie inside the window");
-  need(crossing_separation_ft >= 0.0, "crossing_separation_ft must be >= 0 ft");
-  need(max_redraws >= 1 && max_redraws <= 100000000, "max_redraws must be in [1, 1e8]");
   return e;
 }
 

@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/param_registry.hpp"
 #include "core/random.hpp"
 #include "encounter/encounter.hpp"
 
@@ -64,6 +65,10 @@ struct EncounterModelParams {
   // Readable errors naming the field and its allowed range; empty when valid.
   std::vector<std::string> validate() const;
 };
+
+// The declaration of the generator's options (docs/parameters.md; not settable
+// from a sweep: the standard set is the thesis's, and its digests pin it).
+const params::Registry<EncounterModelParams>& encounter_model_registry();
 
 // A piecewise-linear cumulative distribution F(x) given at knots:
 // F(x[i]) = cdf[i], linear in between, so a bin [x[i], x[i+1]] carries

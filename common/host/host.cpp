@@ -42,9 +42,6 @@ inline double constrain(double ref, double est, double lo, double hi, double rat
   return clamp_to(cmd, lo, hi);
 }
 
-void check(std::vector<std::string>& errors, bool ok, const char* field, const std::string& range) {
-  if (!ok) errors.push_back(std::string("HostParams.") + field + " must be " + range);
-}
 
 // Everything the right-hand side of eq. 3.4.1 needs that stays fixed over a step.
 struct StepConstants {
@@ -61,46 +58,109 @@ struct Derivative {
 
 }  // namespace
 
+const params::Registry<HostParams>& host_registry() {
+  using namespace params;
+  static const Registry<HostParams> r = [] {
+    Registry<HostParams> g;
+    auto num = [&g](const char* key, const char* member, auto access, Decl d) { g.number(key, member, access, d); };
+    num("mass_kg", "mass_kg", [](auto& p) -> auto& { return p.mass_kg; },
+        {.unit = unit::kg, .lo = 0, .hi = 1e6, .lo_open = true, .doc = "m: reference mass, constant", .ref = "Table B.1"});
+    num("wing_area_m2", "wing_area_m2", [](auto& p) -> auto& { return p.wing_area_m2; },
+        {.unit = unit::m2, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "S: wing area", .ref = "Table B.1"});
+    num("thrust_ctc1_W", "thrust_ctc1_W", [](auto& p) -> auto& { return p.thrust_ctc1_W; },
+        {.unit = unit::W, .lo = 0, .hi = 1e10, .lo_open = true, .doc = "C_Tc,1: BADA turboprop thrust coefficient", .ref = "eq. 3.4.3"});
+    num("thrust_ctc2_m", "thrust_ctc2_m", [](auto& p) -> auto& { return p.thrust_ctc2_m; },
+        {.unit = unit::m, .lo = 0, .hi = 1e6, .lo_open = true, .doc = "C_Tc,2 (> altitude_max_m: thrust stays positive)", .ref = "eq. 3.4.3"});
+    num("thrust_ctc3_N", "thrust_ctc3_N", [](auto& p) -> auto& { return p.thrust_ctc3_N; },
+        {.unit = unit::N, .lo = -1e8, .hi = 1e8, .doc = "C_Tc,3", .ref = "eq. 3.4.3"});
+    num("thrust_ctcr", "thrust_ctcr", [](auto& p) -> auto& { return p.thrust_ctcr; },
+        {.lo = 0, .hi = 1, .lo_open = true, .doc = "C_Tcr: max cruise / max climb thrust", .ref = "BADA"});
+    num("drag_cd0", "drag_cd0", [](auto& p) -> auto& { return p.drag_cd0; },
+        {.lo = 0, .hi = 1, .lo_open = true, .doc = "C_D0", .ref = "eq. 3.4.5"});
+    num("drag_k", "drag_k", [](auto& p) -> auto& { return p.drag_k; },
+        {.lo = 0, .hi = 1, .doc = "k: induced drag factor", .ref = "eq. 3.4.5"});
+    num("lift_cl0", "lift_cl0", [](auto& p) -> auto& { return p.lift_cl0; },
+        {.lo = -5, .hi = 5, .doc = "C_L0", .ref = "eq. 3.4.5"});
+    num("lift_cl_alpha_per_rad", "lift_cl_alpha_per_rad", [](auto& p) -> auto& { return p.lift_cl_alpha_per_rad; },
+        {.unit = unit::per_rad, .lo = 0, .hi = 100, .lo_open = true, .doc = "C_L_alpha", .ref = "eq. 3.4.5"});
+    num("alpha_min_deg", "alpha_min_rad", [](auto& p) -> auto& { return p.alpha_min_rad; },
+        {.unit = unit::deg, .lo = -90, .hi = 90, .lo_open = true, .hi_open = true, .doc = "lowest angle of attack (< alpha_max_deg)", .ref = "eq. 3.4.7"});
+    num("alpha_max_deg", "alpha_max_rad", [](auto& p) -> auto& { return p.alpha_max_rad; },
+        {.unit = unit::deg, .lo = -90, .hi = 90, .lo_open = true, .hi_open = true, .doc = "highest angle of attack", .ref = "eq. 3.4.7, Table B.1"});
+    num("bank_max_deg", "bank_max_rad", [](auto& p) -> auto& { return p.bank_max_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 80, .lo_open = true, .hi_open = true, .doc = "|mu| limit", .ref = "Table B.1"});
+    num("bank_rate_max_deg_s", "bank_rate_max_rad_s", [](auto& p) -> auto& { return p.bank_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0, .hi = kUnbounded, .lo_open = true, .doc = "|mu-dot| limit", .ref = "Table B.1"});
+    num("load_factor_max_structural", "load_factor_max_structural", [](auto& p) -> auto& { return p.load_factor_max_structural; },
+        {.lo = 1, .hi = 20, .lo_open = true, .doc = "n_z,max^str", .ref = "Table B.1"});
+    num("load_factor_min_structural", "load_factor_min_structural", [](auto& p) -> auto& { return p.load_factor_min_structural; },
+        {.lo = -20, .hi = 1, .hi_open = true, .doc = "n_z,min^str (open)", .ref = "not in the thesis"});
+    num("load_factor_rate_max_per_s", "load_factor_rate_max_per_s", [](auto& p) -> auto& { return p.load_factor_rate_max_per_s; },
+        {.unit = unit::per_s, .lo = 0, .hi = kUnbounded, .lo_open = true, .doc = "load factor rate limit (inf: none)", .ref = "none in the thesis"});
+    num("throttle_min", "throttle_min", [](auto& p) -> auto& { return p.throttle_min; },
+        {.lo = -1, .hi = 2, .doc = "lowest throttle (< throttle_max)", .ref = "eq. 3.4.6"});
+    num("throttle_max", "throttle_max", [](auto& p) -> auto& { return p.throttle_max; },
+        {.lo = 0, .hi = 2, .lo_open = true, .doc = "highest throttle", .ref = "eq. 3.4.6"});
+    num("throttle_rate_max_per_s", "throttle_rate_max_per_s", [](auto& p) -> auto& { return p.throttle_rate_max_per_s; },
+        {.unit = unit::per_s, .lo = 0, .hi = kUnbounded, .lo_open = true, .doc = "throttle rate limit (inf: none)", .ref = "none in the thesis"});
+    num("altitude_max_ft", "altitude_max_m", [](auto& p) -> auto& { return p.altitude_max_m; },
+        {.unit = unit::ft, .lo = 0, .hi = 36089, .lo_open = true, .doc = "h_max (ISA troposphere at most)", .ref = "eq. 3.4.7"});
+    num("airspeed_min_mps", "airspeed_min_mps", [](auto& p) -> auto& { return p.airspeed_min_mps; },
+        {.unit = unit::mps, .lo = 0, .hi = 1000, .lo_open = true, .doc = "V_a,min (< airspeed_max_mps)", .ref = "eq. 3.4.7"});
+    num("airspeed_max_mps", "airspeed_max_mps", [](auto& p) -> auto& { return p.airspeed_max_mps; },
+        {.unit = unit::mps, .lo = 0, .hi = 1000, .lo_open = true, .doc = "V_a,max", .ref = "eq. 3.4.7"});
+    num("tau_airspeed_s", "tau_airspeed_s", [](auto& p) -> auto& { return p.tau_airspeed_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "desired dynamics time constant, airspeed", .ref = "eq. 3.4.23, Table 3.7"});
+    num("tau_heading_s", "tau_heading_s", [](auto& p) -> auto& { return p.tau_heading_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "desired dynamics time constant, heading", .ref = "eq. 3.4.23, Table 3.7"});
+    num("tau_flight_path_s", "tau_flight_path_s", [](auto& p) -> auto& { return p.tau_flight_path_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "desired dynamics time constant, flight path", .ref = "eq. 3.4.23, Table 3.7"});
+    num("airspeed_rate_max_ft_s2", "airspeed_rate_max_mps2", [](auto& p) -> auto& { return p.airspeed_rate_max_mps2; },
+        {.unit = unit::ft_s2, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "|V_a-dot| limit of the flight control system", .ref = "Table 3.7"});
+    num("turn_rate_max_deg_s", "turn_rate_max_rad_s", [](auto& p) -> auto& { return p.turn_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "|chi-dot| limit", .ref = "Table 3.7"});
+    num("flight_path_rate_max_deg_s", "flight_path_rate_max_rad_s", [](auto& p) -> auto& { return p.flight_path_rate_max_rad_s; },
+        {.unit = unit::deg_s, .lo = 0, .hi = 1e4, .lo_open = true, .doc = "|gamma-dot| limit", .ref = "Table 3.7 note b"});
+    num("protect_airspeed_min_kt", "protect_airspeed_min_mps", [](auto& p) -> auto& { return p.protect_airspeed_min_mps; },
+        {.unit = unit::kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "envelope protection, lowest airspeed (< the highest)", .ref = "Table 3.7"});
+    num("protect_airspeed_max_kt", "protect_airspeed_max_mps", [](auto& p) -> auto& { return p.protect_airspeed_max_mps; },
+        {.unit = unit::kt, .lo = 0, .hi = 2000, .lo_open = true, .doc = "envelope protection, highest airspeed", .ref = "Table 3.7"});
+    num("protect_vertical_speed_min_ft_min", "protect_vertical_speed_min_mps",
+        [](auto& p) -> auto& { return p.protect_vertical_speed_min_mps; },
+        {.unit = unit::ft_min, .lo = -1e5, .hi = 1e5, .doc = "envelope protection, lowest vertical speed (< the highest)", .ref = "Table 3.7"});
+    num("protect_vertical_speed_max_ft_min", "protect_vertical_speed_max_mps",
+        [](auto& p) -> auto& { return p.protect_vertical_speed_max_mps; },
+        {.unit = unit::ft_min, .lo = -1e5, .hi = 1e5, .doc = "envelope protection, highest vertical speed", .ref = "Table 3.7"});
+    g.boolean("reference_feedforward", "reference_feedforward", [](auto& p) -> auto& { return p.reference_feedforward; },
+              "add a feasible reference ramp's rate to the desired dynamics", "not in the thesis");
+    num("dt_s", "dt_s", [](auto& p) -> auto& { return p.dt_s; },
+        {.unit = unit::s, .lo = 0, .hi = 1, .lo_open = true, .doc = "default step for callers", .ref = "-"});
+    g.boolean("navigation_noise", "navigation_noise", [](auto& p) -> auto& { return p.navigation_noise; },
+              "navigation error epsilon on (the thesis's experiments: off)", "eq. 3.4.12");
+    num("nav_sigma_position_m", "nav_sigma_position_m", [](auto& p) -> auto& { return p.nav_sigma_position_m; },
+        {.unit = unit::m, .lo = 0, .hi = 1e5, .doc = "navigation position error, 1 sigma per axis", .ref = "eq. 3.4.12"});
+    num("nav_sigma_velocity_mps", "nav_sigma_velocity_mps", [](auto& p) -> auto& { return p.nav_sigma_velocity_mps; },
+        {.unit = unit::mps, .lo = 0, .hi = 1e3, .doc = "navigation velocity error, 1 sigma per axis", .ref = "eq. 3.4.12"});
+    num("nav_sigma_attitude_deg", "nav_sigma_attitude_rad", [](auto& p) -> auto& { return p.nav_sigma_attitude_rad; },
+        {.unit = unit::deg, .lo = 0, .hi = 180, .doc = "navigation attitude error, 1 sigma per angle", .ref = "eq. 3.4.12"});
+    return g;
+  }();
+  return r;
+}
+
 std::vector<std::string> HostParams::validate() const {
-  std::vector<std::string> e;
-  constexpr double half_pi = kPi / 2.0;
-  check(e, mass_kg > 0.0, "mass_kg", "> 0");
-  check(e, wing_area_m2 > 0.0, "wing_area_m2", "> 0");
-  check(e, thrust_ctc1_W > 0.0, "thrust_ctc1_W", "> 0");
-  check(e, thrust_ctc2_m > altitude_max_m, "thrust_ctc2_m", "> altitude_max_m (thrust stays positive)");
-  check(e, std::isfinite(thrust_ctc3_N), "thrust_ctc3_N", "finite");
-  check(e, thrust_ctcr > 0.0 && thrust_ctcr <= 1.0, "thrust_ctcr", "in (0, 1]");
-  check(e, drag_cd0 > 0.0, "drag_cd0", "> 0");
-  check(e, drag_k >= 0.0, "drag_k", ">= 0");
-  check(e, std::isfinite(lift_cl0), "lift_cl0", "finite");
-  check(e, lift_cl_alpha_per_rad > 0.0, "lift_cl_alpha_per_rad", "> 0");
-  check(e, alpha_min_rad < alpha_max_rad && alpha_min_rad > -half_pi && alpha_max_rad < half_pi, "alpha_min_rad/alpha_max_rad",
-        "ordered, within (-pi/2, pi/2)");
-  check(e, bank_max_rad > 0.0 && bank_max_rad < 80.0 * units::deg, "bank_max_rad", "in (0, 80 deg)");
-  check(e, bank_rate_max_rad_s > 0.0, "bank_rate_max_rad_s", "> 0");
-  check(e, load_factor_max_structural > 1.0, "load_factor_max_structural", "> 1");
-  check(e, load_factor_min_structural < 1.0, "load_factor_min_structural", "< 1");
-  check(e, load_factor_rate_max_per_s > 0.0, "load_factor_rate_max_per_s", "> 0 (inf for none)");
-  check(e, throttle_min < throttle_max && throttle_max > 0.0, "throttle_min/throttle_max", "ordered, throttle_max > 0");
-  check(e, throttle_rate_max_per_s > 0.0, "throttle_rate_max_per_s", "> 0 (inf for none)");
-  check(e, altitude_max_m > 0.0 && altitude_max_m <= 11000.0, "altitude_max_m", "in (0, 11000] m (ISA troposphere)");
-  check(e, airspeed_min_mps > 0.0 && airspeed_min_mps < airspeed_max_mps, "airspeed_min_mps/airspeed_max_mps",
-        "0 < min < max");
-  check(e, tau_airspeed_s > 0.0, "tau_airspeed_s", "> 0");
-  check(e, tau_heading_s > 0.0, "tau_heading_s", "> 0");
-  check(e, tau_flight_path_s > 0.0, "tau_flight_path_s", "> 0");
-  check(e, airspeed_rate_max_mps2 > 0.0, "airspeed_rate_max_mps2", "> 0");
-  check(e, turn_rate_max_rad_s > 0.0, "turn_rate_max_rad_s", "> 0");
-  check(e, flight_path_rate_max_rad_s > 0.0, "flight_path_rate_max_rad_s", "> 0");
-  check(e, protect_airspeed_min_mps > 0.0 && protect_airspeed_min_mps < protect_airspeed_max_mps,
-        "protect_airspeed_min_mps/protect_airspeed_max_mps", "0 < min < max");
-  check(e, protect_vertical_speed_min_mps < protect_vertical_speed_max_mps,
-        "protect_vertical_speed_min_mps/protect_vertical_speed_max_mps", "min < max");
-  check(e, wind_mps.allFinite(), "wind_mps", "finite");
-  check(e, dt_s > 0.0 && dt_s <= 1.0, "dt_s", "in (0, 1] s");
-  check(e, nav_sigma_position_m >= 0.0, "nav_sigma_position_m", ">= 0");
-  check(e, nav_sigma_velocity_mps >= 0.0, "nav_sigma_velocity_mps", ">= 0");
-  check(e, nav_sigma_attitude_rad >= 0.0, "nav_sigma_attitude_rad", ">= 0");
+  std::vector<std::string> e = host_registry().validate(*this, "host.");
+  auto relation = [&e](bool ok, const char* message) {
+    if (!ok) e.push_back(std::string("host.") + message);
+  };
+  relation(thrust_ctc2_m > altitude_max_m, "thrust_ctc2_m: allowed > altitude_max_ft (thrust stays positive)");
+  relation(alpha_min_rad < alpha_max_rad, "alpha_min_deg: allowed < alpha_max_deg");
+  relation(throttle_min < throttle_max, "throttle_min: allowed < throttle_max");
+  relation(airspeed_min_mps < airspeed_max_mps, "airspeed_min_mps: allowed < airspeed_max_mps");
+  relation(protect_airspeed_min_mps < protect_airspeed_max_mps, "protect_airspeed_min_kt: allowed < protect_airspeed_max_kt");
+  relation(protect_vertical_speed_min_mps < protect_vertical_speed_max_mps,
+           "protect_vertical_speed_min_ft_min: allowed < protect_vertical_speed_max_ft_min");
+  relation(wind_mps.allFinite(), "wind_mps: allowed finite");
   return e;
 }
 

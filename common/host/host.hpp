@@ -20,6 +20,7 @@
 
 #include "core/frames.hpp"
 #include "core/signals.hpp"
+#include "core/param_registry.hpp"
 #include "core/units.hpp"
 
 namespace cafarm {
@@ -94,6 +95,11 @@ struct HostParams {
   // Empty when valid; otherwise one readable message per offending field.
   std::vector<std::string> validate() const;
 };
+
+// The declaration of the host model's parameters (docs/parameters.md; not
+// settable from a sweep: every campaign flies the thesis's Jetstream 31).
+// wind_mps (a vector; the thesis has none) is not a key.
+const params::Registry<HostParams>& host_registry();
 
 // Reference r of the desired dynamics (eq. 3.4.23) after envelope protection.
 struct HostReference {

@@ -174,33 +174,21 @@ SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std:
   if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end())
     fail(origin, "'" + path + ".kind' = \"" + kind + "\": allowed none, baseline, deliberative, plugin");
   const std::string where = path + ".";
-  std::string canonical;        // the shorthand name of the resolved parameters, if any
-  nlohmann::json as_shorthand;  // that shorthand's parameters
   if (kind == "none") {
     reject_unknown_keys(t, origin, where, {"name", "kind"});
     l.parameters = nlohmann::json::object();
-    canonical = "none";
-    as_shorthand = l.parameters;
   } else if (kind == "baseline") {
     BaselineParams p;
     apply_table(t, baseline_registry(), p, "", where, {"name", "kind"}, origin,
                 "name, kind and the parameters of `cafarm logics --kind baseline`");
     if (const auto errors = p.validate(); !errors.empty()) fail(origin, "'" + path + "': " + joined_messages(errors));
     l.parameters = baseline_registry().to_json(p);
-    canonical = p.name();
-    as_shorthand = baseline_registry().to_json(BaselineParams::from_name(canonical));
   } else if (kind == "deliberative") {
     DeliberativeParams p;
     apply_table(t, deliberative_registry(), p, "", where, {"name", "kind"}, origin,
                 "name, kind and the parameters of `cafarm logics --kind deliberative`");
     if (const auto errors = p.validate(); !errors.empty()) fail(origin, "'" + path + "': " + joined_messages(errors));
     l.parameters = deliberative_registry().to_json(p);
-    canonical = p.name();
-    try {
-      as_shorthand = deliberative_registry().to_json(DeliberativeParams::from_name(canonical));
-    } catch (const std::invalid_argument&) {
-      // A rate or threshold no shorthand can spell: not a shorthand.
-    }
   } else {
     // kind = "plugin": the path and the user's table go to the plug-in as they are (logic_factory.hpp).
     reject_unknown_keys(t, origin, where, {"name", "kind", "path", "parameters"});
@@ -214,20 +202,20 @@ SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std:
     l.parameters = {{"path", require_string(t, "path", where + "path", origin)}, {"parameters", user}};
   }
   l.kind = kind;
-  if (!canonical.empty() && l.name == canonical && as_shorthand == l.parameters) {
-    l.kind.clear();  // exactly the shorthand of its own name: stored and run as that shorthand
-    l.parameters = nlohmann::json();
-    return l;
-  }
-  bool name_is_shorthand = true;
+  // A table named like a shorthand must be that shorthand: then it is stored
+  // and run as the shorthand (the same job specs, byte for byte); a label
+  // that spells other parameters would mislead every table of results.
+  nlohmann::json shorthand;
   try {
-    validate_logic_name(l.name);
+    shorthand = resolve_logic_name(l.name);
   } catch (const std::invalid_argument&) {
-    name_is_shorthand = false;
+    return l;  // a label of its own
   }
-  if (name_is_shorthand)
+  if (shorthand.at("kind") != l.kind || shorthand.at("parameters") != l.parameters)
     fail(origin, "'" + path + ".name' = \"" + l.name + "\" is the shorthand of other parameters than this table's: "
                      "give the table a name of its own");
+  l.kind.clear();
+  l.parameters = nlohmann::json();
   return l;
 }
 

@@ -1,0 +1,277 @@
+// Unit tests of [[logics]] tables and condition model parameters (issue 11):
+// the registry parses them with units at the edge, refuses bad keys, units
+// and values naming key, value and range, and a table equal to a shorthand
+// gives the shorthand's job specs and results.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "evaluation/digest.hpp"
+#include "logic/logic_factory.hpp"
+#include "sim/in_process.hpp"
+#include "sweep/parameters_doc.hpp"
+#include "sweep/sweep.hpp"
+
+namespace cafarm {
+namespace {
+
+// A sweep of `count` encounters, one ideal condition (or `condition_extra`
+// lines in it) and the logic text given (an array or [[logics]] tables).
+// An inline `logics = [...]` goes before the tables (TOML would put it in the last one).
+std::string sweep_text(const std::string& logics, int count = 4, const std::string& condition_extra = "") {
+  const bool inline_array = logics.rfind("logics =", 0) == 0;
+  return "name = \"t\"\n" + (inline_array ? logics + "\n" : "") + "[encounters]\ncount = " + std::to_string(count) +
+         "\nseed = 1\n[[conditions]]\nname = \"cooperative-0\"\n" + condition_extra + "\n" +
+         (inline_array ? "" : logics + "\n");
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_sweep(text, "test.toml");
+  } catch (const SweepError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string job_json(const Sweep& s, std::uint64_t job) { return nlohmann::json(s.job(job)).dump(); }
+
+TEST(LogicTables, TableOfAShorthandGivesTheShorthandsJobSpecs) {
+  struct Case {
+    const char* shorthand;
+    const char* table;
+  };
+  const Case cases[] = {
+      {"CAS-30-500", "kind = \"baseline\""},
+      {"CAS-15-820", "kind = \"baseline\"\ntime_threshold_s = 15\ndistance_threshold_ft = 820"},
+      {"CAS-30-500@2Hz", "kind = \"baseline\"\nupdate_rate_hz = 2"},
+      {"CAS-30-500-TP", "kind = \"deliberative\""},
+      {"CAS-30-500-TP@2Hz", "kind = \"deliberative\"\nupdate_rate_hz = 2"},
+      {"CAS-30-500-TP+volume", "kind = \"deliberative\"\nimprovements.volume = true"},
+      {"CAS-30-500-TPX+detect10",
+       "kind = \"deliberative\"\n[logics.improvements]\nvolume = true\nreactive = true\nhysteresis = true\n"
+       "dense = true\nenvelope = true\nfallback = true\naccel = true\ndetect10 = true"},
+      {"none", "kind = \"none\""},
+  };
+  for (const Case& c : cases) {
+    const Sweep by_name = parse_sweep(sweep_text(std::string("logics = [\"") + c.shorthand + "\"]"), "a.toml");
+    const Sweep by_table =
+        parse_sweep(sweep_text(std::string("[[logics]]\nname = \"") + c.shorthand + "\"\n" + c.table), "b.toml");
+    ASSERT_EQ(by_table.logics.size(), 1u);
+    EXPECT_EQ(by_table.logics[0].kind, "") << c.shorthand << ": stored as the shorthand";
+    EXPECT_EQ(job_json(by_name, 3), job_json(by_table, 3)) << c.shorthand;
+    EXPECT_EQ(sweep_to_json(by_name), sweep_to_json(by_table)) << c.shorthand;
+    EXPECT_TRUE(by_table.digest_parameter_lines().empty()) << c.shorthand;
+  }
+}
+
+TEST(LogicTables, ALabelledTableGivesTheShorthandsResults) {
+  const Sweep s = parse_sweep(sweep_text("logics = [\"CAS-30-500\", {name = \"reactive\", kind = \"baseline\"}]", 12),
+                              "t.toml");
+  ASSERT_EQ(s.logics.size(), 2u);
+  EXPECT_EQ(s.logics[1].kind, "baseline");
+  EXPECT_EQ(s.logics[1].parameters, resolve_logic_name("CAS-30-500").at("parameters"));
+  const JobSpec table_job = s.job(12 + 5);
+  EXPECT_EQ(table_job.logic, "reactive");
+  EXPECT_EQ(table_job.logic_kind, "baseline");
+  // The spec carries everything: it round-trips through JSON unchanged.
+  const std::string text = nlohmann::json(table_job).dump();
+  EXPECT_EQ(nlohmann::json::parse(text).get<JobSpec>(), table_job);
+  EXPECT_EQ(nlohmann::json(nlohmann::json::parse(text).get<JobSpec>()).dump(), text);
+  const auto outcomes = run_sweep_in_process(s, {});
+  int alerts = 0;
+  for (std::uint64_t i = 0; i < 12; ++i) {
+    ASSERT_EQ(outcomes[i].error, "");
+    EXPECT_EQ(canonical_result(outcomes[i].result), canonical_result(outcomes[12 + i].result)) << "encounter " << i;
+    alerts += outcomes[i].result.alert;
+  }
+  EXPECT_GT(alerts, 0);  // the comparison covers the logic's resolutions, not only silence
+  // The digest covers the table's resolved parameters; a sweep of shorthands has no such line.
+  ASSERT_EQ(s.digest_parameter_lines().size(), 1u);
+  EXPECT_NE(s.digest_parameter_lines()[0].find("\"detection.distance_threshold_m\":152.4"), std::string::npos);
+}
+
+TEST(LogicTables, KeysAreGivenInTheirUnitsAndStoredInSi) {
+  const Sweep s = parse_sweep(sweep_text("[[logics]]\nname = \"TP-H300\"\nkind = \"deliberative\"\n"
+                                         "time_threshold_s = 30\ndistance_threshold_ft = 500\n"
+                                         "planner.separation_vertical_ft = 300\ninitial_plan = \"baseline_resolution\"\n"
+                                         "planner.volume_scale = 1.5"),
+                              "t.toml");
+  const nlohmann::json& p = s.logics.at(0).parameters;
+  EXPECT_EQ(s.logics[0].kind, "deliberative");
+  EXPECT_DOUBLE_EQ(p.at("planner.separation_vertical_m").get<double>(), 300 * 0.3048);
+  EXPECT_EQ(p.at("planner.volume_scale").get<double>(), 1.5);
+  EXPECT_EQ(p.at("initial_plan"), "baseline_resolution");
+  EXPECT_EQ(p.at("baseline.update_rate_hz").get<double>(), 2.0);  // the deliberative default planning rate
+  // What the worker builds from the spec is these parameters.
+  EXPECT_NO_THROW(validate_logic("deliberative", p));
+  EXPECT_NE(make_logic("deliberative", p), nullptr);
+  const std::string spec = nlohmann::json(s.job(0)).dump();
+  EXPECT_LT(spec.size(), 65536u);  // within what a worker parses (idl/bus.hpp kMaxSpecText)
+}
+
+TEST(LogicTables, BadInputIsRefusedNamingKeyValueAndRange) {
+  auto table = [](const std::string& body) {
+    return error_of(sweep_text("[[logics]]\nname = \"x\"\nkind = \"deliberative\"\n" + body));
+  };
+  EXPECT_NE(table("planner.separation_vertical_ft = -3")
+                .find("logics[0].planner.separation_vertical_ft = -3: allowed [1, 300000] ft"),
+            std::string::npos)
+      << table("planner.separation_vertical_ft = -3");
+  // A unit typo names the key in the right unit.
+  const std::string unit = table("planner.separation_vertical_m = 90");
+  EXPECT_NE(unit.find("'logics[0].planner.separation_vertical_m': this parameter is given in ft, as "
+                      "'logics[0].planner.separation_vertical_ft'"),
+            std::string::npos)
+      << unit;
+  EXPECT_NE(table("planner.nonsense = 1").find("unknown key 'logics[0].planner.nonsense'"), std::string::npos);
+  EXPECT_NE(table("initial_plan = \"zigzag\"").find("\"straight_line\" or \"baseline_resolution\""), std::string::npos);
+  EXPECT_NE(table("improvements.volume = 1").find("must be true or false"), std::string::npos);
+  EXPECT_NE(table("planner.collocation_points = 30.5").find("must be an integer"), std::string::npos);
+  EXPECT_NE(table("update_rate_hz = 3").find("whole multiple"), std::string::npos);
+  EXPECT_NE(table("planner.speed_min_mps = 200").find("planner.speed_min_mps: allowed < speed_max_mps"),
+            std::string::npos);
+  EXPECT_NE(error_of(sweep_text("[[logics]]\nname = \"x\"\nkind = \"magic\"")).find("allowed none, baseline"),
+            std::string::npos);
+  EXPECT_NE(error_of(sweep_text("[[logics]]\nname = \"x\"\ntime_threshold_s = 3")).find("missing key 'logics[0].kind'"),
+            std::string::npos);
+  EXPECT_NE(error_of(sweep_text("[[logics]]\nname = \"x\"\nkind = \"none\"\nupdate_rate_hz = 3"))
+                .find("unknown key 'logics[0].update_rate_hz'"),
+            std::string::npos);
+  // A shorthand's name on other parameters would mislabel every result.
+  EXPECT_NE(error_of(sweep_text("[[logics]]\nname = \"CAS-30-500\"\nkind = \"baseline\"\nbubble_radius_ft = 3000"))
+                .find("is the shorthand of other parameters"),
+            std::string::npos);
+  EXPECT_NE(error_of(sweep_text("logics = [\"CAS-30-500\", {name = \"CAS-30-500\"}]")).find("listed twice"),
+            std::string::npos);
+}
+
+TEST(LogicTables, PluginIsParsedAndRefusedWithoutALoader) {
+  const std::string text = sweep_text(
+      "[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"/opt/mine.so\"\n[logics.parameters]\n"
+      "gain = 2.5\nmode = \"vertical\"");
+  EXPECT_NE(error_of(text).find("plug-in logics are not available in this build"), std::string::npos) << error_of(text);
+  // With a factory linked in, the table resolves into path + parameters JSON.
+  std::string seen_path, seen_parameters;
+  set_plugin_logic_factory([&](const std::string& path, const std::string& parameters, const std::string&) {
+    seen_path = path;
+    seen_parameters = parameters;
+    return std::unique_ptr<CollisionAvoidanceLogic>(std::make_unique<NoLogic>());
+  });
+  const Sweep s = parse_sweep(text, "t.toml");
+  set_plugin_logic_factory(nullptr);
+  EXPECT_EQ(seen_path, "/opt/mine.so");
+  EXPECT_EQ(nlohmann::json::parse(seen_parameters), (nlohmann::json{{"gain", 2.5}, {"mode", "vertical"}}));
+  EXPECT_EQ(s.logics.at(0).kind, "plugin");
+  EXPECT_EQ(s.job(0).logic_parameters.at("path"), "/opt/mine.so");
+  EXPECT_NE(error_of(sweep_text("[[logics]]\nname = \"m\"\nkind = \"plugin\"")).find("missing key 'logics[0].path'"),
+            std::string::npos);
+}
+
+TEST(LogicTables, ConditionsTakeSurveillanceAndIntruderParameters) {
+  const Sweep plain = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]"), "t.toml");
+  const Sweep s = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]", 4,
+                                         "noise_level = 1\nsurveillance.sigma_north_ft = 100\n"
+                                         "surveillance.for_azimuth_deg = 90\nintruder.sigma_track_deg = 2"),
+                              "t.toml");
+  const ConditionSpec& c = s.conditions.at(0);
+  EXPECT_DOUBLE_EQ(c.surveillance.sigma_north_m, 100 * 0.3048);
+  EXPECT_DOUBLE_EQ(c.surveillance_params().for_azimuth_rad, 90 * units::deg);
+  EXPECT_TRUE(c.surveillance_params().noise_enabled);
+  EXPECT_DOUBLE_EQ(c.intruder_params().sigma_track_rad, 2 * units::deg);
+  // Plain conditions keep the JSON they always had; the others carry their models'.
+  const nlohmann::json plain_json = plain.conditions.at(0);
+  EXPECT_FALSE(plain_json.contains("surveillance"));
+  const nlohmann::json j = c;
+  EXPECT_TRUE(j.contains("surveillance") && j.contains("intruder"));
+  EXPECT_EQ(j.get<ConditionSpec>(), c);
+  EXPECT_EQ(sweep_from_json(sweep_to_json(s)).conditions, s.conditions);
+  EXPECT_EQ(s.digest_parameter_lines().size(), 1u);
+  EXPECT_TRUE(plain.digest_parameter_lines().empty());
+  // Noisier measurements change what the logic sees, and so some result of 20 encounters.
+  const Sweep noisy = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]", 20, "noise_level = 1\nsurveillance.sigma_north_ft = 400"),
+                                  "t.toml");
+  const Sweep nominal = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]", 20, "noise_level = 1"), "t.toml");
+  EXPECT_NE(digest_outcomes(noisy, run_sweep_in_process(noisy, {})),
+            digest_outcomes(nominal, run_sweep_in_process(nominal, {})));
+
+  auto condition_error = [](const std::string& lines) {
+    return error_of(sweep_text("logics = [\"none\"]", 4, lines));
+  };
+  EXPECT_NE(condition_error("surveillance.for_azimuth_deg = 200")
+                .find("conditions[0].surveillance.for_azimuth_deg = 200: allowed (0, 180] deg"),
+            std::string::npos)
+      << condition_error("surveillance.for_azimuth_deg = 200");
+  EXPECT_NE(condition_error("surveillance.for_azimuth_rad = 1").find("given in deg"), std::string::npos);
+  EXPECT_NE(condition_error("intruder.ground_speed_min_kt = 500").find("allowed < ground_speed_max_kt"),
+            std::string::npos);
+  EXPECT_NE(condition_error("noise_level = 101").find("conditions[0].noise_level = 101: allowed [0, 100]"),
+            std::string::npos);
+  EXPECT_NE(condition_error("surveillance.noise_level = 1").find("unknown key 'conditions[0].surveillance.noise_level'"),
+            std::string::npos);
+}
+
+TEST(LogicTables, StoredSweepJsonKeepsShorthandsAndTables) {
+  const Sweep s = parse_sweep(sweep_text("logics = [\"CAS-30-500\", {name = \"H300\", kind = \"deliberative\", "
+                                         "planner = {separation_vertical_ft = 300}}]"),
+                              "t.toml");
+  const std::string json = sweep_to_json(s);
+  EXPECT_NE(json.find("\"logics\":[\"CAS-30-500\",{"), std::string::npos) << json.substr(0, 300);
+  const Sweep back = sweep_from_json(json);
+  EXPECT_EQ(back.logics, s.logics);
+  EXPECT_EQ(nlohmann::json(back.job(7)).dump(), nlohmann::json(s.job(7)).dump());
+}
+
+// Every registry: keys and members unique, defaults valid, a unit suffix that says the unit.
+TEST(ParameterRegistry, KeysNameTheirUnitsAndDefaultsAreValid) {
+  const std::map<std::string, std::set<std::string>> suffixes = {
+      {"ft", {"_ft"}}, {"NM", {"_nm"}}, {"kt", {"_kt"}}, {"ft/min", {"_ft_min"}}, {"ft/s", {"_ft_s"}},
+      {"ft/s^2", {"_ft_s2"}}, {"deg", {"_deg"}}, {"deg/s", {"_deg_s"}}, {"s", {"_s"}}, {"Hz", {"_hz"}},
+      {"m", {"_m"}}, {"m/s", {"_mps"}}, {"m/s^2", {"_mps2"}}, {"%", {"_pct"}}, {"rad", {"_rad"}}};
+  auto check = [&](const auto& registry, const auto& defaults, const char* what) {
+    std::set<std::string> keys, members;
+    for (const auto& f : registry.fields()) {
+      EXPECT_TRUE(keys.insert(f.key).second) << what << ": key " << f.key << " twice";
+      EXPECT_TRUE(members.insert(f.member).second) << what << ": member " << f.member << " twice";
+      EXPECT_EQ(f.check(f.get(defaults), ""), "") << what << ": the default of " << f.key;
+      EXPECT_FALSE(f.doc.empty()) << what << ": " << f.key;
+      const auto it = suffixes.find(f.unit.name);
+      if (it == suffixes.end()) continue;
+      bool named = false;
+      for (const std::string& s : it->second)
+        named = named || (f.key.size() > s.size() && f.key.compare(f.key.size() - s.size(), s.size(), s) == 0);
+      EXPECT_TRUE(named) << what << ": " << f.key << " is given in " << f.unit.name;
+    }
+    EXPECT_TRUE(registry.validate(defaults).empty()) << what;
+  };
+  check(baseline_registry(), BaselineParams{}, "baseline");
+  check(deliberative_registry(), DeliberativeParams{}, "deliberative");
+  check(surveillance_registry(), SurveillanceParams{}, "surveillance");
+  check(intruder_registry(), IntruderParams{}, "intruder");
+  check(condition_registry(), ConditionSpec{}, "condition");
+  // JSON round trip of a non-default value set.
+  DeliberativeParams p = DeliberativeParams::from_name("CAS-15-820-TPX~reactive+blind@1Hz");
+  p.planner.separation_vertical_m = 91.44;
+  p.tracker.anti_windup = AntiWindup::back_calculation;
+  DeliberativeParams back;
+  deliberative_registry().from_json(deliberative_registry().to_json(p), back, "test");
+  EXPECT_EQ(deliberative_registry().to_json(back), deliberative_registry().to_json(p));
+  EXPECT_EQ(back.name(), "CAS-15-820-TPX~reactive+blind@1Hz");
+  EXPECT_THROW(deliberative_registry().from_json(nlohmann::json{{"planner.nonsense", 1}}, back, "test"),
+               std::invalid_argument);
+}
+
+TEST(ParameterRegistry, DocsParametersMdIsCurrent) {
+  std::ifstream in(std::string(CAFARM_SOURCE_DIR) + "/docs/parameters.md", std::ios::binary);
+  ASSERT_TRUE(in) << "docs/parameters.md is missing";
+  std::ostringstream text;
+  text << in.rdbuf();
+  EXPECT_TRUE(text.str() == parameters_markdown())
+      << "docs/parameters.md is not what the registries say: regenerate it with\n"
+         "  build/bin/cafarm logics --markdown > docs/parameters.md";
+}
+
+}  // namespace
+}  // namespace cafarm
