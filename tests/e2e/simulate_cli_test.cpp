@@ -4,6 +4,8 @@
 
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -72,6 +74,52 @@ TEST(SimulateCli, BadArgumentsNameTheFlagAndExitNonZero) {
   const CliRun both = cafarm("simulate --sweep " + std::string(CAFARM_SOURCE_DIR) + "/examples/default.toml --seed 3");
   EXPECT_NE(both.exit_code, 0);
   EXPECT_NE(both.out.find("--sweep"), std::string::npos) << both.out;
+}
+
+}  // namespace
+
+namespace {
+
+// `cafarm logics` (issue 11): the kinds, a kind's parameters from the registry, a shorthand resolved.
+TEST(LogicsCli, ListsKindsParametersAndResolvedShorthands) {
+  const CliRun kinds = cafarm("logics");
+  ASSERT_EQ(kinds.exit_code, 0) << kinds.out;
+  for (const char* kind : {"none", "baseline", "deliberative", "plugin"})
+    EXPECT_NE(kinds.out.find(std::string(kind) + "\t"), std::string::npos) << kind;
+  const CliRun deliberative = cafarm("logics --kind deliberative");
+  ASSERT_EQ(deliberative.exit_code, 0) << deliberative.out;
+  EXPECT_NE(deliberative.out.find("| `planner.separation_vertical_ft` | ft | 100 | [1, 300000] |"), std::string::npos)
+      << deliberative.out.substr(0, 400);
+  EXPECT_NE(deliberative.out.find("| `update_rate_hz` | Hz | 2 |"), std::string::npos);
+  const CliRun tpx = cafarm("logics --name CAS-30-500-TPX");
+  ASSERT_EQ(tpx.exit_code, 0) << tpx.out;
+  const nlohmann::json j = nlohmann::json::parse(tpx.out);
+  EXPECT_EQ(j.at("kind"), "deliberative");
+  EXPECT_EQ(j.at("parameters").at("improvements.reactive_candidate"), true);
+  EXPECT_NE(cafarm("logics --kind magic").exit_code, 0);
+  const CliRun bad = cafarm("logics --name CAS-30");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("--name"), std::string::npos) << bad.out;
+}
+
+// A refused [[logics]] table: a message naming the key and its range, non-zero exit, no store.
+TEST(LogicsCli, RefusedTableLeavesNoStore) {
+  const std::string dir = ::testing::TempDir() + "/cafarm-logics-cli";
+  std::filesystem::create_directories(dir);
+  const std::string sweep = dir + "/bad.toml", db = dir + "/bad.db";
+  std::filesystem::remove(db);
+  {
+    std::ofstream out(sweep);
+    out << "name = \"bad\"\n[encounters]\ncount = 5\nseed = 1\n[[conditions]]\nname = \"c\"\n"
+           "[[logics]]\nname = \"TP-H\"\nkind = \"deliberative\"\nplanner.separation_vertical_ft = 0.5\n";
+  }
+  for (const std::string& command : {"simulate --sweep " + sweep, "run " + sweep + " --db " + db + " --workers 1"}) {
+    const CliRun run = cafarm(command);
+    EXPECT_EQ(run.exit_code, 1) << command << ": " << run.out;
+    EXPECT_NE(run.out.find("logics[0].planner.separation_vertical_ft = 0.5: allowed [1, 300000] ft"), std::string::npos)
+        << command << ": " << run.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(db));
 }
 
 }  // namespace
