@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   sweep.encounter_count = encounters;
   sweep.seed = 5;
   sweep.conditions = {ConditionSpec{}};
-  sweep.logics = {logic};
+  sweep.logics = {SweepLogic{logic, "", {}}};
 
   // Farm first (the workers are forked before anything else is created here).
   const auto pids = bench::fork_workers(workers, farm::default_job_runner(), domain);
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto outcomes = run_sweep_in_process(sweep, in);
   const double in_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::string in_digest = digest_outcomes(outcomes);
+  const std::string in_digest = digest_outcomes(sweep, outcomes);
   double in_job_busy_s = 0;
   for (const JobOutcome& o : outcomes) in_job_busy_s += o.elapsed_s;
 

@@ -351,6 +351,7 @@ void Store::init_schema() {
     exec(detail::kSchemaV2Sql);
     exec(detail::kSchemaV3Sql);
     exec(detail::kSchemaV4Sql);
+    exec(detail::kSchemaV5Sql);
   });
   if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
@@ -365,8 +366,43 @@ void Store::migrate_older() {
     if (version < 2) exec(detail::kSchemaV2Sql);
     if (version < 3) exec(detail::kSchemaV3Sql);
     if (version < 4) exec(detail::kSchemaV4Sql);
+    if (version < 5) {
+      exec(detail::kSchemaV5Sql);
+      fill_resolved_parameters();
+    }
   });
   migrated_ = version < kSchemaVersion;
+}
+
+void Store::fill_resolved_parameters() {
+  // The campaigns stored before version 5 (schema_v5.sql), from their sweeps.
+  Stmt campaigns(db_, "SELECT campaign_id, sweep_json FROM campaigns ORDER BY campaign_id");
+  Stmt cond(db_, "UPDATE conditions SET parameters_json = ? WHERE campaign_id = ? AND condition_id = ?");
+  Stmt logic(db_, "UPDATE logics SET kind = ?, parameters_json = ? WHERE campaign_id = ? AND logic_id = ?");
+  while (campaigns.step()) {
+    const std::int64_t id = campaigns.i64(0);
+    Sweep sweep;
+    try {
+      sweep = sweep_from_json(campaigns.text(1));
+    } catch (const std::exception& e) {
+      throw StoreError(path_ + ": campaign " + std::to_string(id) + ": its stored sweep does not parse: " + e.what());
+    }
+    for (std::size_t i = 0; i < sweep.conditions.size(); ++i) {
+      cond.bind(1, sweep.conditions[i].resolved_parameters().dump()).bind(2, id).bind(3, static_cast<std::int64_t>(i));
+      cond.run();
+    }
+    for (std::size_t i = 0; i < sweep.logics.size(); ++i) {
+      nlohmann::json resolved;
+      try {
+        resolved = sweep.resolved_logic(i);
+      } catch (const std::exception&) {
+        continue;  // a name this cafarm no longer knows: its row keeps NULL, not a guess
+      }
+      logic.bind(1, resolved.at("kind").get<std::string>()).bind(2, resolved.at("parameters").dump());
+      logic.bind(3, id).bind(4, static_cast<std::int64_t>(i));
+      logic.run();
+    }
+  }
 }
 
 std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
@@ -386,16 +422,19 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
 
     Stmt cond(db_,
               "INSERT INTO conditions (campaign_id, condition_id, name, field_of_regard, noise, noise_level, "
-              "roll_stabilised_for, intruder_disturbance) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+              "roll_stabilised_for, intruder_disturbance, parameters_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
     for (std::size_t i = 0; i < sweep.conditions.size(); ++i) {
       const ConditionSpec& s = sweep.conditions[i];
       cond.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, s.name).bind(4, s.field_of_regard);
       cond.bind(5, s.noise).bind(6, s.noise_level).bind(7, s.roll_stabilised_for).bind(8, s.intruder_disturbance);
+      cond.bind(9, s.resolved_parameters().dump());
       cond.run();
     }
-    Stmt logic(db_, "INSERT INTO logics (campaign_id, logic_id, name) VALUES (?, ?, ?)");
+    Stmt logic(db_, "INSERT INTO logics (campaign_id, logic_id, name, kind, parameters_json) VALUES (?, ?, ?, ?, ?)");
     for (std::size_t i = 0; i < sweep.logics.size(); ++i) {
-      logic.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, sweep.logics[i]);
+      const nlohmann::json resolved = sweep.resolved_logic(i);
+      logic.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, sweep.logics[i].name);
+      logic.bind(4, resolved.at("kind").get<std::string>()).bind(5, resolved.at("parameters").dump());
       logic.run();
     }
     // Every group's totals start at zero (schema_v4.sql); write() adds to them.
@@ -749,6 +788,7 @@ std::vector<FailedJob> Store::failed_jobs(std::int64_t id, std::size_t limit) co
 
 std::string Store::digest(std::int64_t id) const {
   ResultsDigest digest;
+  for (const std::string& line : campaign(id).sweep.digest_parameter_lines()) digest.add_parameter_line(line);
   Stmt s(db_, "SELECT job, canonical, error FROM results WHERE campaign_id = ? ORDER BY job");
   s.bind(1, id);
   while (s.step()) {

@@ -27,7 +27,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 4;
+inline constexpr int kSchemaVersion = 5;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 
 class StoreError : public std::runtime_error {
@@ -214,8 +214,11 @@ class Store {
   void init_schema();
   std::int64_t table_count() const;  // entries of sqlite_master
   void set_wal_mode();
-  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v4.sql), in one transaction.
+  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v5.sql), in one transaction.
   void migrate_older();
+  // Fills logics.kind/parameters_json and conditions.parameters_json of the
+  // campaigns made before schema version 5, from their stored sweeps.
+  void fill_resolved_parameters();
   std::string path_;
   Mode mode_;
   sqlite3* db_ = nullptr;

@@ -16,6 +16,9 @@
 // std::invalid_argument listing the allowed forms.
 #include <memory>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "logic/baseline/baseline_params.hpp"
 #include "logic/deliberative/deliberative_params.hpp"
@@ -47,5 +50,18 @@ void validate_logic_name(const std::string& name, const LogicDefaults& defaults 
 
 // Text of the allowed forms, for messages and --help.
 const char* logic_name_forms();
+
+// --- Logics as [[logics]] tables (docs/sweeps.md) ---
+// A kind and its resolved parameters: for "baseline" and "deliberative" the
+// JSON of baseline_registry() / deliberative_registry() (SI, every member);
+// for "none" an empty object. A "plugin" is not made here: its job carries a
+// PluginSpec (sim/job.hpp) and run_job loads it (logic/plugin/plugin_logic.hpp).
+const std::vector<std::string>& logic_kinds();  // none, baseline, deliberative, plugin
+std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& kind, const nlohmann::json& parameters);
+// Throws std::invalid_argument exactly when make_logic would.
+void validate_logic(const std::string& kind, const nlohmann::json& parameters);
+// The resolved parameters of a shorthand name, as its table would carry them
+// ({"kind", "parameters"}); what `cafarm logics --name` prints.
+nlohmann::json resolve_logic_name(const std::string& name);
 
 }  // namespace cafarm

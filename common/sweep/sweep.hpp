@@ -13,8 +13,12 @@
 //   name = "cooperative-1"
 //   field_of_regard = false
 //   noise_level = 1.0   # kappa; noise is on when > 0 unless `noise` says otherwise
-//   logics = ["CAS-30-500", "CAS-15-500"]   ... or [[logics]] tables of
-//   kind = "plugin" (sweep/plugin_logic.hpp, docs/plugins.md)
+//   surveillance.sigma_north_ft = 100   # optional model parameters (docs/parameters.md)
+//   logics = ["CAS-30-500", "CAS-15-500"]   # shorthand names, or tables:
+//   [[logics]]
+//   name = "TP-H300"
+//   kind = "deliberative"   # none | baseline | deliberative | plugin (sweep/plugin_logic.hpp)
+//   planner.separation_vertical_ft = 300
 #include <cstdint>
 #include <map>
 #include <stdexcept>
@@ -35,15 +39,40 @@ class SweepError : public std::runtime_error {
 // The most jobs one campaign may have (parse_sweep refuses more, naming the count).
 inline constexpr std::uint64_t kMaxSweepJobs = 50'000'000;
 
+// One logic of a sweep: a shorthand name (kind empty: the name alone
+// determines it, logic_factory.hpp), a [[logics]] table's kind and resolved
+// parameters (logic_factory.hpp make_logic), or a plug-in (kind "plugin",
+// parameters empty: Sweep::plugins holds its PluginSpec). A table that resolves to exactly
+// the parameters of its own name as a shorthand is stored as that shorthand,
+// so its jobs are the shorthand's, byte for byte.
+struct SweepLogic {
+  std::string name;
+  std::string kind;
+  nlohmann::json parameters;
+  bool operator==(const SweepLogic&) const = default;
+};
+
 struct Sweep {
   std::string name;
   std::uint64_t encounter_count = 0;
   std::uint64_t seed = 1;
   double step_s = 0.1;
   std::vector<ConditionSpec> conditions;
-  std::vector<std::string> logics;
-  // The logics of `logics` that are plug-ins, by name (their jobs carry it).
+  std::vector<SweepLogic> logics;
+  // The logics of kind "plugin", by name: their jobs carry the PluginSpec.
   std::map<std::string, PluginSpec> plugins;
+
+  std::vector<std::string> logic_names() const;
+  // Logic `l` resolved, {"kind", "parameters"}: a shorthand by its name
+  // (logic_factory.hpp resolve_logic_name), a table as it is, a plug-in as
+  // {"path", "sha256", "parameters"}; what the store keeps (schema_v5.sql).
+  nlohmann::json resolved_logic(std::size_t l) const;
+  // What the results digest covers beside the results (evaluation/digest.hpp):
+  // one line per [[logics]] table that is not a shorthand nor a plug-in (whose
+  // jobs pin its file's SHA-256) and per condition with model parameters off
+  // their defaults, in sweep order; none for a sweep of shorthands and plain
+  // conditions, whose digests are therefore those of before tables existed.
+  std::vector<std::string> digest_parameter_lines() const;
 
   std::uint64_t job_count() const { return encounter_count * conditions.size() * logics.size(); }
   // Job number `job` of the expansion, ordered condition-major, then logic,
@@ -59,6 +88,11 @@ Sweep parse_sweep(std::string_view toml_text, std::string_view origin);
 // taken against the file's folder, and every plug-in is loaded once and its
 // SHA-256 recorded.
 Sweep load_sweep(const std::string& path);
+
+// Throws SweepError when a job spec of the sweep is longer than a worker
+// reads (kMaxJobSpecText), naming the logic and condition. parse_sweep and
+// resolve_plugin_logics call it.
+void check_job_spec_sizes(const Sweep& sweep, std::string_view origin);
 
 // Canonical JSON of a sweep (stored with a campaign, so `resume` needs no file).
 std::string sweep_to_json(const Sweep& sweep);

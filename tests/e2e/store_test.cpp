@@ -21,7 +21,9 @@
 
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
+#include "logic/logic_factory.hpp"
 #include "store.hpp"
+#include "sweep/sweep.hpp"
 
 namespace cafarm::store {
 namespace {
@@ -41,7 +43,7 @@ class StoreTest : public ::testing::Test {
     b.noise = true;
     b.noise_level = 1.0;
     sweep_.conditions = {a, b};
-    sweep_.logics = {"none", "CAS-30-500"};
+    sweep_.logics = {SweepLogic{"none", "", {}}, SweepLogic{"CAS-30-500", "", {}}};
   }
   void TearDown() override {
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
@@ -111,7 +113,7 @@ TEST_F(StoreTest, MetricsViewEqualsTheLibraryMetricsAndResultsAreRecordedOnce) {
     nlohmann::json expected = metrics_row(counts[k]);
     nlohmann::json row = rows[k];
     EXPECT_EQ(row["condition"], sweep_.conditions[k / 2].name);
-    EXPECT_EQ(row["logic"], sweep_.logics[k % 2]);
+    EXPECT_EQ(row["logic"], sweep_.logics[k % 2].name);
     for (const char* key : {"n", "cr", "cd", "fa", "md", "in", "la", "nmac", "alerts", "necessary_alerts",
                             "secondary_conflicts", "clear_of_conflict"})
       EXPECT_EQ(row[key].get<std::int64_t>(), expected[key].get<std::int64_t>()) << key << " row " << k;
@@ -193,9 +195,12 @@ void exec_sql(const std::string& path, const std::string& sql) {
 // what each later upgrade added is removed, results and jobs stay.
 void downgrade(const std::string& path, int version) {
   std::string sql =
-      "DROP VIEW outcome_counts; DROP VIEW emergency_counts; DROP VIEW result_totals_from_results; "
-      "DROP VIEW emergency_totals_from_results; DROP TABLE result_totals; DROP TABLE emergency_totals; " +
-      aggregating_views_of_version_2() + "PRAGMA user_version = 3;";
+      "ALTER TABLE logics DROP COLUMN kind; ALTER TABLE logics DROP COLUMN parameters_json; "
+      "ALTER TABLE conditions DROP COLUMN parameters_json; PRAGMA user_version = 4;";
+  if (version <= 3)
+    sql += "DROP VIEW outcome_counts; DROP VIEW emergency_counts; DROP VIEW result_totals_from_results; "
+           "DROP VIEW emergency_totals_from_results; DROP TABLE result_totals; DROP TABLE emergency_totals; " +
+           aggregating_views_of_version_2() + "PRAGMA user_version = 3;";
   if (version <= 2) sql += "ALTER TABLE campaigns DROP COLUMN cafarm_version; PRAGMA user_version = 2;";
   if (version <= 1) {
     const std::string v1 = schema_file("schema_v1.sql");
@@ -615,6 +620,60 @@ TEST_F(StoreV4Test, TotalsThatDisagreeWithTheResultsAreReported) {
 
 namespace cafarm::store {
 namespace {
+
+// Schema version 5 (issue 11): the logics and conditions rows keep what the
+// jobs ran with, resolved; a version-4 store gains the same rows on upgrade.
+TEST_F(StoreV4Test, LogicsAndConditionsKeepTheirResolvedParameters) {
+  const Sweep sweep = parse_sweep(
+      "name = \"v5\"\nlogics = [\"CAS-30-500\", {name = \"TP-H300\", kind = \"deliberative\", "
+      "planner.separation_vertical_ft = 300}, \"none\"]\n[encounters]\ncount = 4\nseed = 2\n"
+      "[[conditions]]\nname = \"cooperative-0\"\n[[conditions]]\nname = \"wide\"\nnoise_level = 1\n"
+      "surveillance.sigma_north_ft = 100\n",
+      "v5.toml");
+  const std::string logics_sql = "SELECT name, kind, parameters_json FROM logics ORDER BY logic_id";
+  const std::string conditions_sql = "SELECT name, parameters_json FROM conditions ORDER BY condition_id";
+  std::int64_t id = 0;
+  std::string digest_before;
+  Rows logics, conditions;
+  {
+    Store store(path_, Store::Mode::create);
+    id = store.create_campaign(sweep, {});
+    digest_before = store.digest(id);
+  }
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    logics = rows_of(h, logics_sql);
+    conditions = rows_of(h, conditions_sql);
+    sqlite3_close(h);
+  }
+  ASSERT_EQ(logics.size(), 3u);
+  // A shorthand resolved by its name, a table as the job specs carry it, "none" with no parameters.
+  EXPECT_EQ(logics[0][1].text, "baseline");
+  EXPECT_EQ(nlohmann::json::parse(logics[0][2].text), resolve_logic_name("CAS-30-500").at("parameters"));
+  EXPECT_EQ(logics[1][1].text, "deliberative");
+  EXPECT_EQ(nlohmann::json::parse(logics[1][2].text), sweep.job(sweep.encounter_count).logic_parameters);
+  EXPECT_NEAR(nlohmann::json::parse(logics[1][2].text).at("planner.separation_vertical_m").get<double>(), 300 * 0.3048, 1e-9);
+  EXPECT_EQ(logics[2][1].text, "none");
+  ASSERT_EQ(conditions.size(), 2u);
+  const nlohmann::json wide = nlohmann::json::parse(conditions[1][1].text);
+  EXPECT_EQ(wide, sweep.conditions[1].resolved_parameters());
+  EXPECT_NEAR(wide.at("surveillance").at("sigma_north_m").get<double>(), 100 * 0.3048, 1e-9);
+  EXPECT_NE(nlohmann::json::parse(conditions[0][1].text), wide);
+  // Back to version 4 (the columns gone), then upgraded: the same rows, the same digest.
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 4));
+  expect_refused_read_only(path_, 4);
+  {
+    Store upgraded(path_, Store::Mode::read_write);
+    EXPECT_TRUE(upgraded.migrated());
+    EXPECT_EQ(upgraded.digest(id), digest_before);
+  }
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  expect_same_rows(rows_of(h, logics_sql), logics, 0.0, "logics");
+  expect_same_rows(rows_of(h, conditions_sql), conditions, 0.0, "conditions");
+  sqlite3_close(h);
+}
 
 // Issue 12, item 7: two processes creating the same new store at once used to
 // fail with "table campaigns already exists"; now the second adds its campaign.

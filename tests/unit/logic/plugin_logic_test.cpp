@@ -159,7 +159,7 @@ TEST(PluginSweep, AKindPluginTableBecomesTheJobsPlugin) {
   const Sweep s = parse_sweep(plugin_sweep("[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"lib/x.so\"\n"
                                            "[logics.parameters]\nclimb_mps = 5\nname = \"v\"\n[logics.parameters.gains]\nk = 0.5\n"),
                               "p.toml");
-  ASSERT_EQ(s.logics, std::vector<std::string>{"mine"});
+  ASSERT_EQ(s.logic_names(), std::vector<std::string>{"mine"});
   ASSERT_EQ(s.plugins.count("mine"), 1u);
   EXPECT_EQ(s.plugins.at("mine").path, "lib/x.so");
   EXPECT_EQ(s.plugins.at("mine").parameters_json, R"({"climb_mps":5,"gains":{"k":0.5},"name":"v"})");
@@ -172,7 +172,7 @@ TEST(PluginSweep, RefusesOtherKindsBuiltinNamesUnknownKeysAndNoPath) {
   auto error = [](const std::string& table) {
     return error_of([&] { parse_sweep(plugin_sweep(table), "p.toml"); });
   };
-  EXPECT_NE(error("[[logics]]\nname = \"b\"\nkind = \"baseline\"\n").find("'logics[0].kind' = \"baseline\""), std::string::npos);
+  EXPECT_NE(error("[[logics]]\nname = \"b\"\nkind = \"plug-in\"\n").find("'logics[0].kind' = \"plug-in\""), std::string::npos);
   EXPECT_NE(error("[[logics]]\nname = \"CAS-30-500\"\nkind = \"plugin\"\npath = \"x.so\"\n").find("is a built-in logic's name"),
             std::string::npos);
   EXPECT_NE(error("[[logics]]\nname = \"none\"\nkind = \"plugin\"\npath = \"x.so\"\n").find("is a built-in logic's name"),
@@ -203,17 +203,20 @@ TEST(PluginSweep, LoadSweepResolvesThePathAndPinsTheHash) {
 }
 
 // A plug-in job whose spec would not fit the worker's spec text is refused when the sweep loads.
+// A sweep file's lines are at most 4096 characters, so a parsed sweep's
+// specs fit the 65536 a worker reads (a resolved deliberative table is about
+// 10 kB); a sweep made in code is checked all the same, whatever its logic.
 TEST(PluginSweep, AJobSpecLongerThanAWorkerReadsIsRefused) {
-  auto dir = scratch("long");
-  for (char c : std::string("abcd")) dir /= std::string(200, c);  // an absolute path of about 850 characters
-  std::filesystem::create_directories(dir);
-  std::filesystem::copy_file(kPlugin, dir / "p.so", std::filesystem::copy_options::overwrite_existing);
-  const std::string sweep = "name = \"p\"\n[encounters]\ncount = 3\nseed = 1\n[[conditions]]\nname = \"" +
-                            std::string(1500, 'c') + "\"\n[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"" +
-                            (dir / "p.so").string() + "\"\n[logics.parameters]\nx = \"" + std::string(1900, 'x') + "\"\n";
-  std::ofstream(scratch("long.toml")) << sweep;
-  const std::string e = error_of([] { load_sweep(scratch("long.toml").string()); });
-  EXPECT_NE(e.find("a worker reads at most 4096 (shorten the plug-in's path or parameters)"), std::string::npos) << e;
+  Sweep sweep = parse_sweep(plugin_sweep("[[logics]]\nname = \"mine\"\nkind = \"plugin\"\npath = \"/x/p.so\"\n"
+                                         "[[logics]]\nname = \"CAS-30-500-TPX\"\n"),
+                            "p.toml");
+  EXPECT_NO_THROW(check_job_spec_sizes(sweep, "p.toml"));
+  sweep.conditions[0].name = std::string(66000, 'c');
+  const std::string e = error_of([&] { check_job_spec_sizes(sweep, "p.toml"); });
+  EXPECT_NE(e.find("logic 'mine' under condition 'cccc"), std::string::npos) << e;
+  EXPECT_NE(e.find("a worker reads at most 65536 (shorten the condition's name, or the plug-in's path or parameters)"),
+            std::string::npos)
+      << e;
 }
 
 }  // namespace
