@@ -13,6 +13,7 @@
 #include "sim/in_process.hpp"
 #include "sweep/parameters_doc.hpp"
 #include "sweep/sweep.hpp"
+#include "unit/sweep/sweep_error.hpp"
 
 namespace cafarm {
 namespace {
@@ -25,15 +26,6 @@ std::string sweep_text(const std::string& logics, int count = 4, const std::stri
   return "name = \"t\"\n" + (inline_array ? logics + "\n" : "") + "[encounters]\ncount = " + std::to_string(count) +
          "\nseed = 1\n[[conditions]]\nname = \"cooperative-0\"\n" + condition_extra + "\n" +
          (inline_array ? "" : logics + "\n");
-}
-
-std::string error_of(const std::string& text) {
-  try {
-    parse_sweep(text, "test.toml");
-  } catch (const SweepError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 std::string job_json(const Sweep& s, std::uint64_t job) { return nlohmann::json(s.job(job)).dump(); }

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "sweep/sweep.hpp"
+#include "unit/sweep/sweep_error.hpp"
 
 namespace cafarm {
 namespace {
@@ -21,15 +22,6 @@ noise_level = 1.0
 name = "non-cooperative-0"
 field_of_regard = true
 )";
-
-std::string error_of(const std::string& text) {
-  try {
-    parse_sweep(text, "test.toml");
-  } catch (const SweepError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(Sweep, ParsesConditionsLogicsAndDefaults) {
   const Sweep s = parse_sweep(kValid, "test.toml");
