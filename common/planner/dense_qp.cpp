@@ -36,7 +36,8 @@ struct Factorisation {
 
   // Adds a row whose d = J' n_p is given; returns false when it is linearly
   // dependent on the active rows.
-  bool add(Eigen::VectorXd d) {
+  // d is overwritten (a workspace of the caller's: no copy per added row).
+  bool add(Eigen::VectorXd& d) {
     const int n = static_cast<int>(J.rows());
     for (int j = n - 1; j > q; --j) {
       double c = 0.0, s = 0.0;
@@ -112,11 +113,13 @@ QpResult solve_dense_qp(const Eigen::MatrixXd& G, const Eigen::VectorXd& a, cons
   std::vector<char> is_active(m, 0);
   const double tol = options.feasibility_tolerance;
   const int max_iterations = options.max_iterations > 0 ? options.max_iterations : 10 * (n + m);
-  Eigen::VectorXd slack;
+  // Workspaces of the loops below, allocated once per QP (same arithmetic as temporaries).
+  Eigen::VectorXd slack, np(n), d(n), z(n), r(n);
 
   while (out.iterations < max_iterations) {
     // Step 1: the most violated row not in the active set.
-    slack.noalias() = Cc * x - bc;
+    slack.noalias() = Cc * x;
+    slack -= bc;
     int p = -1;
     double worst = -tol;
     for (Eigen::Index j = 0; j < slack.size(); ++j) {
@@ -148,7 +151,7 @@ QpResult solve_dense_qp(const Eigen::MatrixXd& G, const Eigen::VectorXd& a, cons
       out.solved = true;
       break;
     }
-    const Eigen::VectorXd np = C.row(p).transpose();
+    np = C.row(p).transpose();
     double u_p = 0.0;  // the multiplier of the row being added
 
     // Step 2: move until row p is satisfied (full step) or an active row's
@@ -156,9 +159,9 @@ QpResult solve_dense_qp(const Eigen::MatrixXd& G, const Eigen::VectorXd& a, cons
     bool added = false;
     while (out.iterations < max_iterations) {
       const int q = F.q;
-      const Eigen::VectorXd d = F.J.transpose() * np;
-      const Eigen::VectorXd z = F.J.rightCols(n - q) * d.tail(n - q);  // primal direction
-      Eigen::VectorXd r(q);                                           // dual direction
+      d.noalias() = F.J.transpose() * np;
+      z.noalias() = F.J.rightCols(n - q) * d.tail(n - q);  // primal direction
+      r.resize(q);                                         // dual direction
       if (q > 0) r = F.R.topLeftCorner(q, q).triangularView<Eigen::Upper>().solve(d.head(q));
       double t1 = kInf;
       int k = -1;

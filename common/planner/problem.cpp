@@ -449,58 +449,81 @@ ResultClass PlanningProblem::classify(const ConstraintSummary& s) const {
   return ResultClass::infeasible_performance;
 }
 
+TrajectorySample PlanningProblem::sample_point(const std::array<std::array<double, 8>, 3>& coef, double t_s) const {
+  double v[3], a[3], j[3];
+  TrajectorySample ts;
+  ts.t_s = t_s;
+  for (int k = 0; k < 3; ++k) {
+    const PolyValue<double> pv = poly_evaluate(coef[k], t_s);
+    ts.position_m[k] = inputs_.host.position_m[k] + pv.p;
+    v[k] = pv.v;
+    a[k] = pv.a;
+    j[k] = pv.j;
+    ts.velocity_mps[k] = pv.v;
+    ts.acceleration_mps2[k] = pv.a;
+    ts.jerk_mps3[k] = pv.j;
+  }
+  const FlatState<double> fs = inverse_dynamics(v, a, j, model_);
+  ts.speed_mps = fs.speed;
+  ts.track_rad = fs.track;
+  ts.flight_path_rad = fs.flight_path;
+  ts.throttle = fs.throttle;
+  ts.load_factor = fs.load_factor;
+  ts.bank_rad = fs.bank;
+  ts.bank_rate_rad_s = fs.bank_rate;
+  return ts;
+}
+
 std::vector<TrajectorySample> PlanningProblem::sample(const VecZ& zbar, double dt_s) const {
   const VecZ z = unscale(zbar);
   std::array<std::array<double, 8>, 3> coef;
   axis_coefficients(z.data(), coef);
+  const int steps = static_cast<int>(std::floor(params_.horizon_s / dt_s + 1e-9));
   std::vector<TrajectorySample> out;
+  out.reserve(static_cast<std::size_t>(steps) + 1);
+  for (int s = 0; s <= steps; ++s) out.push_back(sample_point(coef, std::min(params_.horizon_s, s * dt_s)));
+  return out;
+}
+
+TrajectorySample PlanningProblem::sample_at(const VecZ& zbar, double t_s) const {
+  const VecZ z = unscale(zbar);
+  std::array<std::array<double, 8>, 3> coef;
+  axis_coefficients(z.data(), coef);
+  return sample_point(coef, t_s);
+}
+
+template <class Visit>
+void PlanningProblem::visit_positions(const VecZ& zbar, double dt_s, Visit&& visit) const {
+  const VecZ z = unscale(zbar);
+  std::array<std::array<double, 8>, 3> coef;
+  axis_coefficients(z.data(), coef);
   const int steps = static_cast<int>(std::floor(params_.horizon_s / dt_s + 1e-9));
   for (int s = 0; s <= steps; ++s) {
     const double t = std::min(params_.horizon_s, s * dt_s);
-    double v[3], a[3], j[3];
-    TrajectorySample ts;
-    ts.t_s = t;
-    for (int k = 0; k < 3; ++k) {
-      const PolyValue<double> pv = poly_evaluate(coef[k], t);
-      ts.position_m[k] = inputs_.host.position_m[k] + pv.p;
-      v[k] = pv.v;
-      a[k] = pv.a;
-      j[k] = pv.j;
-      ts.velocity_mps[k] = pv.v;
-      ts.acceleration_mps2[k] = pv.a;
-      ts.jerk_mps3[k] = pv.j;
-    }
-    const FlatState<double> fs = inverse_dynamics(v, a, j, model_);
-    ts.speed_mps = fs.speed;
-    ts.track_rad = fs.track;
-    ts.flight_path_rad = fs.flight_path;
-    ts.throttle = fs.throttle;
-    ts.load_factor = fs.load_factor;
-    ts.bank_rad = fs.bank;
-    ts.bank_rate_rad_s = fs.bank_rate;
-    out.push_back(ts);
+    Vec3 position;
+    for (int k = 0; k < 3; ++k) position[k] = inputs_.host.position_m[k] + poly_position(coef[k], t);
+    visit(t, position);
   }
-  return out;
 }
 
 double PlanningProblem::min_volume_ratio(const VecZ& zbar, double dt_s) const {
   double best = 1e300;
-  for (const TrajectorySample& s : sample(zbar, dt_s)) {
-    const Vec3 d = inputs_.intruder.position_m + inputs_.intruder.velocity_mps * s.t_s - s.position_m;
-    const VolumeAxes axes = protected_volume_axes(params_, s.t_s);
+  visit_positions(zbar, dt_s, [&](double t_s, const Vec3& position_m) {
+    const Vec3 d = inputs_.intruder.position_m + inputs_.intruder.velocity_mps * t_s - position_m;
+    const VolumeAxes axes = protected_volume_axes(params_, t_s);
     const double a = axes.horizontal_m, b = axes.vertical_m;
     const double e = (d.x() * d.x() + d.y() * d.y()) / (a * a) + d.z() * d.z() / (b * b);
     best = std::min(best, std::sqrt(e));
-  }
+  });
   return best;
 }
 
 double PlanningProblem::min_range_m(const VecZ& zbar, double dt_s) const {
   double best = 1e300;
-  for (const TrajectorySample& s : sample(zbar, dt_s)) {
-    const Vec3 d = inputs_.intruder.position_m + inputs_.intruder.velocity_mps * s.t_s - s.position_m;
+  visit_positions(zbar, dt_s, [&](double t_s, const Vec3& position_m) {
+    const Vec3 d = inputs_.intruder.position_m + inputs_.intruder.velocity_mps * t_s - position_m;
     best = std::min(best, d.norm());
-  }
+  });
   return best;
 }
 

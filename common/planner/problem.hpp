@@ -162,6 +162,9 @@ class PlanningProblem {
 
   // Dense samples of the plan at t = 0, dt, ..., t_f.
   std::vector<TrajectorySample> sample(const VecZ& zbar, double dt_s) const;
+  // The sample of the plan at time t alone (what sample() gives at t): the warm
+  // start and the advance need one instant, not the whole horizon.
+  TrajectorySample sample_at(const VecZ& zbar, double t_s) const;
   // Min over t in [0, t_f] (step dt) of sqrt(E(t)) of eq. 5.2.8 with the growing
   // axes: > 1 means outside the protected volume all the time.
   double min_volume_ratio(const VecZ& zbar, double dt_s) const;
@@ -170,6 +173,11 @@ class PlanningProblem {
  private:
   template <class S>
   void axis_coefficients(const S* z, std::array<std::array<S, 8>, 3>& coef) const;
+  TrajectorySample sample_point(const std::array<std::array<double, 8>, 3>& coef, double t_s) const;
+  // The plan's absolute positions at t = 0, dt, ..., t_f (sample()'s, without
+  // the inverse dynamics), handed to visit(t, position).
+  template <class Visit>
+  void visit_positions(const VecZ& zbar, double dt_s, Visit&& visit) const;
   int path_rate_rows() const {
     return params_.flight_path_rate_max_rad_s > 0.0 ? 2 * (params_.collocation_points - 1) : 0;
   }

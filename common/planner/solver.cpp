@@ -1,8 +1,9 @@
 #include "planner/solver.hpp"
 
+#include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
 
 #include "planner/hooke_jeeves.hpp"
@@ -132,8 +133,10 @@ Eigen::VectorXd shift_plan(const PlanResult& previous, const PlanningProblem& pr
   const Vec3 pf = pf_old + vel_f * dt_s + 0.5 * acc_f * dt_s * dt_s + previous_problem.inputs().host.position_m -
                   next_problem.inputs().host.position_m;
   // Initial jerk: the old plan's jerk at dt.
-  const std::vector<TrajectorySample> s = previous_problem.sample(previous.zbar, dt_s);
-  const Vec3 j0 = s.size() >= 2 ? s[1].jerk_mps3 : Vec3(xi[7], xi[8], xi[9]);
+  // sample()'s second point: at dt, or at the horizon when dt is the horizon within 1e-9.
+  const bool beyond = std::floor(previous_problem.params().horizon_s / dt_s + 1e-9) < 1;
+  const Vec3 j0 = beyond ? Vec3(xi[7], xi[8], xi[9])
+                         : previous_problem.sample_at(previous.zbar, std::min(previous_problem.params().horizon_s, dt_s)).jerk_mps3;
   Eigen::VectorXd out = xi;
   out[1] = pf.x();
   out[2] = pf.y();
@@ -146,8 +149,9 @@ Eigen::VectorXd shift_plan(const PlanResult& previous, const PlanningProblem& pr
 
 PlanningInputs advance_inputs(const PlanResult& plan, const PlanningProblem& problem, double dt_s) {
   PlanningInputs in = problem.inputs();
-  const std::vector<TrajectorySample> s = problem.sample(plan.zbar, dt_s);
-  const TrajectorySample& at = s.size() > 1 ? s[1] : s[0];
+  // sample()'s second point (its first when dt is beyond the horizon).
+  const bool beyond = std::floor(problem.params().horizon_s / dt_s + 1e-9) < 1;
+  const TrajectorySample at = problem.sample_at(plan.zbar, beyond ? 0.0 : std::min(problem.params().horizon_s, dt_s));
   in.host.position_m = at.position_m;
   in.host.velocity_mps = at.velocity_mps;
   in.host.acceleration_mps2 = at.acceleration_mps2;

@@ -26,9 +26,15 @@ HookeJeevesStages hooke_jeeves_two_stage(const PlanningProblem& problem, const H
 std::unique_ptr<Solver> make_slsqp_solver(const HookeJeevesParams& hj, bool seed_with_hooke_jeeves, bool own_sqp);
 std::unique_ptr<Solver> make_ipopt_solver();
 
-// Forward-mode AD (Eigen AutoDiffScalar, fixed 15-vector derivatives) of the one
-// templated evaluation: constraint values and Jacobian, scaled cost and gradient.
-using AdScalar = Eigen::AutoDiffScalar<Eigen::Matrix<double, kNumVariables, 1>>;
+// Forward-mode AD (Eigen AutoDiffScalar) of the one templated evaluation:
+// constraint values and Jacobian, scaled cost and gradient. The derivative
+// vector has one more entry than the 15 variables, always zero: 16 doubles
+// are whole SIMD packets, so Eigen vectorises every derivative operation
+// (with 15 it loops element by element). Every operation on derivatives is
+// elementwise, so the 15 used entries are the same bits either way.
+inline constexpr int kAdDerivatives = kNumVariables + 1;
+using AdDerivatives = Eigen::Matrix<double, kAdDerivatives, 1>;
+using AdScalar = Eigen::AutoDiffScalar<AdDerivatives>;
 using Jacobian = Eigen::Matrix<double, Eigen::Dynamic, kNumVariables, Eigen::RowMajor>;
 
 // The share of the scaled cost F-bar that is the intruder-invisibility running
@@ -56,16 +62,16 @@ class GradientEvaluator {
     AdScalar z[kNumVariables];
     for (int i = 0; i < kNumVariables; ++i) {
       z[i].value() = zbar[i];
-      z[i].derivatives() = Eigen::Matrix<double, kNumVariables, 1>::Unit(i);
+      z[i].derivatives() = AdDerivatives::Unit(i);
     }
     AdScalar terms[kNumCostTerms];
     const AdScalar f = problem_.evaluate<AdScalar>(z, c_ad_.data(), terms);
     cost = f.value();
     smooth_cost = cost - invisibility_share(problem_, terms[kCostInvisibility].value());
-    grad = f.derivatives();
+    grad = f.derivatives().head<kNumVariables>();
     for (int k = 0; k < m_; ++k) {
       c[k] = c_ad_[k].value();
-      jac.row(k) = c_ad_[k].derivatives().transpose();
+      jac.row(k) = c_ad_[k].derivatives().head<kNumVariables>().transpose();
     }
     std::copy(zbar, zbar + kNumVariables, last_.data());
     valid_ = true;

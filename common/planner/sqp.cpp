@@ -32,9 +32,13 @@ QpResult solve_subproblem(const Point& p, const Eigen::MatrixXd& B, const Eigen:
   const int m = static_cast<int>(p.c.size());
   const int nv = elastic ? n + 1 : n;
   const int nr = m + 2 * n + (elastic ? 1 : 0);
-  rows.setZero(nr, nv);
+  // Every entry is written below: the Jacobian block, zeros elsewhere (a whole
+  // setZero of the ~350 x 15 rows cost more than the copy itself).
+  rows.resize(nr, nv);
   rhs.resize(nr);
   rows.topLeftCorner(m, n) = -p.jac;
+  if (elastic) rows.col(n).head(m).setOnes();
+  rows.bottomRows(nr - m).setZero();
   rhs.head(m) = p.c;
   for (int i = 0; i < n; ++i) {
     rows(m + i, i) = 1.0;
@@ -47,7 +51,6 @@ QpResult solve_subproblem(const Point& p, const Eigen::MatrixXd& B, const Eigen:
   Eigen::VectorXd a = Eigen::VectorXd::Zero(nv);
   a.head(n) = p.grad;
   if (elastic) {
-    rows.col(n).head(m).setOnes();
     rows(nr - 1, n) = 1.0;  // t >= 0
     rhs[nr - 1] = 0.0;
     G(n, n) = 1.0;
