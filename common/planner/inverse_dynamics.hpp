@@ -66,8 +66,21 @@ TimeDual<S> dual_sqrt(const TimeDual<S>& a) {
 }
 }  // namespace detail
 
-// v = p-dot, a = p-ddot, j = p-dddot, each [north, east, down].
-template <class S>
+// Track and flight-path angles chi, gamma [rad] of a velocity (eq. 5.3.7), on values.
+struct TrackAndFlightPath {
+  double track, flight_path;
+};
+inline TrackAndFlightPath track_and_flight_path(double v_north, double v_east, double v_down) {
+  const double h = std::sqrt(v_north * v_north + v_east * v_east);
+  return {std::atan2(v_east, v_north), -std::atan2(v_down, h)};
+}
+
+// v = p-dot, a = p-ddot, j = p-dddot, each [north, east, down]. With
+// kAttitude false, track, flight_path and track_rate are left zero: the NLP's
+// rows need none of them and its L3 cost only their values, which it takes
+// from track_and_flight_path (the same bits), so the derivatives of two
+// atan2 and a division per point are not carried.
+template <class S, bool kAttitude = true>
 FlatState<S> inverse_dynamics(const S (&v)[3], const S (&a)[3], const S (&j)[3], const ModelConstants& k) {
   using std::atan2;
   using std::sqrt;
@@ -86,10 +99,14 @@ FlatState<S> inverse_dynamics(const S (&v)[3], const S (&a)[3], const S (&j)[3],
 
   FlatState<S> s;
   s.speed = vv.v;
-  s.track = atan2(v[1], v[0]);
-  s.flight_path = -atan2(v[2], h.v);
+  if constexpr (kAttitude) {
+    s.track = atan2(v[1], v[0]);
+    s.flight_path = -atan2(v[2], h.v);
+    s.track_rate = cross.v / h2.v;
+  } else {
+    s.track = s.flight_path = s.track_rate = S(0.0);
+  }
   s.speed_rate = (horiz_dot.v + v[2] * a[2]) / vv.v;
-  s.track_rate = cross.v / h2.v;
   s.flight_path_rate = (v[2] * horiz_dot.v - a[2] * h2.v) / (vv2.v * h.v);
   const S n2 = x.v * x.v + y.v * y.v;
   s.bank = atan2(y.v, x.v);

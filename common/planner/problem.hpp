@@ -267,7 +267,7 @@ S PlanningProblem::evaluate(const S* zbar, S* c, S* cost_terms) const {
       a[k] = pv.a;
       j[k] = pv.j;
     }
-    const FlatState<S> fs = inverse_dynamics(v, a, j, model_);
+    const FlatState<S> fs = inverse_dynamics<S, false>(v, a, j, model_);
     S* ci = c + kConstraintsPerPoint * i;
     ci[kThrottleMax] = detail::rel_max(fs.throttle, P.throttle_max);
     ci[kThrottleMin] = detail::rel_min(fs.throttle, P.throttle_min);
@@ -317,7 +317,8 @@ S PlanningProblem::evaluate(const S* zbar, S* c, S* cost_terms) const {
           conv_sum = conv_sum - w * rdot;                 // L2 (eq. 5.2.23)
           // L3 (eq. 5.2.25-5.2.30): converging and the intruder outside the FOR.
           // Piecewise constant: evaluated on values only.
-          const double mu = value_of(fs.bank), chi = value_of(fs.track), gam = value_of(fs.flight_path);
+          const TrackAndFlightPath attitude = track_and_flight_path(value_of(v[0]), value_of(v[1]), value_of(v[2]));
+          const double mu = value_of(fs.bank), chi = attitude.track, gam = attitude.flight_path;
           const double V = value_of(fs.speed), nz = value_of(fs.load_factor);
           const double alpha = (2.0 * nz * P.mass_kg * model_.g / (rho0_ * V * V * P.wing_area_m2) - P.cl0) /
                                P.cl_alpha_per_rad;  // eq. 5.2.26
