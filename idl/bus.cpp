@@ -25,6 +25,31 @@ dds_return_t check(dds_return_t rc, const std::string& what) {
   return rc;
 }
 
+// Takes every sample `reader` holds, 32 at a time on loan, and hands each
+// (sample, info) to visit; a loan is returned before the next take, so visit
+// copies what it keeps. `what` names the topic in messages.
+template <class Sample, class Visit>
+void take_each(dds_entity_t reader, const char* what, Visit&& visit) {
+  constexpr int kMax = 32;
+  for (;;) {
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const int got = dds_take(reader, samples, infos, kMax, kMax);
+    if (got < 0) check(got, std::string("dds_take(") + what + ")");  // the message is built on failure only
+    try {
+      for (int i = 0; i < got; ++i) visit(*static_cast<const Sample*>(samples[i]), infos[i]);
+    } catch (...) {
+      (void)dds_return_loan(reader, samples, got);
+      throw;
+    }
+    if (got > 0) {
+      const dds_return_t rc = dds_return_loan(reader, samples, got);
+      if (rc < 0) check(rc, std::string("dds_return_loan(") + what + ")");
+    }
+    if (got < kMax) break;
+  }
+}
+
 dds_duration_t to_duration(double seconds) {
   if (!(seconds < 1e9)) return DDS_INFINITY;
   return static_cast<dds_duration_t>(std::llround(std::max(0.0, seconds) * 1e9));
@@ -324,26 +349,17 @@ std::vector<JobBatch> WorkerEndpoint::wait_jobs(double timeout_s) {
   (void)n;
   check(dds_set_guardcondition(guard_, false), "dds_set_guardcondition");
   std::vector<JobBatch> out;
-  constexpr int kMax = 16;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const int got = check(dds_take(job_reader_, samples, infos, kMax, kMax), "dds_take(jobs)");
-    for (int i = 0; i < got; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto* c = static_cast<const cafarm_bus_JobBatch*>(samples[i]);
-      JobBatch b;
-      b.worker_id = from_id(c->worker_id);
-      b.campaign = from_id(c->campaign);
-      b.lease_id = c->lease_id;
-      b.jobs.reserve(c->jobs._length);
-      for (uint32_t k = 0; k < c->jobs._length; ++k)
-        b.jobs.push_back(Job{c->jobs._buffer[k].job_number, from_c(c->jobs._buffer[k].spec_json)});
-      if (b.worker_id == worker_id_) out.push_back(std::move(b));
-    }
-    if (got > 0) check(dds_return_loan(job_reader_, samples, got), "dds_return_loan(jobs)");
-    if (got < kMax) break;
-  }
+  take_each<cafarm_bus_JobBatch>(job_reader_, "jobs", [&](const cafarm_bus_JobBatch& c, const dds_sample_info_t& info) {
+    if (!info.valid_data) return;
+    JobBatch b;
+    b.worker_id = from_id(c.worker_id);
+    b.campaign = from_id(c.campaign);
+    b.lease_id = c.lease_id;
+    b.jobs.reserve(c.jobs._length);
+    for (uint32_t k = 0; k < c.jobs._length; ++k)
+      b.jobs.push_back(Job{c.jobs._buffer[k].job_number, from_c(c.jobs._buffer[k].spec_json)});
+    if (b.worker_id == worker_id_) out.push_back(std::move(b));
+  });
   return out;
 }
 
@@ -397,34 +413,26 @@ void CoordinatorEndpoint::add_readers(const std::string& identity, std::int32_t 
 void CoordinatorEndpoint::follow_identities() {
   if (publications_ == 0) return;
   const std::string prefix = farm_prefix(options_.farm) + ".workers.";
-  constexpr int kMax = 32;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const int got = check(dds_take(publications_, samples, infos, kMax, kMax), "dds_take(DCPSPublication)");
-    std::vector<std::string> partitions;
-    for (int i = 0; i < got; ++i) {
-      const auto* endpoint = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
-      if (!infos[i].valid_data || endpoint->topic_name == nullptr) continue;
-      if (std::strcmp(endpoint->topic_name, kStatusTopic) != 0 && std::strcmp(endpoint->topic_name, kResultTopic) != 0)
-        continue;
-      uint32_t n = 0;
-      char** names = nullptr;
-      if (!dds_qget_partition(endpoint->qos, &n, &names)) continue;
-      for (uint32_t k = 0; k < n; ++k) {
-        partitions.emplace_back(names[k]);
-        dds_free(names[k]);
-      }
-      dds_free(names);
-    }
-    if (got > 0) check(dds_return_loan(publications_, samples, got), "dds_return_loan(DCPSPublication)");
-    for (const std::string& partition : partitions) {
-      if (partition.compare(0, prefix.size(), prefix) != 0) continue;
-      const std::string identity = partition.substr(prefix.size());
-      if (identity_name_error(identity).empty() && readers_.count(identity) == 0)
-        add_readers(identity, entity_in(p_->handle, partition, false));
-    }
-    if (got < kMax) break;
+  std::vector<std::string> partitions;
+  take_each<dds_builtintopic_endpoint_t>(
+      publications_, "DCPSPublication", [&](const dds_builtintopic_endpoint_t& endpoint, const dds_sample_info_t& info) {
+        if (!info.valid_data || endpoint.topic_name == nullptr) return;
+        if (std::strcmp(endpoint.topic_name, kStatusTopic) != 0 && std::strcmp(endpoint.topic_name, kResultTopic) != 0)
+          return;
+        uint32_t n = 0;
+        char** names = nullptr;
+        if (!dds_qget_partition(endpoint.qos, &n, &names)) return;
+        for (uint32_t k = 0; k < n; ++k) {
+          partitions.emplace_back(names[k]);
+          dds_free(names[k]);
+        }
+        dds_free(names);
+      });
+  for (const std::string& partition : partitions) {
+    if (partition.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string identity = partition.substr(prefix.size());
+    if (identity_name_error(identity).empty() && readers_.count(identity) == 0)
+      add_readers(identity, entity_in(p_->handle, partition, false));
   }
 }
 
@@ -443,28 +451,19 @@ void CoordinatorEndpoint::wake() { (void)dds_set_guardcondition(guard_, true); }
 std::vector<StatusEvent> CoordinatorEndpoint::take_status() {
   follow_identities();
   std::vector<StatusEvent> out;
-  constexpr int kMax = 32;
   for (const auto& [identity, readers] : readers_) {
-    for (;;) {
-      void* samples[kMax] = {nullptr};
-      dds_sample_info_t infos[kMax];
-      const int got = check(dds_take(readers.status, samples, infos, kMax, kMax), "dds_take(status)");
-      for (int i = 0; i < got; ++i) {
-        const auto* c = static_cast<const cafarm_bus_WorkerStatus*>(samples[i]);
-        // An invalid sample (dispose, no writers) still carries the key.
-        if (infos[i].valid_data) out.push_back({StatusEvent::Kind::update, convert(*c), identity});
-        if (infos[i].instance_state != DDS_IST_ALIVE) {
-          StatusEvent e;
-          e.kind = infos[i].instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? StatusEvent::Kind::left
-                                                                          : StatusEvent::Kind::lost;
-          e.status.worker_id = from_id(c->worker_id);
-          e.identity = identity;
-          out.push_back(std::move(e));
-        }
+    take_each<cafarm_bus_WorkerStatus>(readers.status, "status", [&](const cafarm_bus_WorkerStatus& c,
+                                                                     const dds_sample_info_t& info) {
+      // An invalid sample (dispose, no writers) still carries the key.
+      if (info.valid_data) out.push_back({StatusEvent::Kind::update, convert(c), identity});
+      if (info.instance_state != DDS_IST_ALIVE) {
+        StatusEvent e;
+        e.kind = info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? StatusEvent::Kind::left : StatusEvent::Kind::lost;
+        e.status.worker_id = from_id(c.worker_id);
+        e.identity = identity;
+        out.push_back(std::move(e));
       }
-      if (got > 0) check(dds_return_loan(readers.status, samples, got), "dds_return_loan(status)");
-      if (got < kMax) break;
-    }
+    });
   }
   return out;
 }
@@ -472,31 +471,23 @@ std::vector<StatusEvent> CoordinatorEndpoint::take_status() {
 std::vector<ResultBatch> CoordinatorEndpoint::take_results() {
   follow_identities();
   std::vector<ResultBatch> out;
-  constexpr int kMax = 32;
   for (const auto& [identity, readers] : readers_) {
-    for (;;) {
-      void* samples[kMax] = {nullptr};
-      dds_sample_info_t infos[kMax];
-      const int got = check(dds_take(readers.results, samples, infos, kMax, kMax), "dds_take(results)");
-      for (int i = 0; i < got; ++i) {
-        if (!infos[i].valid_data) continue;
-        const auto* c = static_cast<const cafarm_bus_ResultBatch*>(samples[i]);
-        ResultBatch b;
-        b.worker_id = from_id(c->worker_id);
-        b.campaign = from_id(c->campaign);
-        b.lease_id = c->lease_id;
-        b.identity = identity;
-        b.results.reserve(c->results._length);
-        for (uint32_t k = 0; k < c->results._length; ++k) {
-          const cafarm_bus_Result& r = c->results._buffer[k];
-          b.results.push_back(Result{r.job_number, r.ok, from_c(r.spec_json), from_c(r.result_json), from_c(r.error),
-                                     r.elapsed_s});
-        }
-        out.push_back(std::move(b));
+    take_each<cafarm_bus_ResultBatch>(readers.results, "results", [&](const cafarm_bus_ResultBatch& c,
+                                                                      const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      ResultBatch b;
+      b.worker_id = from_id(c.worker_id);
+      b.campaign = from_id(c.campaign);
+      b.lease_id = c.lease_id;
+      b.identity = identity;
+      b.results.reserve(c.results._length);
+      for (uint32_t k = 0; k < c.results._length; ++k) {
+        const cafarm_bus_Result& r = c.results._buffer[k];
+        b.results.push_back(
+            Result{r.job_number, r.ok, from_c(r.spec_json), from_c(r.result_json), from_c(r.error), r.elapsed_s});
       }
-      if (got > 0) check(dds_return_loan(readers.results, samples, got), "dds_return_loan(results)");
-      if (got < kMax) break;
-    }
+      out.push_back(std::move(b));
+    });
   }
   return out;
 }
