@@ -492,6 +492,25 @@ TrajectorySample PlanningProblem::sample_at(const VecZ& zbar, double t_s) const 
   return sample_point(coef, t_s);
 }
 
+std::vector<KinematicSample> PlanningProblem::sample_kinematics(const VecZ& zbar, double dt_s) const {
+  const VecZ z = unscale(zbar);
+  std::array<std::array<double, 8>, 3> coef;
+  axis_coefficients(z.data(), coef);
+  const int steps = static_cast<int>(std::floor(params_.horizon_s / dt_s + 1e-9));
+  std::vector<KinematicSample> out(static_cast<std::size_t>(steps) + 1);
+  for (int s = 0; s <= steps; ++s) {
+    KinematicSample& ks = out[static_cast<std::size_t>(s)];
+    ks.t_s = std::min(params_.horizon_s, s * dt_s);
+    for (int k = 0; k < 3; ++k) {
+      const PolyValue<double> pv = poly_evaluate(coef[k], ks.t_s);
+      ks.position_m[k] = inputs_.host.position_m[k] + pv.p;
+      ks.velocity_mps[k] = pv.v;
+      ks.acceleration_mps2[k] = pv.a;
+    }
+  }
+  return out;
+}
+
 template <class Visit>
 void PlanningProblem::visit_positions(const VecZ& zbar, double dt_s, Visit&& visit) const {
   const VecZ z = unscale(zbar);

@@ -106,6 +106,15 @@ struct TrajectorySample {
   double throttle = 0.0, load_factor = 0.0, bank_rad = 0.0, bank_rate_rad_s = 0.0;
 };
 
+// A plan's kinematics alone (what sample() gives, without the inverse dynamics):
+// what the trajectory tracker follows.
+struct KinematicSample {
+  double t_s = 0.0;
+  Vec3 position_m = Vec3::Zero();  // absolute @frame N
+  Vec3 velocity_mps = Vec3::Zero();
+  Vec3 acceleration_mps2 = Vec3::Zero();
+};
+
 inline double value_of(double x) { return x; }
 template <class S>
 double value_of(const S& x) {
@@ -165,6 +174,8 @@ class PlanningProblem {
   // The sample of the plan at time t alone (what sample() gives at t): the warm
   // start and the advance need one instant, not the whole horizon.
   TrajectorySample sample_at(const VecZ& zbar, double t_s) const;
+  // sample()'s times, positions, velocities and accelerations, the same bits.
+  std::vector<KinematicSample> sample_kinematics(const VecZ& zbar, double dt_s) const;
   // Min over t in [0, t_f] (step dt) of sqrt(E(t)) of eq. 5.2.8 with the growing
   // axes: > 1 means outside the protected volume all the time.
   double min_volume_ratio(const VecZ& zbar, double dt_s) const;

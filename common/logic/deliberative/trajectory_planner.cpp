@@ -56,11 +56,11 @@ ResolutionPlan plan_resolution(const planner::Solver& solver, const Deliberative
   answer->result = solver.solve(answer->problem, budget, guess);
 
   // The resolution trajectory at the tracker's resolution, in absolute time.
-  const std::vector<planner::TrajectorySample> samples =
-      answer->problem.sample(answer->result.zbar, params.trajectory_sample_s);
+  const std::vector<planner::KinematicSample> samples =
+      answer->problem.sample_kinematics(answer->result.zbar, params.trajectory_sample_s);
   std::vector<TrajectoryPoint> points;
   points.reserve(samples.size());
-  for (const planner::TrajectorySample& s : samples) {
+  for (const planner::KinematicSample& s : samples) {
     points.push_back(TrajectoryPoint{projected.time_s + s.t_s, s.position_m, s.velocity_mps, s.acceleration_mps2});
   }
   ResolutionPlan plan;

@@ -129,6 +129,56 @@ TEST(PlannerInverseDynamics, ForwardIntegrationReproducesPositions) {
   }
 }
 
+// The cheaper samplers (issue 14) give exactly sample()'s numbers: one instant
+// (sample_at), the kinematics the tracker follows (sample_kinematics), and the
+// positions of min_volume_ratio / min_range_m; track_and_flight_path gives the
+// angles inverse_dynamics gives, and its NLP form leaves them out only.
+TEST(PlannerSampling, CheapSamplersGiveSamplesBitsExactly) {
+  const PlanningProblem pb(crossing_inputs(), PlannerParams{});
+  VecZ z = pb.unscale(pb.initial_guess());
+  z[2] = 15.0 * units::deg;
+  z[3] = -40.0;
+  z[9] = 0.03;
+  z[13] = 2.0 * units::deg;
+  const VecZ zb = pb.scale(z);
+  for (const double dt : {0.1, 0.5, 0.7, 30.0, 45.0}) {
+    const std::vector<TrajectorySample> full = pb.sample(zb, dt);
+    const std::vector<KinematicSample> kin = pb.sample_kinematics(zb, dt);
+    ASSERT_EQ(kin.size(), full.size()) << dt;
+    double min_range = 1e300;
+    for (std::size_t k = 0; k < full.size(); ++k) {
+      EXPECT_EQ(kin[k].t_s, full[k].t_s);
+      EXPECT_EQ(kin[k].position_m, full[k].position_m);
+      EXPECT_EQ(kin[k].velocity_mps, full[k].velocity_mps);
+      EXPECT_EQ(kin[k].acceleration_mps2, full[k].acceleration_mps2);
+      const TrajectorySample one = pb.sample_at(zb, full[k].t_s);
+      EXPECT_EQ(one.position_m, full[k].position_m);
+      EXPECT_EQ(one.jerk_mps3, full[k].jerk_mps3);
+      EXPECT_EQ(one.bank_rate_rad_s, full[k].bank_rate_rad_s);
+      EXPECT_EQ(one.track_rad, full[k].track_rad);
+      const TrackAndFlightPath angles = track_and_flight_path(full[k].velocity_mps.x(), full[k].velocity_mps.y(),
+                                                              full[k].velocity_mps.z());
+      EXPECT_EQ(angles.track, full[k].track_rad);
+      EXPECT_EQ(angles.flight_path, full[k].flight_path_rad);
+      const Vec3 d = pb.inputs().intruder.position_m + pb.inputs().intruder.velocity_mps * full[k].t_s - full[k].position_m;
+      min_range = std::min(min_range, d.norm());
+    }
+    EXPECT_EQ(pb.min_range_m(zb, dt), min_range) << dt;
+  }
+  // The NLP's form: the same bank, load factor, throttle and rates; no attitude angles.
+  const double v[3] = {70.0, 12.0, -3.0}, a[3] = {0.4, 1.5, 0.2}, j[3] = {0.01, -0.03, 0.02};
+  const FlatState<double> with = inverse_dynamics(v, a, j, pb.model());
+  const FlatState<double> without = inverse_dynamics<double, false>(v, a, j, pb.model());
+  EXPECT_EQ(without.bank, with.bank);
+  EXPECT_EQ(without.bank_rate, with.bank_rate);
+  EXPECT_EQ(without.load_factor, with.load_factor);
+  EXPECT_EQ(without.throttle, with.throttle);
+  EXPECT_EQ(without.speed_rate, with.speed_rate);
+  EXPECT_EQ(without.flight_path_rate, with.flight_path_rate);
+  EXPECT_EQ(without.track, 0.0);
+  EXPECT_EQ(without.track_rate, 0.0);
+}
+
 // ---------------------------------------------------------------------------
 // Constraint sign conventions.
 
