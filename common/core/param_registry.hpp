@@ -92,8 +92,9 @@ struct Field {
     switch (type) {
       case Type::boolean: return si != 0.0 ? "true" : "false";
       case Type::choice: {
-        const auto i = static_cast<std::size_t>(si);
-        return i < choices.size() ? "\"" + choices[i] + "\"" : number_text(si);
+        // An unknown choice is -1 (or any index out of range): its number, never a cast of it.
+        if (!(si >= 0.0 && si < static_cast<double>(choices.size()))) return number_text(si);
+        return "\"" + choices[static_cast<std::size_t>(si)] + "\"";
       }
       default: return number_text(si / unit.si);
     }
@@ -169,7 +170,11 @@ class Registry {
         if (names[i] == access(s)) return static_cast<double>(i);
       return -1.0;  // not an allowed name: check() refuses it
     };
-    f.set = [access, names](S& s, double v) { access(s) = names.at(static_cast<std::size_t>(v)); };
+    f.set = [access, names](S& s, double v) {
+      if (!(v >= 0.0 && v < static_cast<double>(names.size())))
+        throw std::out_of_range("choice index " + std::to_string(v) + " of " + std::to_string(names.size()));
+      access(s) = names[static_cast<std::size_t>(v)];
+    };
     fields_.push_back(std::move(f));
     return *this;
   }
@@ -234,8 +239,8 @@ class Registry {
         case Type::integer: j[f.member] = static_cast<std::int64_t>(v); break;
         case Type::boolean: j[f.member] = v != 0.0; break;
         case Type::choice: {
-          const auto i = static_cast<std::size_t>(v);
-          j[f.member] = v >= 0.0 && i < f.choices.size() ? f.choices[i] : std::string("?");
+          const bool known = v >= 0.0 && v < static_cast<double>(f.choices.size());
+          j[f.member] = known ? f.choices[static_cast<std::size_t>(v)] : std::string("?");
           break;
         }
       }

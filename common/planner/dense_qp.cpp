@@ -95,6 +95,8 @@ QpResult solve_dense_qp(const Eigen::MatrixXd& G, const Eigen::VectorXd& a, cons
   // Candidate rows (searched every pass) in a compact copy; the lazy rest is
   // searched only when every candidate is satisfied.
   std::vector<int> candidates, lazy;
+  candidates.reserve(static_cast<std::size_t>(m));
+  lazy.reserve(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) (-b[i] > options.lazy_slack ? lazy : candidates).push_back(i);
   RowMatrix Cc(static_cast<Eigen::Index>(candidates.size()), n);
   Eigen::VectorXd bc(static_cast<Eigen::Index>(candidates.size()));
@@ -131,6 +133,7 @@ QpResult solve_dense_qp(const Eigen::MatrixXd& G, const Eigen::VectorXd& a, cons
     }
     if (p < 0 && !lazy.empty()) {  // candidates satisfied: now the lazy rows
       std::vector<int> still_lazy;
+      still_lazy.reserve(lazy.size());
       const std::size_t before = candidates.size();
       for (int i : lazy) {
         const double si = C.row(i).dot(x) - b[i];
