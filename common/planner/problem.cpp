@@ -474,14 +474,21 @@ TrajectorySample PlanningProblem::sample_point(const std::array<std::array<doubl
   return ts;
 }
 
-std::vector<TrajectorySample> PlanningProblem::sample(const VecZ& zbar, double dt_s) const {
+// The plan's coefficients (from zbar) and its times t = 0, dt, ..., t_f,
+// handed to visit(coef, t): the one loop of sample, sample_kinematics and the
+// position-only measures below.
+template <class Visit>
+void PlanningProblem::visit_times(const VecZ& zbar, double dt_s, Visit&& visit) const {
   const VecZ z = unscale(zbar);
   std::array<std::array<double, 8>, 3> coef;
   axis_coefficients(z.data(), coef);
   const int steps = static_cast<int>(std::floor(params_.horizon_s / dt_s + 1e-9));
+  for (int s = 0; s <= steps; ++s) visit(coef, std::min(params_.horizon_s, s * dt_s));
+}
+
+std::vector<TrajectorySample> PlanningProblem::sample(const VecZ& zbar, double dt_s) const {
   std::vector<TrajectorySample> out;
-  out.reserve(static_cast<std::size_t>(steps) + 1);
-  for (int s = 0; s <= steps; ++s) out.push_back(sample_point(coef, std::min(params_.horizon_s, s * dt_s)));
+  visit_times(zbar, dt_s, [&](const auto& coef, double t_s) { out.push_back(sample_point(coef, t_s)); });
   return out;
 }
 
@@ -493,36 +500,27 @@ TrajectorySample PlanningProblem::sample_at(const VecZ& zbar, double t_s) const 
 }
 
 std::vector<KinematicSample> PlanningProblem::sample_kinematics(const VecZ& zbar, double dt_s) const {
-  const VecZ z = unscale(zbar);
-  std::array<std::array<double, 8>, 3> coef;
-  axis_coefficients(z.data(), coef);
-  const int steps = static_cast<int>(std::floor(params_.horizon_s / dt_s + 1e-9));
-  std::vector<KinematicSample> out(static_cast<std::size_t>(steps) + 1);
-  for (int s = 0; s <= steps; ++s) {
-    KinematicSample& ks = out[static_cast<std::size_t>(s)];
-    ks.t_s = std::min(params_.horizon_s, s * dt_s);
+  std::vector<KinematicSample> out;
+  visit_times(zbar, dt_s, [&](const auto& coef, double t_s) {
+    KinematicSample& ks = out.emplace_back();
+    ks.t_s = t_s;
     for (int k = 0; k < 3; ++k) {
-      const PolyValue<double> pv = poly_evaluate(coef[k], ks.t_s);
+      const PolyValue<double> pv = poly_evaluate(coef[k], t_s);
       ks.position_m[k] = inputs_.host.position_m[k] + pv.p;
       ks.velocity_mps[k] = pv.v;
       ks.acceleration_mps2[k] = pv.a;
     }
-  }
+  });
   return out;
 }
 
 template <class Visit>
 void PlanningProblem::visit_positions(const VecZ& zbar, double dt_s, Visit&& visit) const {
-  const VecZ z = unscale(zbar);
-  std::array<std::array<double, 8>, 3> coef;
-  axis_coefficients(z.data(), coef);
-  const int steps = static_cast<int>(std::floor(params_.horizon_s / dt_s + 1e-9));
-  for (int s = 0; s <= steps; ++s) {
-    const double t = std::min(params_.horizon_s, s * dt_s);
+  visit_times(zbar, dt_s, [&](const auto& coef, double t_s) {
     Vec3 position;
-    for (int k = 0; k < 3; ++k) position[k] = inputs_.host.position_m[k] + poly_position(coef[k], t);
-    visit(t, position);
-  }
+    for (int k = 0; k < 3; ++k) position[k] = inputs_.host.position_m[k] + poly_position(coef[k], t_s);
+    visit(t_s, position);
+  });
 }
 
 double PlanningProblem::min_volume_ratio(const VecZ& zbar, double dt_s) const {

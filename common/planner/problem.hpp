@@ -185,6 +185,8 @@ class PlanningProblem {
   template <class S>
   void axis_coefficients(const S* z, std::array<std::array<S, 8>, 3>& coef) const;
   TrajectorySample sample_point(const std::array<std::array<double, 8>, 3>& coef, double t_s) const;
+  template <class Visit>
+  void visit_times(const VecZ& zbar, double dt_s, Visit&& visit) const;
   // The plan's absolute positions at t = 0, dt, ..., t_f (sample()'s, without
   // the inverse dynamics), handed to visit(t, position).
   template <class Visit>
