@@ -29,11 +29,23 @@ const HostAircraft& default_host() {
   return host;
 }
 
-// What identifies a job's logic: the shorthand name, or kind and resolved parameters.
-std::string logic_key(const JobSpec& spec) {
-  if (spec.logic_kind.empty()) return spec.logic;
-  return spec.logic_kind + "\n" + spec.logic_parameters.dump();
-}
+// What identifies a job's logic (a shorthand name, or a kind and its resolved
+// parameters), kept per thread to check and build a logic once, not per job:
+// compared as values, so a job costs no serialisation of its parameters.
+struct LogicIdentity {
+  std::string logic, kind;
+  nlohmann::json parameters;
+  bool valid = false;
+  bool is(const JobSpec& spec) const {
+    return valid && spec.logic == logic && spec.logic_kind == kind && spec.logic_parameters == parameters;
+  }
+  void set(const JobSpec& spec) {
+    logic = spec.logic;
+    kind = spec.logic_kind;
+    parameters = spec.logic_parameters;
+    valid = true;
+  }
+};
 
 }  // namespace
 
@@ -61,8 +73,7 @@ void validate(const JobSpec& spec) {
   // The logic is checked once per thread and logic (its validation builds
   // every message eagerly); a logic that failed is re-checked each time.
   check(spec.logic_kind.empty() || !spec.logic.empty(), "logic: the label must not be empty");
-  thread_local std::string last_valid_logic;
-  const std::string key = logic_key(spec);
+  thread_local LogicIdentity last_valid_logic;
   if (spec.plugin) {
     // A plug-in's label names no built-in logic; its file is checked when it is loaded (fresh_logic).
     try {
@@ -74,13 +85,13 @@ void validate(const JobSpec& spec) {
     }
     check(spec.logic_kind.empty(), "logic_kind: a plug-in job has none (its logic is `plugin`)");
     for (const std::string& e : plugin_spec_problems(*spec.plugin)) errors.push_back(e);
-  } else if (key != last_valid_logic) {
+  } else if (!last_valid_logic.is(spec)) {
     try {
       if (spec.logic_kind.empty())
         validate_logic_name(spec.logic);
       else
         validate_logic(spec.logic_kind, spec.logic_parameters);
-      last_valid_logic = key;
+      last_valid_logic.set(spec);
     } catch (const std::invalid_argument& e) {
       errors.push_back(std::string("logic: ") + e.what());
     }
@@ -104,13 +115,12 @@ std::unique_ptr<CollisionAvoidanceLogic> build_logic(const JobSpec& spec) {
 std::unique_ptr<CollisionAvoidanceLogic> fresh_logic(const JobSpec& spec) {
   // A plug-in instance is made by its library for every run (its file's hash checked, logic/plugin/).
   if (spec.plugin) return make_plugin_logic(spec.plugin->path, spec.plugin->parameters_json, spec.plugin->sha256);
-  thread_local std::string prototype_key;
+  thread_local LogicIdentity prototype_identity;
   thread_local std::unique_ptr<CollisionAvoidanceLogic> prototype;
-  const std::string key = logic_key(spec);
-  if (prototype == nullptr || key != prototype_key) {
+  if (prototype == nullptr || !prototype_identity.is(spec)) {
     prototype.reset();
     prototype = build_logic(spec);
-    prototype_key = key;
+    prototype_identity.set(spec);
   }
   if (const auto* baseline = dynamic_cast<const BaselineLogic*>(prototype.get()))
     return std::make_unique<BaselineLogic>(*baseline);
