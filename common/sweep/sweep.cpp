@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -162,9 +163,11 @@ ConditionSpec parse_condition(const toml::table& t, const std::string& path, std
   return c;
 }
 
-// A [[logics]] table: a shorthand (no `kind`: `name` is a shorthand name) or
-// a kind with its parameters, resolved over the kind's defaults.
-SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std::string_view origin) {
+// A [[logics]] table: a shorthand (no `kind`: `name` is a shorthand name), a
+// kind with its parameters resolved over the kind's defaults, or a plug-in
+// (kind "plugin": its spec goes to `plugin`, its file is loaded by load_sweep).
+SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std::string_view origin,
+                             std::optional<PluginSpec>& plugin) {
   SweepLogic l;
   l.name = require_string(t, "name", path + ".name", origin);
   if (t.get("kind") == nullptr) {
@@ -191,8 +194,24 @@ SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std:
                 "name, kind and the parameters of `cafarm logics --kind deliberative`");
     if (const auto errors = p.validate(); !errors.empty()) fail(origin, "'" + path + "': " + joined_messages(errors));
     l.parameters = deliberative_registry().to_json(p);
-  } else {
-    fail(origin, "'" + path + ".kind' = \"" + kind + "\": a plug-in table is read by parse_sweep");  // unreachable
+  } else {  // plugin
+    try {
+      check_logic_name_length(l.name);
+    } catch (const std::invalid_argument& e) {
+      fail(origin, "'" + path + ".name': " + e.what());
+    }
+    // A plug-in's label never reads as a built-in logic: a store's logic names stay unambiguous.
+    bool builtin = true;
+    try {
+      validate_logic_name(l.name);
+    } catch (const std::invalid_argument&) {
+      builtin = false;
+    }
+    if (builtin)
+      fail(origin, "'" + path + ".name' = \"" + l.name + "\" is a built-in logic's name: give the plug-in a name of its own");
+    plugin = parse_plugin_logic(t, path, origin);
+    l.kind = kind;
+    return l;
   }
   l.kind = kind;
   // A table named like a shorthand must be that shorthand: then it is stored
@@ -314,36 +333,20 @@ Sweep parse_sweep(std::string_view toml_text, std::string_view origin) {
   i = 0;
   for (const auto& node : *logics->as_array()) {
     const std::string path = "logics[" + std::to_string(i++) + "]";
-    if (const toml::table* table = node.as_table(); table != nullptr && table->get("kind") != nullptr &&
-                                                     table->get("kind")->value_or(std::string()) == "plugin") {
-      // A plug-in (sweep/plugin_logic.hpp): its file is loaded by load_sweep, not here.
-      std::string name = require_string(*table, "name", path + ".name", origin);
-      try {
-        check_logic_name_length(name);
-      } catch (const std::invalid_argument& e) {
-        fail(origin, "'" + path + ".name': " + e.what());
-      }
-      // A plug-in's label never reads as a built-in logic: a store's logic names stay unambiguous.
-      bool builtin = true;
-      try {
-        validate_logic_name(name);
-      } catch (const std::invalid_argument&) {
-        builtin = false;
-      }
-      if (builtin)
-        fail(origin, "'" + path + ".name' = \"" + name + "\" is a built-in logic's name: give the plug-in a name of its own");
-      if (!seen.insert(name).second) fail(origin, "'" + path + ".name' = \"" + name + "\" is listed twice");
-      sweep.plugins[name] = parse_plugin_logic(*table, path, origin);
-      sweep.logics.push_back({std::move(name), "plugin", nlohmann::json()});
-      continue;
-    }
     SweepLogic logic;
+    std::optional<PluginSpec> plugin;
     if (node.is_table()) {
-      logic = parse_logic_table(*node.as_table(), path, origin);
+      logic = parse_logic_table(*node.as_table(), path, origin, plugin);
     } else {
       if (!node.is_string() || node.as_string()->get().empty())
         fail(origin, "'" + path + "' must be a logic name string or a table");
       logic.name = node.as_string()->get();
+    }
+    if (plugin) {
+      if (!seen.insert(logic.name).second) fail(origin, "'" + path + ".name' = \"" + logic.name + "\" is listed twice");
+      sweep.plugins[logic.name] = std::move(*plugin);
+      sweep.logics.push_back(std::move(logic));
+      continue;
     }
     // A shorthand is checked against the logic factory when the job is validated, and so is a table.
     JobSpec probe;
