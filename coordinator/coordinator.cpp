@@ -60,7 +60,8 @@ class Coordinator {
         options_(options),
         out_(options.out ? *options.out : std::cerr),
         campaign_(store_.campaign(id)),
-        cost_(campaign_.sweep.conditions.size(), campaign_.sweep.logics.size(), campaign_.sweep.encounter_count) {
+        cost_(campaign_.sweep.conditions.size(), campaign_.sweep.logics.size(), campaign_.sweep.encounter_count),
+        group_specs_(campaign_.sweep.conditions.size() * campaign_.sweep.logics.size()) {
     const std::vector<store::JobState> states = store_.job_states(id);
     states_.resize(states.size());
     for (std::size_t j = 0; j < states.size(); ++j) {
@@ -370,9 +371,16 @@ class Coordinator {
     requeue(job);
   }
 
-  const std::string& expected_spec(std::uint64_t job) {
-    spec_cache_ = nlohmann::json(campaign_.sweep.job(job)).dump();
-    return spec_cache_;
+  // The JobSpec JSON of a (condition, logic) group, encounter_index 0, as
+  // job batches carry it (farm.idl JobBatch.specs); made once per group.
+  const std::string& group_spec(std::uint64_t group) {
+    std::string& text = group_specs_.at(group);
+    if (text.empty()) {
+      JobSpec spec = campaign_.sweep.job(group * campaign_.sweep.encounter_count);
+      spec.encounter_index = 0;
+      text = nlohmann::json(spec).dump();
+    }
+    return text;
   }
 
   void handle_results() {
@@ -400,7 +408,9 @@ class Coordinator {
       if (wit != workers_.end() && (wit->second.batches.count(batch.lease_id) > 0 ||
                                     wit->second.expired_leases.count(batch.lease_id) > 0))
         wit->second.expired_leases.clear();
-      for (bus::Result& r : batch.results) accept(batch.worker_id, batch.lease_id, r);
+      // The group each echoed spec was found equal to (compared once per batch, not per job).
+      std::vector<std::optional<std::uint64_t>> spec_group(batch.specs_run.size());
+      for (bus::Result& r : batch.results) accept(batch.worker_id, batch.lease_id, batch.specs_run, spec_group, r);
       // Jobs of this batch that came back unanswered (worker stopping): re-issue now.
       if (wit != workers_.end()) {
         auto bit = wit->second.batches.find(batch.lease_id);
@@ -412,7 +422,8 @@ class Coordinator {
     }
   }
 
-  void accept(const std::string& worker, std::uint64_t lease_id, bus::Result& r) {
+  void accept(const std::string& worker, std::uint64_t lease_id, const std::vector<std::string>& specs_run,
+              std::vector<std::optional<std::uint64_t>>& spec_group, bus::Result& r) {
     const std::uint64_t job = r.job_number;
     if (job >= states_.size()) return reject(worker, "job " + std::to_string(job) + " is not in the campaign");
     if (states_[job] == kDone) {
@@ -426,30 +437,34 @@ class Coordinator {
     if (!leases_.held_by(job, worker, lease_id))
       return reject(worker, "job " + std::to_string(job) + " is not leased to it under lease " +
                                 std::to_string(lease_id) + " (a stranger's, or a late answer of an expired or earlier lease)");
-    if (r.spec_json != expected_spec(job))
-      return reject_from_holder(worker, job, "job " + std::to_string(job) + " ran " + r.spec_json.substr(0, 300) +
-                                                 ", expected " + spec_cache_);
+    // What it ran: its batch's spec of the job's group, as the worker read it, and the job's encounter.
+    const std::uint64_t group = cost_.group_of(job);
+    if (r.spec >= specs_run.size())
+      return reject_from_holder(worker, job, "job " + std::to_string(job) + " names spec " + std::to_string(r.spec) +
+                                                 " of the " + std::to_string(specs_run.size()) + " it echoed");
+    if (spec_group[r.spec] != group) {
+      if (specs_run[r.spec] != group_spec(group))
+        return reject_from_holder(worker, job, "job " + std::to_string(job) + " ran " + specs_run[r.spec].substr(0, 300) +
+                                                   ", expected " + group_spec(group));
+      spec_group[r.spec] = group;
+    }
+    const std::uint64_t encounter = job % campaign_.sweep.encounter_count;
+    if (r.encounter_index != encounter)
+      return reject_from_holder(worker, job, "job " + std::to_string(job) + " ran encounter " +
+                                                 std::to_string(r.encounter_index) + ", expected " +
+                                                 std::to_string(encounter));
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
     stored.elapsed_s = r.elapsed_s;
     stored.ok = r.ok;
     if (r.ok) {
-      if (r.result_json.size() > bus::kMaxResultText)
-        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": result text of " +
-                                                   std::to_string(r.result_json.size()) + " bytes (allowed " +
-                                                   std::to_string(bus::kMaxResultText) + ")");
-      try {
-        stored.result = nlohmann::json::parse(r.result_json).get<JobResult>();
-      } catch (const std::exception& e) {
-        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": unreadable result (" + e.what() + ")");
-      }
-      stored.canonical = canonical_result(stored.result);
-      if (stored.canonical != r.result_json)
-        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": result text is not canonical");
-      // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46).
+      stored.result = r.result;
+      // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46;
+      // the typed fields could carry any double: every one must be finite).
       if (const std::vector<std::string> problems = result_problems(stored.result); !problems.empty())
         return reject_from_holder(worker, job, "job " + std::to_string(job) + ": impossible result: " + problems.front());
+      stored.canonical = canonical_result(stored.result);
     } else {
       // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
       stored.error = r.error.size() <= kMaxErrorText
@@ -657,13 +672,22 @@ class Coordinator {
         batch.lease_id = leases_.new_lease_id();
         std::uint64_t job = 0;
         if (w.held() > 0 && holds_isolated(w)) continue;  // an isolated job runs alone
+        std::vector<std::uint64_t> batch_groups;  // the group of each of batch.specs
         while (batch.jobs.size() < limit && next_pending(job, id)) {
           // A job of a lost worker goes out alone (lost_holder), so a crash names it.
           if (isolated_.count(job) > 0 && (!batch.jobs.empty() || w.held() > 0)) {
             retry_.push_front(job);
             break;
           }
-          batch.jobs.push_back({job, expected_spec(job)});
+          // Each group's spec goes once into the batch; a job names its entry.
+          const std::uint64_t group = cost_.group_of(job);
+          auto spec = std::find(batch_groups.begin(), batch_groups.end(), group);
+          if (spec == batch_groups.end()) {
+            batch.specs.push_back(group_spec(group));
+            spec = batch_groups.insert(batch_groups.end(), group);
+          }
+          batch.jobs.push_back({job, job % campaign_.sweep.encounter_count,
+                                static_cast<std::uint32_t>(spec - batch_groups.begin())});
           if (isolated_.count(job) > 0) break;
         }
         if (batch.jobs.empty()) continue;  // nothing this worker may run (another may)
@@ -782,7 +806,7 @@ class Coordinator {
   std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0, impostors_logged_ = 0;
   bool hinted_ = false;
   bool warned_unsecured_hosts_ = false;  // the unsecured-farm-across-hosts warning, once
-  std::string spec_cache_;
+  std::vector<std::string> group_specs_;  // group_spec(): empty until first needed
   Clock::time_point start_;
 };
 

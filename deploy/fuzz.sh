@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes the text a campaign takes from outside (issue 13) with libFuzzer:
-# the sweep parser, the worker's job-spec parser and the coordinator's result
-# parser, each for SECONDS (default 60), with AddressSanitizer and
+# the sweep parser, the worker's job-spec parser and the coordinator's check
+# of a result's typed fields, each for SECONDS (default 60), with AddressSanitizer and
 # UndefinedBehaviorSanitizer on the instrumented simulation library
 # (deploy/sanitized-build.sh: clang, Debian's libclang-rt-14-dev); the
 # seed corpora are in tests/fuzz/corpus/. Any crash, hang (> 10 s on one

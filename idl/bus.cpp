@@ -66,6 +66,81 @@ std::string from_id(const char (&src)[64]) { return std::string(src, strnlen(src
 char* c_str(const std::string& s) { return const_cast<char*>(s.c_str()); }
 std::string from_c(const char* s) { return s == nullptr ? std::string() : std::string(s); }
 
+// A sequence<string> viewing `texts` (which must outlive the write); `pointers` holds the buffer.
+dds_sequence_string string_sequence(const std::vector<std::string>& texts, std::vector<char*>& pointers) {
+  pointers.resize(texts.size());
+  for (std::size_t i = 0; i < texts.size(); ++i) pointers[i] = c_str(texts[i]);
+  dds_sequence_string q{};
+  q._maximum = q._length = static_cast<uint32_t>(pointers.size());
+  q._buffer = pointers.data();
+  q._release = false;
+  return q;
+}
+
+std::vector<std::string> from_c(const dds_sequence_string& q) {
+  std::vector<std::string> out;
+  out.reserve(q._length);
+  for (uint32_t k = 0; k < q._length; ++k) out.push_back(from_c(q._buffer[k]));
+  return out;
+}
+
+// JobResult <-> its wire form (farm.idl JobResult), field for field.
+cafarm_bus_JobResult to_wire(const JobResult& r) {
+  cafarm_bus_JobResult w{};
+  w.nmac_unequipped = r.nmac_unequipped;
+  w.nmac = r.nmac;
+  w.alert = r.alert;
+  w.outcome = static_cast<uint8_t>(r.outcome);
+  w.min_horizontal_m = r.min_horizontal_m;
+  w.min_vertical_m = r.min_vertical_m;
+  w.min_horizontal_unequipped_m = r.min_horizontal_unequipped_m;
+  w.min_vertical_unequipped_m = r.min_vertical_unequipped_m;
+  w.conflicts = r.conflicts;
+  w.clear_of_conflict = r.clear_of_conflict;
+  w.feedback_availability = r.feedback_availability;
+  w.feedback_error = r.feedback_error;
+  w.first_alert_s = r.first_alert_s;
+  w.first_alert_tcpa_s = r.first_alert_tcpa_s;
+  w.first_alert_range_h_m = r.first_alert_range_h_m;
+  w.first_alert_range_v_m = r.first_alert_range_v_m;
+  w.host_turning = r.host_turning;
+  w.host_horizontally_accelerating = r.host_horizontally_accelerating;
+  w.host_vertically_accelerating = r.host_vertically_accelerating;
+  w.intruder_turning = r.intruder_turning;
+  w.intruder_horizontally_accelerating = r.intruder_horizontally_accelerating;
+  w.intruder_vertically_accelerating = r.intruder_vertically_accelerating;
+  return w;
+}
+
+// An outcome octet outside Outcome's values is kept as it came (Outcome has
+// uint8_t underneath): result_problems refuses it, as it disagrees with the flags.
+JobResult from_wire(const cafarm_bus_JobResult& w) {
+  JobResult r;
+  r.nmac_unequipped = w.nmac_unequipped;
+  r.nmac = w.nmac;
+  r.alert = w.alert;
+  r.outcome = static_cast<Outcome>(w.outcome);
+  r.min_horizontal_m = w.min_horizontal_m;
+  r.min_vertical_m = w.min_vertical_m;
+  r.min_horizontal_unequipped_m = w.min_horizontal_unequipped_m;
+  r.min_vertical_unequipped_m = w.min_vertical_unequipped_m;
+  r.conflicts = w.conflicts;
+  r.clear_of_conflict = w.clear_of_conflict;
+  r.feedback_availability = w.feedback_availability;
+  r.feedback_error = w.feedback_error;
+  r.first_alert_s = w.first_alert_s;
+  r.first_alert_tcpa_s = w.first_alert_tcpa_s;
+  r.first_alert_range_h_m = w.first_alert_range_h_m;
+  r.first_alert_range_v_m = w.first_alert_range_v_m;
+  r.host_turning = w.host_turning;
+  r.host_horizontally_accelerating = w.host_horizontally_accelerating;
+  r.host_vertically_accelerating = w.host_vertically_accelerating;
+  r.intruder_turning = w.intruder_turning;
+  r.intruder_horizontally_accelerating = w.intruder_horizontally_accelerating;
+  r.intruder_vertically_accelerating = w.intruder_vertically_accelerating;
+  return r;
+}
+
 // A QoS object created and deleted on the spot.
 class Qos {
  public:
@@ -328,9 +403,10 @@ void WorkerEndpoint::publish_results(const ResultBatch& batch) {
   for (std::size_t i = 0; i < results.size(); ++i) {
     const Result& r = batch.results[i];
     results[i].job_number = r.job_number;
+    results[i].encounter_index = r.encounter_index;
+    results[i].spec = r.spec;
     results[i].ok = r.ok;
-    results[i].spec_json = c_str(r.spec_json);
-    results[i].result_json = c_str(r.result_json);
+    if (r.ok) results[i].job_result = to_wire(r.result);
     results[i].error = c_str(r.error);
     results[i].elapsed_s = r.elapsed_s;
   }
@@ -338,6 +414,8 @@ void WorkerEndpoint::publish_results(const ResultBatch& batch) {
   copy_id(c.worker_id, batch.worker_id, "worker id");
   copy_id(c.campaign, batch.campaign, "campaign token");
   c.lease_id = batch.lease_id;
+  std::vector<char*> specs;
+  c.specs_run = string_sequence(batch.specs_run, specs);
   c.results._maximum = c.results._length = static_cast<uint32_t>(results.size());
   c.results._buffer = results.data();
   c.results._release = false;
@@ -355,9 +433,12 @@ std::vector<JobBatch> WorkerEndpoint::wait_jobs(double timeout_s) {
     b.worker_id = from_id(c.worker_id);
     b.campaign = from_id(c.campaign);
     b.lease_id = c.lease_id;
+    b.specs = from_c(c.specs);
     b.jobs.reserve(c.jobs._length);
-    for (uint32_t k = 0; k < c.jobs._length; ++k)
-      b.jobs.push_back(Job{c.jobs._buffer[k].job_number, from_c(c.jobs._buffer[k].spec_json)});
+    for (uint32_t k = 0; k < c.jobs._length; ++k) {
+      const cafarm_bus_Job& j = c.jobs._buffer[k];
+      b.jobs.push_back(Job{j.job_number, j.encounter_index, j.spec});
+    }
     if (b.worker_id == worker_id_) out.push_back(std::move(b));
   });
   return out;
@@ -480,11 +561,18 @@ std::vector<ResultBatch> CoordinatorEndpoint::take_results() {
       b.campaign = from_id(c.campaign);
       b.lease_id = c.lease_id;
       b.identity = identity;
+      b.specs_run = from_c(c.specs_run);
       b.results.reserve(c.results._length);
       for (uint32_t k = 0; k < c.results._length; ++k) {
         const cafarm_bus_Result& r = c.results._buffer[k];
-        b.results.push_back(
-            Result{r.job_number, r.ok, from_c(r.spec_json), from_c(r.result_json), from_c(r.error), r.elapsed_s});
+        Result& x = b.results.emplace_back();
+        x.job_number = r.job_number;
+        x.encounter_index = r.encounter_index;
+        x.spec = r.spec;
+        x.ok = r.ok;
+        if (r.ok) x.result = from_wire(r.job_result);
+        x.error = from_c(r.error);
+        x.elapsed_s = r.elapsed_s;
       }
       out.push_back(std::move(b));
     });
@@ -517,12 +605,15 @@ void CoordinatorEndpoint::send_jobs(const JobBatch& batch) {
   std::vector<cafarm_bus_Job> jobs(batch.jobs.size());
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     jobs[i].job_number = batch.jobs[i].job_number;
-    jobs[i].spec_json = c_str(batch.jobs[i].spec_json);
+    jobs[i].encounter_index = batch.jobs[i].encounter_index;
+    jobs[i].spec = batch.jobs[i].spec;
   }
   cafarm_bus_JobBatch c{};
   copy_id(c.worker_id, batch.worker_id, "worker id");
   copy_id(c.campaign, batch.campaign, "campaign token");
   c.lease_id = batch.lease_id;
+  std::vector<char*> specs;
+  c.specs = string_sequence(batch.specs, specs);
   c.jobs._maximum = c.jobs._length = static_cast<uint32_t>(jobs.size());
   c.jobs._buffer = jobs.data();
   c.jobs._release = false;

@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include "sim/job.hpp"
+
 namespace cafarm::bus {
 
 class DdsError : public std::runtime_error {
@@ -21,7 +23,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline constexpr std::int32_t kProtocolVersion = 3;  // = PROTOCOL_VERSION in farm.idl
+inline constexpr std::int32_t kProtocolVersion = 4;  // = PROTOCOL_VERSION in farm.idl
 
 enum class WorkerState : std::uint8_t { idle = 0, busy = 1, stopping = 2 };
 
@@ -40,22 +42,26 @@ struct WorkerStatus {
 
 struct Job {
   std::uint64_t job_number = 0;
-  std::string spec_json;
+  std::uint64_t encounter_index = 0;  // JobSpec::encounter_index
+  std::uint32_t spec = 0;             // index into JobBatch::specs
 };
 
 struct JobBatch {
   std::string worker_id;
   std::string campaign;
   std::uint64_t lease_id = 0;  // the lease of its jobs (farm.idl): results must carry it back
+  // JobSpec JSON of each (condition, logic) group, encounter_index 0 (farm.idl).
+  std::vector<std::string> specs;
   std::vector<Job> jobs;
 };
 
 struct Result {
   std::uint64_t job_number = 0;
+  std::uint64_t encounter_index = 0;  // the encounter it ran
+  std::uint32_t spec = 0;             // the JobBatch::specs entry it ran
   bool ok = false;
-  std::string spec_json;
-  std::string result_json;  // canonical result text when ok
-  std::string error;        // exception text when !ok
+  JobResult result;   // when ok
+  std::string error;  // exception text when !ok
   double elapsed_s = 0.0;
 };
 
@@ -63,6 +69,7 @@ struct ResultBatch {
   std::string worker_id;
   std::string campaign;
   std::uint64_t lease_id = 0;  // JobBatch::lease_id of the batch answered
+  std::vector<std::string> specs_run;  // each JobBatch::specs entry as the worker read it
   std::vector<Result> results;
   // Coordinator side, with DDS Security: the identity whose partition it was
   // read from (only that identity may publish there); empty when unsecured.
@@ -140,13 +147,11 @@ std::string this_host_name();
 // with DDS Security "<identity>.<suffix>", speaks_for), else why not.
 std::string worker_id_error(const Security& security, const std::string& worker_id);
 
-// Longest job spec a worker parses, and longest result text the coordinator
-// parses [bytes]: a shorthand logic's spec is a few hundred bytes, a [[logics]]
-// table's carries its resolved parameters (about 10 kB for a deliberative
-// logic); a result is about 1 kB (issue 13:
-// no sample may make a process parse megabytes).
+// Longest job spec a worker parses [bytes]: a shorthand logic's spec is a few
+// hundred bytes, a [[logics]] table's carries its resolved parameters (about
+// 6 kB for a deliberative logic; issue 13: no sample may make a process parse
+// megabytes). Results carry no text to parse (farm.idl JobResult).
 inline constexpr std::size_t kMaxSpecText = 65536;
-inline constexpr std::size_t kMaxResultText = 65536;
 
 class Participant;  // defined in bus.cpp
 

@@ -253,6 +253,7 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
       migrate_older();
     }
     if (mode != Mode::read_only) exec("PRAGMA synchronous = NORMAL");
+    exec("PRAGMA cache_size = -65536");
   } catch (...) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -662,10 +663,18 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
                "host_horizontally_accelerating, host_vertically_accelerating, intruder_turning, "
                "intruder_horizontally_accelerating, intruder_vertically_accelerating) VALUES "
                "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-      // The job row gives the result's group for the totals.
-      Stmt done(db_,
-                "UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ? "
-                "RETURNING condition_id, logic_id");
+      // A result's group for the totals, from its job number (schema_v1.sql:
+      // job = (condition_id * logics + logic_id) * encounter_count + encounter_index).
+      // Not read back from the job row: UPDATE .. RETURNING builds a temporary
+      // table per statement, a third of the statement's cost.
+      Stmt shape(db_,
+                 "SELECT encounter_count, (SELECT count(*) FROM logics WHERE campaign_id = ?1) FROM campaigns "
+                 "WHERE campaign_id = ?1");
+      shape.bind(1, id);
+      if (!shape.step()) throw StoreError(path_ + ": no campaign " + std::to_string(id));
+      const std::int64_t encounters = std::max<std::int64_t>(1, shape.i64(0));
+      const std::int64_t logics = std::max<std::int64_t>(1, shape.i64(1));
+      Stmt done(db_, "UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ?");
       TotalsAdder totals(db_, id);
       for (const StoredResult& r : batch.results) {
         ins.bind(1, id).bind(2, r.job).bind(3, r.worker_id).bind(4, r.elapsed_s).bind(5, now);
@@ -689,9 +698,12 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
           continue;
         }
         done.bind(1, std::string(r.ok ? "done" : "failed")).bind(2, r.worker_id).bind(3, id).bind(4, r.job);
+        done.run();
         // A result without a job row is in no group, as in the views of version 3.
-        if (done.step()) totals.add({done.i64(0), done.i64(1)}, r);
-        done.reset();
+        if (sqlite3_changes(db_) > 0) {
+          const auto group = static_cast<std::int64_t>(r.job) / encounters;
+          totals.add({group / logics, group % logics}, r);
+        }
       }
       totals.flush();
     }

@@ -7,7 +7,7 @@
 #include <random>
 #include <sstream>
 
-#include "evaluation/digest.hpp"
+#include <nlohmann/json.hpp>
 
 namespace cafarm::farm {
 
@@ -30,23 +30,41 @@ std::string make_worker_id(const bus::Security& security) {
   return s.str().substr(0, bus::kMaxIdLength);
 }
 
-bus::Result run_one(const JobRunner& runner, const bus::Job& job) {
-  bus::Result r;
-  r.job_number = job.job_number;
-  // Not echoed back whole when it is too long to be a job (the error says so).
-  r.spec_json = job.spec_json.size() <= bus::kMaxSpecText ? job.spec_json : job.spec_json.substr(0, 256);
-  const auto start = Clock::now();
+BatchSpec read_batch_spec(const std::string& text) {
+  BatchSpec b;
+  // Echoed back whole only when it could be a spec (the error says why not).
+  b.echo = text.size() <= bus::kMaxSpecText ? text : text.substr(0, 256);
   try {
     // A job spec is at most kMaxSpecText (a resolved logic table included): a longer one is refused unparsed.
-    if (job.spec_json.size() > bus::kMaxSpecText)
-      throw std::invalid_argument("job spec of " + std::to_string(job.spec_json.size()) + " bytes: allowed at most " +
+    if (text.size() > bus::kMaxSpecText)
+      throw std::invalid_argument("job spec of " + std::to_string(text.size()) + " bytes: allowed at most " +
                                   std::to_string(bus::kMaxSpecText));
-    JobSpec spec = nlohmann::json::parse(job.spec_json).get<JobSpec>();
-    // Echo what was actually run, so the coordinator can check it against its job table.
-    r.spec_json = nlohmann::json(spec).dump();
-    validate(spec);
-    const JobResult result = runner(spec);
-    r.result_json = canonical_result(result);
+    JobSpec spec = nlohmann::json::parse(text).get<JobSpec>();
+    // Echo what is actually run, so the coordinator can check it against its job table.
+    b.echo = nlohmann::json(spec).dump();
+    validate(spec);  // nothing it checks depends on the encounter index
+    b.spec = std::move(spec);
+  } catch (const std::exception& e) {
+    b.error = e.what();
+    if (b.error.empty()) b.error = "unknown error";
+  }
+  return b;
+}
+
+bus::Result run_one(const JobRunner& runner, std::vector<BatchSpec>& specs, const bus::Job& job) {
+  bus::Result r;
+  r.job_number = job.job_number;
+  r.encounter_index = job.encounter_index;
+  r.spec = job.spec;
+  const auto start = Clock::now();
+  try {
+    if (job.spec >= specs.size())
+      throw std::invalid_argument("job " + std::to_string(job.job_number) + " names spec " + std::to_string(job.spec) +
+                                  " of a batch of " + std::to_string(specs.size()));
+    BatchSpec& b = specs[job.spec];
+    if (!b.spec) throw std::invalid_argument(b.error);
+    b.spec->encounter_index = job.encounter_index;
+    r.result = runner(*b.spec);
     r.ok = true;
   } catch (const std::exception& e) {
     r.ok = false;
@@ -106,12 +124,18 @@ int Worker::run() {
       results.worker_id = options_.worker_id;
       results.campaign = batch.campaign;
       results.lease_id = batch.lease_id;  // only the lease holder's answer counts
+      std::vector<BatchSpec> specs;
+      specs.reserve(batch.specs.size());
+      for (const std::string& text : batch.specs) {
+        specs.push_back(read_batch_spec(text));
+        results.specs_run.push_back(specs.back().echo);
+      }
       results.results.reserve(batch.jobs.size());
       for (const bus::Job& job : batch.jobs) {
         // On SIGTERM, finish the job in hand and send what is done; the
         // coordinator re-issues the rest of the batch.
         if (stopping()) break;
-        bus::Result r = run_one(runner_, job);
+        bus::Result r = run_one(runner_, specs, job);
         status.busy_s += r.elapsed_s;
         ++status.jobs_done;
         if (!r.ok) ++status.jobs_failed;

@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "bus.hpp"
 #include "sim/job.hpp"
@@ -59,8 +61,19 @@ class Worker {
 // Throws std::runtime_error naming the job and what failed.
 void check_can_run_jobs(const JobRunner& runner);
 
-// Runs one job through the runner; a std::exception becomes an error result.
-bus::Result run_one(const JobRunner& runner, const bus::Job& job);
+// One of a batch's group specs (JobBatch::specs) as the worker reads it,
+// once per batch: at most bus::kMaxSpecText bytes, parsed and validated.
+struct BatchSpec {
+  std::optional<JobSpec> spec;  // empty when it cannot run; `error` says why
+  std::string error;
+  std::string echo;             // what ResultBatch::specs_run says it ran
+};
+BatchSpec read_batch_spec(const std::string& text);
+
+// Runs one job of a batch through the runner (its spec: specs[job.spec] with
+// job.encounter_index); a std::exception, or a spec that cannot run, becomes
+// an error result.
+bus::Result run_one(const JobRunner& runner, std::vector<BatchSpec>& specs, const bus::Job& job);
 
 // "<host>-<pid>-<random hex>", at most 63 characters; with DDS Security
 // "<identity>.<pid>-<random hex>" (at most 40 + 18 characters).

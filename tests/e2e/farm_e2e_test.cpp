@@ -403,7 +403,8 @@ TEST_F(FarmE2E, AnOversizedJobGetsAnErrorResultAndTheWorkerSurvives) {
   batch.worker_id = "target-worker";
   batch.campaign = "rogue-campaign";
   batch.lease_id = 1;
-  batch.jobs.push_back({0, nlohmann::json(spec).dump()});
+  batch.specs.push_back(nlohmann::json(spec).dump());
+  batch.jobs.push_back({0, 0, 0});
   rogue.send_jobs(batch);
   std::vector<bus::ResultBatch> answers;
   ASSERT_TRUE(eventually([&] {
@@ -695,20 +696,19 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
       answer.worker_id = statuses[k].worker_id;
       answer.campaign = k == 0 ? std::string("not-the-campaign") : batch.campaign;
       answer.lease_id = batch.lease_id;  // the lease holder, answering nonsense
+      answer.specs_run = batch.specs;
       for (const bus::Job& job : batch.jobs) {
-        JobSpec spec = nlohmann::json::parse(job.spec_json).get<JobSpec>();
-        spec.encounter_index += 1;  // a result for another encounter than the job's
         bus::Result r;
         r.job_number = job.job_number;
+        r.spec = job.spec;
+        // k == 1: a result for another encounter than the job's
+        r.encounter_index = k == 1 ? job.encounter_index + 1 : job.encounter_index;
         r.ok = true;
-        r.spec_json = k == 1 ? nlohmann::json(spec).dump() : job.spec_json;
-        JobResult forged;
         if (k == 2) {
-          forged.nmac = forged.alert = true;
-          forged.conflicts = -5;
-          forged.feedback_availability = 7.5;
+          r.result.nmac = r.result.alert = true;
+          r.result.conflicts = -5;
+          r.result.feedback_availability = 7.5;
         }
-        r.result_json = canonical_result(forged);
         answer.results.push_back(r);
         ++sent;
       }
@@ -761,12 +761,14 @@ TEST_F(FarmE2E, ForgedResultsRacingEveryJobAreNotStored) {
         answer.worker_id = worker_id;
         answer.campaign = batch.campaign;
         answer.lease_id = lease_id;
+        answer.specs_run = batch.specs;
         for (const bus::Job& job : batch.jobs) {
           bus::Result r;
           r.job_number = job.job_number;
+          r.encounter_index = job.encounter_index;
+          r.spec = job.spec;
           r.ok = true;
-          r.spec_json = job.spec_json;
-          r.result_json = canonical_result(JobResult{});  // a consistent correct rejection
+          r.result = JobResult{};  // a consistent correct rejection
           r.elapsed_s = kForgedElapsedS;
           answer.results.push_back(r);
         }
@@ -938,12 +940,14 @@ TEST_F(FarmE2E, AWorkerIdentityCannotAnswerForAnother) {
           answer.worker_id = batch.at("worker_id").get<std::string>();
           answer.campaign = batch.at("campaign").get<std::string>();
           answer.lease_id = batch.at("lease_id").get<std::uint64_t>();
+          answer.specs_run = batch.at("specs").get<std::vector<std::string>>();
           for (const auto& job : batch.at("jobs")) {
             bus::Result r;
             r.job_number = job.at(0).get<std::uint64_t>();
+            r.encounter_index = job.at(1).get<std::uint64_t>();
+            r.spec = job.at(2).get<std::uint32_t>();
             r.ok = true;
-            r.spec_json = job.at(1).get<std::string>();
-            r.result_json = canonical_result(JobResult{});  // a consistent correct rejection
+            r.result = JobResult{};  // a consistent correct rejection
             r.elapsed_s = kForgedElapsedS;
             answer.results.push_back(r);
           }

@@ -5,7 +5,8 @@
 //   cafarm_rogue spy DOMAIN PARTITION [IDENTITY_DIR]
 //
 // Prints every job batch it can read in PARTITION as one JSON line
-// {"worker_id", "campaign", "lease_id", "jobs": [[number, spec], ...]} on
+// {"worker_id", "campaign", "lease_id", "specs": [spec, ...],
+// "jobs": [[number, encounter index, spec index], ...]} on
 // stdout, until SIGTERM.
 #include <csignal>
 #include <iostream>
@@ -33,9 +34,9 @@ int main(int argc, char** argv) {
     while (g_stop == 0) {
       for (const cafarm::bus::JobBatch& batch : spy.take(0.05)) {
         nlohmann::json jobs = nlohmann::json::array();
-        for (const cafarm::bus::Job& job : batch.jobs) jobs.push_back({job.job_number, job.spec_json});
+        for (const cafarm::bus::Job& job : batch.jobs) jobs.push_back({job.job_number, job.encounter_index, job.spec});
         std::cout << nlohmann::json{{"worker_id", batch.worker_id}, {"campaign", batch.campaign},
-                                    {"lease_id", batch.lease_id}, {"jobs", jobs}}
+                                    {"lease_id", batch.lease_id}, {"specs", batch.specs}, {"jobs", jobs}}
                          .dump()
                   << std::endl;
       }

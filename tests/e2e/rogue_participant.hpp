@@ -62,8 +62,9 @@ class JobBatchSpy {
         b.worker_id = c->worker_id;
         b.campaign = c->campaign;
         b.lease_id = c->lease_id;
+        for (std::uint32_t k = 0; k < c->specs._length; ++k) b.specs.emplace_back(c->specs._buffer[k]);
         for (std::uint32_t k = 0; k < c->jobs._length; ++k)
-          b.jobs.push_back({c->jobs._buffer[k].job_number, c->jobs._buffer[k].spec_json});
+          b.jobs.push_back({c->jobs._buffer[k].job_number, c->jobs._buffer[k].encounter_index, c->jobs._buffer[k].spec});
         out.push_back(std::move(b));
       }
       check(dds_return_loan(reader_, &sample, 1), "dds_return_loan");
