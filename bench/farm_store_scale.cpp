@@ -113,7 +113,6 @@ double fill(store::Store& s, std::int64_t id, const Sweep& sweep) {
     write_s += seconds_since(start);
   };
   auto lease = [&](store::WriteBatch& w, std::uint64_t first) {
-    if (std::getenv("NOLEASE")) return;
     for (std::uint64_t j = first; j < std::min(jobs, first + batch_size); ++j) w.assignments.push_back({j, "worker-" + std::to_string(j % 2)});
   };
   store::WriteBatch first;

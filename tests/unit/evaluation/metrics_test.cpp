@@ -1,6 +1,14 @@
 // Unit tests of the outcome counts and the metric formulas (§4.2.2, §4.3.2).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
+#include <iterator>
+#include <limits>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
 
@@ -93,6 +101,57 @@ TEST(Digest, DependsOnValuesAndOrderOnly) {
   JobResult r = result(Outcome::la);
   r.min_vertical_m = 0.1 + 0.2;
   EXPECT_EQ(nlohmann::json::parse(canonical_result(r)).get<JobResult>(), r);
+}
+
+// canonical_result writes the text directly; it must be, byte for byte, the
+// JSON dump of the result that every stored digest was computed over.
+TEST(CanonicalResult, IsTheJsonDumpOfTheResult) {
+  std::mt19937_64 g(20261215);
+  const double special[] = {0.0, -0.0, 1.0, 5.0, -1.0, 0.1 + 0.2, 1e-300, 4.9e-324, 2.2250738585072014e-308,
+                            1e15, 1e16, 123456789012345678.0, 1e21, 1e-5, 1e-4, 0.001, 1.7976931348623157e308,
+                            std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                            -std::numeric_limits<double>::infinity(), 30.48, 152.4, 1852.0};
+  std::uniform_int_distribution<int> pick(0, 3), index(0, std::size(special) - 1), outcome(0, 5);
+  std::uniform_real_distribution<double> metres(0.0, 20000.0);
+  auto number = [&] {
+    switch (pick(g)) {
+      case 0: return special[index(g)];
+      case 1: return metres(g);
+      case 2: {  // any bits
+        const std::uint64_t bits = g();
+        double v;
+        std::memcpy(&v, &bits, sizeof v);
+        return v;
+      }
+      default: return std::round(metres(g));
+    }
+  };
+  for (int n = 0; n < 20000; ++n) {
+    JobResult r;
+    r.nmac_unequipped = g() & 1;
+    r.nmac = g() & 1;
+    r.alert = g() & 1;
+    r.outcome = static_cast<Outcome>(outcome(g));
+    r.min_horizontal_m = number();
+    r.min_vertical_m = number();
+    r.min_horizontal_unequipped_m = number();
+    r.min_vertical_unequipped_m = number();
+    r.conflicts = static_cast<int>(g() % 2000) - 1000;
+    r.clear_of_conflict = g() & 1;
+    r.feedback_availability = number();
+    r.feedback_error = number();
+    r.first_alert_s = number();
+    r.first_alert_tcpa_s = number();
+    r.first_alert_range_h_m = number();
+    r.first_alert_range_v_m = number();
+    r.host_turning = g() & 1;
+    r.host_horizontally_accelerating = g() & 1;
+    r.host_vertically_accelerating = g() & 1;
+    r.intruder_turning = g() & 1;
+    r.intruder_horizontally_accelerating = g() & 1;
+    r.intruder_vertically_accelerating = g() & 1;
+    ASSERT_EQ(canonical_result(r), nlohmann::json(r).dump()) << "result " << n;
+  }
 }
 
 }  // namespace
