@@ -253,6 +253,8 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
       migrate_older();
     }
     if (mode != Mode::read_only) exec("PRAGMA synchronous = NORMAL");
+    // 64 MiB of pages (default 2 MiB): the coordinator's batches touch the
+    // jobs and results b-trees all over, and re-read pages cost a pread each.
     exec("PRAGMA cache_size = -65536");
   } catch (...) {
     sqlite3_close(db_);
@@ -353,6 +355,7 @@ void Store::init_schema() {
     exec(detail::kSchemaV3Sql);
     exec(detail::kSchemaV4Sql);
     exec(detail::kSchemaV5Sql);
+    rewrite_checks();
   });
   if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
@@ -371,8 +374,24 @@ void Store::migrate_older() {
       exec(detail::kSchemaV5Sql);
       fill_resolved_parameters();
     }
+    if (version < 6) rewrite_checks();
   });
   migrated_ = version < kSchemaVersion;
+}
+
+void Store::rewrite_checks() {
+  Stmt before(db_, "PRAGMA schema_version");
+  before.step();
+  const std::int64_t schema_version = before.i64(0);
+  exec(detail::kSchemaV6Sql);
+  exec(("PRAGMA schema_version = " + std::to_string(schema_version + 1)).c_str());
+  Stmt left(db_,
+            "SELECT group_concat(name, ', ') FROM sqlite_master WHERE type = 'table' AND "
+            "name IN ('jobs', 'results', 'workers') AND instr(sql, ' IN (''') > 0");
+  left.step();
+  if (!left.null(0))
+    throw StoreError(path_ + ": schema upgrade to version 6: the CHECK constraints of " + left.text(0) +
+                     " are not the ones this cafarm made (edited outside cafarm?); the store is unchanged");
 }
 
 void Store::fill_resolved_parameters() {

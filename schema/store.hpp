@@ -27,7 +27,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 5;
+inline constexpr int kSchemaVersion = 6;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 
 class StoreError : public std::runtime_error {
@@ -214,8 +214,11 @@ class Store {
   void init_schema();
   std::int64_t table_count() const;  // entries of sqlite_master
   void set_wal_mode();
-  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v5.sql), in one transaction.
+  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v6.sql), in one transaction.
   void migrate_older();
+  // schema_v6.sql: the CHECK constraints without IN lists, checked, and the
+  // schema_version bumped so every connection reloads the tables' text.
+  void rewrite_checks();
   // Fills logics.kind/parameters_json and conditions.parameters_json of the
   // campaigns made before schema version 5, from their stored sweeps.
   void fill_resolved_parameters();

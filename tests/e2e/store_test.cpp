@@ -16,6 +16,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -194,9 +195,25 @@ void exec_sql(const std::string& path, const std::string& sql) {
 // Takes a store back to an older schema version, as that cafarm left it:
 // what each later upgrade added is removed, results and jobs stay.
 void downgrade(const std::string& path, int version) {
-  std::string sql =
-      "ALTER TABLE logics DROP COLUMN kind; ALTER TABLE logics DROP COLUMN parameters_json; "
-      "ALTER TABLE conditions DROP COLUMN parameters_json; PRAGMA user_version = 4;";
+  // Version 5's CHECK constraints with IN lists (schema_v6.sql rewrote them), written back as
+  // schema_v6.sql writes them forward; a new connection reads the tables' text again.
+  std::string sql = "PRAGMA writable_schema = ON;";
+  for (const auto& [table, column, values] :
+       {std::tuple{"jobs", "state", std::vector<std::string>{"pending", "leased", "done", "failed"}},
+        std::tuple{"results", "outcome", std::vector<std::string>{"CR", "CD", "FA", "MD", "IN", "LA"}},
+        std::tuple{"workers", "state", std::vector<std::string>{"idle", "busy", "stopping", "left", "lost"}}}) {
+    std::string in_list, or_chain;
+    for (const std::string& v : values) {
+      in_list += (in_list.empty() ? "" : ", ") + std::string("''") + v + "''";
+      or_chain += (or_chain.empty() ? "" : " OR ") + std::string(column) + " = ''" + v + "''";
+    }
+    sql += "UPDATE sqlite_master SET sql = replace(sql, 'CHECK (" + or_chain + ")', 'CHECK (" + column + " IN (" +
+           in_list + "))') WHERE type = 'table' AND name = '" + table + "';";
+  }
+  sql += "PRAGMA writable_schema = OFF; PRAGMA user_version = 5;";
+  if (version <= 4)
+    sql += "ALTER TABLE logics DROP COLUMN kind; ALTER TABLE logics DROP COLUMN parameters_json; "
+           "ALTER TABLE conditions DROP COLUMN parameters_json; PRAGMA user_version = 4;";
   if (version <= 3)
     sql += "DROP VIEW outcome_counts; DROP VIEW emergency_counts; DROP VIEW result_totals_from_results; "
            "DROP VIEW emergency_totals_from_results; DROP TABLE result_totals; DROP TABLE emergency_totals; " +
@@ -672,6 +689,83 @@ TEST_F(StoreV4Test, LogicsAndConditionsKeepTheirResolvedParameters) {
   ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
   expect_same_rows(rows_of(h, logics_sql), logics, 0.0, "logics");
   expect_same_rows(rows_of(h, conditions_sql), conditions, 0.0, "conditions");
+  sqlite3_close(h);
+}
+
+// Schema version 6 (issue 14, item 3): the CHECK constraints without IN
+// lists, which SQLite checked by building a temporary b-tree per statement.
+// They refuse and admit the same values; a version-5 store is upgraded to them
+// with its digest unchanged, and the coordinator's statements build no
+// temporary b-tree any more.
+TEST_F(StoreV4Test, ChecksWithoutInListsAdmitWhatTheyAdmittedBefore) {
+  std::mt19937_64 g(6);
+  std::int64_t id = 0;
+  std::string digest_before;
+  {
+    Store store(path_, Store::Mode::create);
+    id = store.create_campaign(sweep_, {});
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    write_results(store, id, jobs, 7, [](std::uint64_t j) { return j % 5 == 0; }, g);
+    digest_before = store.digest(id);
+  }
+  const std::string checks_sql =
+      "SELECT name, instr(sql, ' IN (''') > 0 FROM sqlite_master WHERE type = 'table' AND "
+      "name IN ('jobs', 'results', 'workers') ORDER BY name";
+  auto expect_checks = [&](bool with_in_lists, const char* when) {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    const Rows rows = rows_of(h, checks_sql);
+    sqlite3_close(h);
+    ASSERT_EQ(rows.size(), 3u) << when;
+    for (const auto& row : rows) EXPECT_EQ(row[1].integer, with_in_lists ? 1 : 0) << row[0].text << " " << when;
+  };
+  expect_checks(false, "new store");
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 5));
+  expect_checks(true, "after going back to version 5");
+  expect_refused_read_only(path_, 5);
+  {
+    Store upgraded(path_, Store::Mode::read_write);
+    EXPECT_TRUE(upgraded.migrated());
+    EXPECT_EQ(upgraded.digest(id), digest_before);
+    EXPECT_TRUE(upgraded.inconsistencies(id).empty());
+  }
+  expect_checks(false, "upgraded");
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &h), SQLITE_OK);
+  auto run = [&](const std::string& sql) {
+    char* error = nullptr;
+    const int rc = sqlite3_exec(h, sql.c_str(), nullptr, nullptr, &error);
+    const std::string message = error != nullptr ? error : "";
+    sqlite3_free(error);
+    return std::pair{rc, message};
+  };
+  ASSERT_EQ(run("INSERT INTO workers (worker_id, state, first_seen, last_seen) VALUES ('w', 'idle', 0, 0)").first,
+            SQLITE_OK);
+  // Refused as before, each value that was refused.
+  for (const std::string& bad :
+       {std::string("UPDATE jobs SET state = 'bogus' WHERE job = 1"), std::string("UPDATE jobs SET state = 'Done' WHERE job = 1"),
+        std::string("UPDATE results SET outcome = 'XX' WHERE job = 1"), std::string("UPDATE workers SET state = 'gone'")}) {
+    const auto [rc, message] = run(bad);
+    EXPECT_EQ(rc, SQLITE_CONSTRAINT) << bad << ": " << message;
+    EXPECT_NE(message.find("CHECK constraint failed"), std::string::npos) << bad << ": " << message;
+  }
+  // Admitted as before: every allowed value, and no outcome (a failed job).
+  for (const char* state : {"pending", "leased", "done", "failed"})
+    EXPECT_EQ(run(std::string("UPDATE jobs SET state = '") + state + "' WHERE job = 1").first, SQLITE_OK) << state;
+  for (const char* outcome : {"CR", "CD", "FA", "MD", "IN", "LA"})
+    EXPECT_EQ(run(std::string("UPDATE results SET outcome = '") + outcome + "' WHERE job = 1").first, SQLITE_OK) << outcome;
+  EXPECT_EQ(run("UPDATE results SET outcome = NULL WHERE job = 0").first, SQLITE_OK);
+  for (const char* state : {"idle", "busy", "stopping", "left", "lost"})
+    EXPECT_EQ(run(std::string("UPDATE workers SET state = '") + state + "'").first, SQLITE_OK) << state;
+  // What the rewrite is for: the coordinator's statements build no temporary b-tree.
+  for (const std::string& statement :
+       {std::string("UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ?"),
+        std::string("INSERT OR IGNORE INTO results (campaign_id, job, worker_id, elapsed_s, finished_at, error, "
+                    "canonical, outcome) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")}) {
+    const Rows program = rows_of(h, "EXPLAIN " + statement);
+    for (const auto& op : program) EXPECT_NE(op[1].text, "OpenEphemeral") << statement;
+  }
   sqlite3_close(h);
 }
 
