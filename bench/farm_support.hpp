@@ -1,5 +1,6 @@
 #pragma once
 // Shared by the farm_ benchmarks: loopback DDS, forked worker processes, a temporary store.
+#include <sys/resource.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,6 +48,14 @@ inline std::vector<pid_t> fork_workers(int count, const farm::JobRunner& runner,
 inline void stop_workers(const std::vector<pid_t>& pids) {
   for (pid_t p : pids) kill(p, SIGTERM);
   for (pid_t p : pids) waitpid(p, nullptr, 0);
+}
+
+// CPU time of this process, every thread, user and system [s].
+inline double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 inline std::string temp_db(const std::string& name) {

@@ -41,7 +41,9 @@ int main(int argc, char** argv) {
     farm::CoordinatorOptions o;
     o.bus.domain = domain;
     o.progress = farm::ProgressStyle::none;
+    const double cpu0_s = bench::process_cpu_s();
     const farm::CampaignSummary summary = farm::run_coordinator(s, id, o);
+    const double coordinator_cpu_s = bench::process_cpu_s() - cpu0_s;
     // Time from the first assignment (after the settle time) to the last stored result.
     const double run_s = summary.wall_s - o.settle_s;
     rate = static_cast<double>(summary.done) / run_s;
@@ -49,6 +51,11 @@ int main(int argc, char** argv) {
                 static_cast<unsigned long long>(summary.done), workers, expand_s, run_s, o.settle_s);
     std::printf("farm_throughput: %.0f jobs/s through coordinator, workers and SQLite (target >= 5000): %s\n", rate,
                 rate >= 5000 ? "met" : "NOT met");
+    // CPU time is steadier than wall time on a shared VM, and says how many results one coordinator core takes.
+    std::printf("farm_throughput: coordinator process CPU %.2f s (all its threads), %.1f us per result: "
+                "one coordinator core takes about %.0f results/s\n",
+                coordinator_cpu_s, 1e6 * coordinator_cpu_s / static_cast<double>(summary.done),
+                static_cast<double>(summary.done) / coordinator_cpu_s);
     std::printf("farm_throughput: duplicates %llu, rejected %llu, re-issued %llu\n",
                 static_cast<unsigned long long>(summary.duplicates), static_cast<unsigned long long>(summary.rejected),
                 static_cast<unsigned long long>(summary.reissued));

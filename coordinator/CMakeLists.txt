@@ -3,6 +3,7 @@
 add_library(cafarm_coordinator STATIC ${CMAKE_CURRENT_SOURCE_DIR}/coordinator.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/job_cost.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/leases.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/store_writer.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/encounter_sampler.cpp)
 target_include_directories(cafarm_coordinator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cafarm_coordinator PUBLIC cafarm_bus cafarm_store cafarm_sim)

@@ -1,6 +1,7 @@
 #include "coordinator.hpp"
 #include "job_cost.hpp"
 #include "leases.hpp"
+#include "store_writer.hpp"
 
 #include <unistd.h>
 
@@ -83,7 +84,10 @@ class Coordinator {
     }
   }
 
-  ~Coordinator() { store_.release_coordinator(id_, lock_token_); }
+  ~Coordinator() {
+    writer_.finish();  // the store is this thread's again
+    store_.release_coordinator(id_, lock_token_);
+  }
   Coordinator(const Coordinator&) = delete;
   Coordinator& operator=(const Coordinator&) = delete;
 
@@ -112,6 +116,7 @@ class Coordinator {
         last_lease_check = Clock::now();
       }
       if (since(last_heartbeat) >= kLockHeartbeatS) {
+        writer_.drain();  // one user of the store at a time
         store_.heartbeat_coordinator(id_, lock_token_);  // throws if another coordinator took the campaign over
         last_heartbeat = Clock::now();
       }
@@ -130,6 +135,7 @@ class Coordinator {
       }
     }
     flush();
+    writer_.drain();
     const bool complete = done_ >= states_.size();
     if (complete) store_.mark_finished(id_);
     if (style_ != ProgressStyle::none) print_progress(true);
@@ -736,7 +742,8 @@ class Coordinator {
     for (auto& [id, r] : worker_rows_) pending_write_.workers.push_back(r);
     worker_rows_.clear();
     if (pending_write_.empty()) return;
-    store_.write(id_, pending_write_);
+    // Written on the writer's thread while this one goes on (StoreWriter).
+    writer_.submit(std::move(pending_write_));
     pending_write_ = store::WriteBatch{};
   }
 
@@ -802,6 +809,7 @@ class Coordinator {
   std::set<std::string> quarantined_;
   std::unordered_map<std::uint64_t, store::StoredResult> last_failure_;  // re-issued failed jobs: their latest error
   store::WriteBatch pending_write_;
+  StoreWriter writer_{store_, id_};  // from here on the store is written through it (drain() before other calls)
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
   std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0, impostors_logged_ = 0;
   bool hinted_ = false;
