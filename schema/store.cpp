@@ -17,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <unordered_map>
 
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
@@ -656,15 +657,29 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
   if (batch.empty()) return 0;
   const double now = unix_now();
   std::uint64_t duplicates = 0;
+  // A job handed out and answered within this one batch (cheap jobs, the
+  // usual case at thousands a second) has its row updated once, done with the
+  // hand-out counted, instead of leased and then done: the row ends the same.
+  // Only a job handed out once, not taken back, answered once in the batch.
+  std::unordered_map<std::uint64_t, int> uses;  // job -> hand-outs + results; taken back: never folded
+  for (const Assignment& a : batch.assignments) ++uses[a.job];
+  for (std::uint64_t job : batch.requeued) uses[job] += 100;
+  std::unordered_map<std::uint64_t, const Assignment*> folded;  // job -> its hand-out
+  for (const StoredResult& r : batch.results) {
+    auto it = uses.find(r.job);
+    if (it != uses.end() && ++it->second == 2) folded[r.job] = nullptr;
+    else if (it != uses.end()) folded.erase(r.job);
+  }
+  for (const Assignment& a : batch.assignments)
+    if (auto it = folded.find(a.job); it != folded.end()) it->second = &a;
   in_transaction([&] {
-    if (!batch.assignments.empty()) {
-      Stmt s(db_,
-             "UPDATE jobs SET state = 'leased', worker_id = ?, attempts = attempts + 1, leased_at = ? "
-             "WHERE campaign_id = ? AND job = ? AND state IN ('pending', 'leased')");
-      for (const Assignment& a : batch.assignments) {
-        s.bind(1, a.worker_id).bind(2, now).bind(3, id).bind(4, a.job);
-        s.run();
-      }
+    Stmt lease(db_,
+               "UPDATE jobs SET state = 'leased', worker_id = ?, attempts = attempts + 1, leased_at = ? "
+               "WHERE campaign_id = ? AND job = ? AND state IN ('pending', 'leased')");
+    for (const Assignment& a : batch.assignments) {
+      if (folded.count(a.job) > 0) continue;
+      lease.bind(1, a.worker_id).bind(2, now).bind(3, id).bind(4, a.job);
+      lease.run();
     }
     if (!batch.requeued.empty()) {
       Stmt s(db_, "UPDATE jobs SET state = 'pending' WHERE campaign_id = ? AND job = ? AND state = 'leased'");
@@ -694,6 +709,9 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       const std::int64_t encounters = std::max<std::int64_t>(1, shape.i64(0));
       const std::int64_t logics = std::max<std::int64_t>(1, shape.i64(1));
       Stmt done(db_, "UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ?");
+      Stmt leased_and_done(db_,
+                           "UPDATE jobs SET state = ?, worker_id = ?, attempts = attempts + 1, leased_at = ? "
+                           "WHERE campaign_id = ? AND job = ?");
       TotalsAdder totals(db_, id);
       for (const StoredResult& r : batch.results) {
         ins.bind(1, id).bind(2, r.job).bind(3, r.worker_id).bind(4, r.elapsed_s).bind(5, now);
@@ -712,12 +730,23 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
           ins.bind(6, r.error);
         }
         ins.run();
+        const auto fold = folded.find(r.job);
         if (sqlite3_changes(db_) == 0) {
           ++duplicates;
+          if (fold != folded.end()) {  // not answered after all: its hand-out as written unfolded
+            lease.bind(1, fold->second->worker_id).bind(2, now).bind(3, id).bind(4, r.job);
+            lease.run();
+          }
           continue;
         }
-        done.bind(1, std::string(r.ok ? "done" : "failed")).bind(2, r.worker_id).bind(3, id).bind(4, r.job);
-        done.run();
+        if (fold != folded.end()) {
+          leased_and_done.bind(1, std::string(r.ok ? "done" : "failed")).bind(2, r.worker_id).bind(3, now);
+          leased_and_done.bind(4, id).bind(5, r.job);
+          leased_and_done.run();
+        } else {
+          done.bind(1, std::string(r.ok ? "done" : "failed")).bind(2, r.worker_id).bind(3, id).bind(4, r.job);
+          done.run();
+        }
         // A result without a job row is in no group, as in the views of version 3.
         if (sqlite3_changes(db_) > 0) {
           const auto group = static_cast<std::int64_t>(r.job) / encounters;
