@@ -1,6 +1,7 @@
 // Farm throughput with trivial jobs: coordinator, W worker processes and the
-// SQLite store on loopback DDS, no simulation. Prints jobs per second.
-// Target: >= 5000 jobs/s on loopback.
+// SQLite store on loopback DDS, no simulation. Prints jobs per second and the
+// coordinator's CPU per result. Target (issue 14): >= 100,000 jobs/s at
+// 500,000 jobs on 2 cores (it was 5000 before protocol 4).
 //   farm_throughput [jobs=50000] [workers=2]
 #include <chrono>
 #include <cstdio>
@@ -49,13 +50,17 @@ int main(int argc, char** argv) {
     rate = static_cast<double>(summary.done) / run_s;
     std::printf("farm_throughput: %llu trivial jobs, %d workers: expansion %.2f s, campaign %.2f s (+%.1f s settle)\n",
                 static_cast<unsigned long long>(summary.done), workers, expand_s, run_s, o.settle_s);
-    std::printf("farm_throughput: %.0f jobs/s through coordinator, workers and SQLite (target >= 5000): %s\n", rate,
-                rate >= 5000 ? "met" : "NOT met");
+    std::printf("farm_throughput: %.0f jobs/s through coordinator, workers and SQLite (target >= 100000): %s\n", rate,
+                rate >= 100000 ? "met" : "NOT met");
     // CPU time is steadier than wall time on a shared VM, and says how many results one coordinator core takes.
     std::printf("farm_throughput: coordinator process CPU %.2f s (all its threads), %.1f us per result: "
                 "one coordinator core takes about %.0f results/s\n",
                 coordinator_cpu_s, 1e6 * coordinator_cpu_s / static_cast<double>(summary.done),
                 static_cast<double>(summary.done) / coordinator_cpu_s);
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    std::printf("farm_throughput: coordinator peak RSS %.1f MB (the process also expanded the campaign)\n",
+                static_cast<double>(usage.ru_maxrss) / 1024.0);
     std::printf("farm_throughput: duplicates %llu, rejected %llu, re-issued %llu\n",
                 static_cast<unsigned long long>(summary.duplicates), static_cast<unsigned long long>(summary.rejected),
                 static_cast<unsigned long long>(summary.reissued));

@@ -5,7 +5,10 @@
 namespace cafarm::farm {
 
 StoreWriter::StoreWriter(store::Store& store, std::int64_t campaign_id, std::size_t depth)
-    : store_(store), campaign_id_(campaign_id), depth_(depth < 1 ? 1 : depth), thread_([this] { run(); }) {}
+    : store_(store), campaign_id_(campaign_id), depth_(depth < 1 ? 1 : depth) {
+  checkpoints_ = std::make_unique<store::BackgroundCheckpoints>(store_);
+  thread_ = std::thread([this] { run(); });
+}
 
 StoreWriter::~StoreWriter() { finish(); }
 
@@ -25,6 +28,8 @@ void StoreWriter::drain() {
   std::unique_lock<std::mutex> lock(mutex_);
   changed_.wait(lock, [&] { return error_ || (waiting_.empty() && !writing_); });
   rethrow_locked();
+  if (const std::string failed = checkpoints_ ? checkpoints_->error() : ""; !failed.empty())
+    throw store::StoreError(failed);
 }
 
 void StoreWriter::finish() noexcept {
@@ -35,6 +40,7 @@ void StoreWriter::finish() noexcept {
   }
   changed_.notify_all();
   if (thread_.joinable()) thread_.join();
+  checkpoints_.reset();  // one last checkpoint; the store's own checkpoints again
 }
 
 void StoreWriter::run() {

@@ -6,11 +6,14 @@
 // the writes in the loop; at most `depth` batches wait (back-pressure: a
 // coordinator that outruns its disk slows down instead of growing). A write
 // that fails is rethrown in the main loop by the next submit() or drain(),
-// and nothing after it is written.
+// and nothing after it is written. While it runs, the WAL is copied into the
+// database by store::BackgroundCheckpoints, not by the commits (a failed
+// checkpoint is reported by drain()).
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -29,8 +32,9 @@ class StoreWriter {
 
   // Hands a batch over; waits while `depth` batches wait. Rethrows an earlier write's error.
   void submit(store::WriteBatch batch);
-  // Waits until every batch handed over is written; rethrows a write's error.
-  // The store may be used from the calling thread until the next submit().
+  // Waits until every batch handed over is written; rethrows a write's error
+  // (or a failed checkpoint's, as a StoreError). The store may be used from
+  // the calling thread until the next submit().
   void drain();
   // Writes what waits and stops the thread; never throws.
   void finish() noexcept;
@@ -47,6 +51,7 @@ class StoreWriter {
   bool writing_ = false;
   bool stopping_ = false;
   std::exception_ptr error_;
+  std::unique_ptr<store::BackgroundCheckpoints> checkpoints_;
   std::thread thread_;
 };
 

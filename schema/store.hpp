@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -132,6 +133,8 @@ struct FailedJob {
   std::string spec_json;
 };
 
+class BackgroundCheckpoints;
+
 class Store {
  public:
   enum class Mode {
@@ -226,6 +229,33 @@ class Store {
   Mode mode_;
   sqlite3* db_ = nullptr;
   bool migrated_ = false;
+  friend class BackgroundCheckpoints;  // hooks into this connection's commits
+};
+
+// A store's checkpoints on a thread and a connection of their own (issue 14,
+// item 3). SQLite's automatic checkpoint copies the WAL into the database
+// inside the commit that grows it past 1000 pages, so the committing thread
+// waits for the copy (on disk, a third of the coordinator's time per result).
+// While this object lives, each commit of `store` only wakes a thread that
+// makes a PASSIVE checkpoint (it never blocks a writer or a reader) while the
+// writer goes on. A commit that leaves the WAL longer than `max_wal_pages`
+// waits for that checkpoint, so the next transaction starts the WAL afresh:
+// the WAL stays bounded however fast results come. The destructor makes a
+// last checkpoint and gives the store its automatic checkpoints back. A
+// failed checkpoint leaves every committed transaction in the WAL; error()
+// says what failed.
+class BackgroundCheckpoints {
+ public:
+  explicit BackgroundCheckpoints(Store& store, int max_wal_pages = 4096);
+  ~BackgroundCheckpoints();
+  BackgroundCheckpoints(const BackgroundCheckpoints&) = delete;
+  BackgroundCheckpoints& operator=(const BackgroundCheckpoints&) = delete;
+  // Empty while every checkpoint succeeded, else the first failure.
+  std::string error() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 // Formats a metrics row (from Store::metrics) as one line of the metric table.

@@ -769,6 +769,55 @@ TEST_F(StoreV4Test, ChecksWithoutInListsAdmitWhatTheyAdmittedBefore) {
   sqlite3_close(h);
 }
 
+// Issue 14, item 3: with its checkpoints on another thread the store's
+// commits do not copy the WAL, yet the WAL stays bounded (a commit past the
+// bound waits for the checkpoint, so the next transaction starts the WAL
+// afresh), and the store ends exactly as with SQLite's own checkpoints.
+TEST_F(StoreV4Test, BackgroundCheckpointsKeepTheWalBoundedAndTheStoreTheSame) {
+  Sweep big = sweep_;
+  big.encounter_count = 5000;  // 20,000 jobs, about 18 MB of results
+  std::vector<std::uint64_t> jobs(big.job_count());
+  std::iota(jobs.begin(), jobs.end(), 0);
+  const auto failed = [](std::uint64_t j) { return j % 97 == 0; };
+  const std::string plain_path = path_ + ".plain.db";
+  std::string digest_plain;
+  {
+    Store plain(plain_path, Store::Mode::create);
+    const std::int64_t id = plain.create_campaign(big, {});
+    std::mt19937_64 g(14);
+    write_results(plain, id, jobs, 400, failed, g);
+    digest_plain = plain.digest(id);
+  }
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(plain_path + suffix);
+  constexpr int kMaxWalPages = 256;
+  std::uintmax_t largest_wal = 0;
+  std::int64_t id = 0;
+  {
+    Store store(path_, Store::Mode::create);
+    id = store.create_campaign(big, {});
+    std::mt19937_64 g(14);
+    {
+      BackgroundCheckpoints checkpoints(store, kMaxWalPages);
+      for (std::size_t begin = 0; begin < jobs.size(); begin += 400) {
+        WriteBatch batch;
+        for (std::size_t k = begin; k < std::min(jobs.size(), begin + 400); ++k)
+          batch.results.push_back(result_of(jobs[k], failed(jobs[k]), g));
+        store.write(id, batch);
+        largest_wal = std::max(largest_wal, std::filesystem::file_size(path_ + "-wal"));
+      }
+      EXPECT_EQ(checkpoints.error(), "");
+    }
+    EXPECT_EQ(store.digest(id), digest_plain);
+    EXPECT_TRUE(store.inconsistencies(id).empty());
+  }
+  // Bounded: the pages past which a commit waits, plus the largest transaction
+  // (400 results: about 110 pages), each page with its frame header.
+  EXPECT_LT(largest_wal, static_cast<std::uintmax_t>((kMaxWalPages + 250) * (4096 + 24)));
+  EXPECT_GT(std::filesystem::file_size(path_), 10u * 1024 * 1024) << "the results were copied into the database";
+  Store read_only(path_, Store::Mode::read_only);
+  EXPECT_EQ(read_only.digest(id), digest_plain);
+}
+
 // Issue 12, item 7: two processes creating the same new store at once used to
 // fail with "table campaigns already exists"; now the second adds its campaign.
 TEST_F(StoreTest, TwoCreatorsOfOneNewStoreBothAddTheirCampaign) {
