@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <type_traits>
 
 #include <unistd.h>
 
@@ -84,60 +85,48 @@ std::vector<std::string> from_c(const dds_sequence_string& q) {
   return out;
 }
 
-// JobResult <-> its wire form (farm.idl JobResult), field for field.
+// JobResult and its wire form (farm.idl JobResult) have the same members:
+// one list of them serves both directions.
+template <typename To, typename From, typename Copy>
+void for_each_result_field(To& to, const From& from, Copy copy) {
+  copy(to.nmac_unequipped, from.nmac_unequipped);
+  copy(to.nmac, from.nmac);
+  copy(to.alert, from.alert);
+  copy(to.outcome, from.outcome);
+  copy(to.min_horizontal_m, from.min_horizontal_m);
+  copy(to.min_vertical_m, from.min_vertical_m);
+  copy(to.min_horizontal_unequipped_m, from.min_horizontal_unequipped_m);
+  copy(to.min_vertical_unequipped_m, from.min_vertical_unequipped_m);
+  copy(to.conflicts, from.conflicts);
+  copy(to.clear_of_conflict, from.clear_of_conflict);
+  copy(to.feedback_availability, from.feedback_availability);
+  copy(to.feedback_error, from.feedback_error);
+  copy(to.first_alert_s, from.first_alert_s);
+  copy(to.first_alert_tcpa_s, from.first_alert_tcpa_s);
+  copy(to.first_alert_range_h_m, from.first_alert_range_h_m);
+  copy(to.first_alert_range_v_m, from.first_alert_range_v_m);
+  copy(to.host_turning, from.host_turning);
+  copy(to.host_horizontally_accelerating, from.host_horizontally_accelerating);
+  copy(to.host_vertically_accelerating, from.host_vertically_accelerating);
+  copy(to.intruder_turning, from.intruder_turning);
+  copy(to.intruder_horizontally_accelerating, from.intruder_horizontally_accelerating);
+  copy(to.intruder_vertically_accelerating, from.intruder_vertically_accelerating);
+}
+
+// Every value as it is; Outcome <-> octet by its number. An octet outside
+// Outcome's values is kept as it came (Outcome has uint8_t underneath):
+// result_problems refuses it, as it disagrees with the flags.
+constexpr auto copy_field = [](auto& to, const auto& from) { to = static_cast<std::remove_reference_t<decltype(to)>>(from); };
+
 cafarm_bus_JobResult to_wire(const JobResult& r) {
   cafarm_bus_JobResult w{};
-  w.nmac_unequipped = r.nmac_unequipped;
-  w.nmac = r.nmac;
-  w.alert = r.alert;
-  w.outcome = static_cast<uint8_t>(r.outcome);
-  w.min_horizontal_m = r.min_horizontal_m;
-  w.min_vertical_m = r.min_vertical_m;
-  w.min_horizontal_unequipped_m = r.min_horizontal_unequipped_m;
-  w.min_vertical_unequipped_m = r.min_vertical_unequipped_m;
-  w.conflicts = r.conflicts;
-  w.clear_of_conflict = r.clear_of_conflict;
-  w.feedback_availability = r.feedback_availability;
-  w.feedback_error = r.feedback_error;
-  w.first_alert_s = r.first_alert_s;
-  w.first_alert_tcpa_s = r.first_alert_tcpa_s;
-  w.first_alert_range_h_m = r.first_alert_range_h_m;
-  w.first_alert_range_v_m = r.first_alert_range_v_m;
-  w.host_turning = r.host_turning;
-  w.host_horizontally_accelerating = r.host_horizontally_accelerating;
-  w.host_vertically_accelerating = r.host_vertically_accelerating;
-  w.intruder_turning = r.intruder_turning;
-  w.intruder_horizontally_accelerating = r.intruder_horizontally_accelerating;
-  w.intruder_vertically_accelerating = r.intruder_vertically_accelerating;
+  for_each_result_field(w, r, copy_field);
   return w;
 }
 
-// An outcome octet outside Outcome's values is kept as it came (Outcome has
-// uint8_t underneath): result_problems refuses it, as it disagrees with the flags.
 JobResult from_wire(const cafarm_bus_JobResult& w) {
   JobResult r;
-  r.nmac_unequipped = w.nmac_unequipped;
-  r.nmac = w.nmac;
-  r.alert = w.alert;
-  r.outcome = static_cast<Outcome>(w.outcome);
-  r.min_horizontal_m = w.min_horizontal_m;
-  r.min_vertical_m = w.min_vertical_m;
-  r.min_horizontal_unequipped_m = w.min_horizontal_unequipped_m;
-  r.min_vertical_unequipped_m = w.min_vertical_unequipped_m;
-  r.conflicts = w.conflicts;
-  r.clear_of_conflict = w.clear_of_conflict;
-  r.feedback_availability = w.feedback_availability;
-  r.feedback_error = w.feedback_error;
-  r.first_alert_s = w.first_alert_s;
-  r.first_alert_tcpa_s = w.first_alert_tcpa_s;
-  r.first_alert_range_h_m = w.first_alert_range_h_m;
-  r.first_alert_range_v_m = w.first_alert_range_v_m;
-  r.host_turning = w.host_turning;
-  r.host_horizontally_accelerating = w.host_horizontally_accelerating;
-  r.host_vertically_accelerating = w.host_vertically_accelerating;
-  r.intruder_turning = w.intruder_turning;
-  r.intruder_horizontally_accelerating = w.intruder_horizontally_accelerating;
-  r.intruder_vertically_accelerating = w.intruder_vertically_accelerating;
+  for_each_result_field(r, w, copy_field);
   return r;
 }
 
