@@ -1,5 +1,6 @@
-// A job spec as a worker receives it off the bus (worker/worker.cpp run_one):
-// parsed, echoed and validated, without running the job. Any text is a job or
+// A job spec as a worker receives it off the bus (worker/worker.cpp
+// read_batch_spec, once per group of a batch): parsed, echoed and validated,
+// without running a job. Any text is a job or
 // a std::exception, which the worker turns into an error result.
 #include <cstddef>
 #include <cstdint>
@@ -11,7 +12,8 @@
 #include "sim/job.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  // The worker refuses longer specs unparsed (bus::kMaxSpecText, 4096 bytes).
+  // The worker refuses specs over bus::kMaxSpecText (64 KiB) unparsed; 4096 bytes keep the fuzzer fast
+  // (a resolved deliberative table, about 6 kB, is the only longer spec and has no deeper syntax).
   if (size > 4096) return 0;
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
