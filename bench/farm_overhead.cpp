@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   // Farm first (the workers are forked before anything else is created here).
   const auto pids = bench::fork_workers(workers, farm::default_job_runner(), domain);
   const std::string path = bench::temp_db("overhead");
-  double farm_s = 0, farm_job_busy_s = 0;
+  double farm_s = 0, farm_job_busy_s = 0, farm_tail_s = 0;
   std::string farm_digest;
   {
     store::Store s(path, store::Store::Mode::create);
@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     farm_s = summary.wall_s - o.settle_s;  // the settle wait is a fixed start-up cost, reported apart
     farm_digest = s.digest(id);
     farm_job_busy_s = summary.job_busy_s;
+    farm_tail_s = summary.tail_s;
   }
   bench::stop_workers(pids);
   bench::remove_db(path);
@@ -69,6 +70,8 @@ int main(int argc, char** argv) {
   const double n = static_cast<double>(encounters);
   std::printf("farm_overhead: one job inside run_job: worker %.3f ms, in process %.3f ms, ratio %.3f\n",
               1e3 * farm_job_busy_s / n, 1e3 * in_job_busy_s / n, farm_job_busy_s / in_job_busy_s);
+  std::printf("farm_overhead: tail (first worker's last result to the end) %.3f s, %.1f %% of the farm's time\n",
+              farm_tail_s, 100.0 * farm_tail_s / farm_s);
   std::printf("farm_overhead: digests %s\n", farm_digest == in_digest ? "equal" : "DIFFER");
   return farm_digest == in_digest ? 0 : 1;
 }

@@ -150,6 +150,11 @@ class Coordinator {
     s.reissued = reissued_;
     s.wall_s = since(start);
     s.job_busy_s = cost_.observed_busy_s();
+    if (last_result_at_.size() >= 2) {
+      auto first_done = Clock::time_point::max();
+      for (const auto& [worker, at] : last_result_at_) first_done = std::min(first_done, at);
+      s.tail_s = std::chrono::duration<double>(Clock::now() - first_done).count();
+    }
     s.complete = complete;
     return s;
   }
@@ -411,12 +416,13 @@ class Coordinator {
       auto wit = workers_.find(batch.worker_id);
       // Only an answer to one of its own leases is the worker heard from: a
       // batch under its id with another lease id is a stranger's.
-      if (wit != workers_.end() && (wit->second.batches.count(batch.lease_id) > 0 ||
-                                    wit->second.expired_leases.count(batch.lease_id) > 0))
+      const bool own_lease = wit != workers_.end() && wit->second.batches.count(batch.lease_id) > 0;
+      if (wit != workers_.end() && (own_lease || wit->second.expired_leases.count(batch.lease_id) > 0))
         wit->second.expired_leases.clear();
       // The group each echoed spec was found equal to (compared once per batch, not per job).
       std::vector<std::optional<std::uint64_t>> spec_group(batch.specs_run.size());
       for (bus::Result& r : batch.results) accept(batch.worker_id, batch.lease_id, batch.specs_run, spec_group, r);
+      if (own_lease && !batch.results.empty()) last_result_at_[batch.worker_id] = Clock::now();
       // Jobs of this batch that came back unanswered (worker stopping): re-issue now.
       if (wit != workers_.end()) {
         auto bit = wit->second.batches.find(batch.lease_id);
@@ -815,6 +821,7 @@ class Coordinator {
   bool hinted_ = false;
   bool warned_unsecured_hosts_ = false;  // the unsecured-farm-across-hosts warning, once
   std::vector<std::string> group_specs_;  // group_spec(): empty until first needed
+  std::map<std::string, Clock::time_point> last_result_at_;  // worker -> its latest result batch (CampaignSummary::tail_s)
   Clock::time_point start_;
 };
 

@@ -60,6 +60,10 @@ struct CampaignSummary {
   // Sum of the workers' wall time inside run_job for the jobs recorded by this
   // run [s] (ResultBatch elapsed_s): the job cost as the workers saw it.
   double job_busy_s = 0.0;
+  // The campaign's tail [s]: from the last result of the worker that finished
+  // first to the campaign's end (issue 14, item 2: the last jobs spread over
+  // every worker keep it short); 0 with fewer than two workers that answered.
+  double tail_s = 0.0;
   bool complete = false;  // false when stopped early
 };
 
