@@ -47,10 +47,7 @@ void StoreWriter::run() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     changed_.wait(lock, [&] { return stopping_ || !waiting_.empty(); });
-    if (waiting_.empty() || error_) {
-      if (stopping_) return;
-      continue;
-    }
+    if (waiting_.empty()) return;  // stopping, and everything handed over is written (a failed write emptied it)
     store::WriteBatch batch = std::move(waiting_.front());
     waiting_.pop_front();
     writing_ = true;

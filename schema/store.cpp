@@ -8,16 +8,16 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <mutex>
 #include <ostream>
 #include <random>
 #include <sstream>
-#include <condition_variable>
-#include <mutex>
 #include <thread>
 #include <unordered_map>
 
@@ -663,17 +663,23 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
   // usual case at thousands a second) has its row updated once, done with the
   // hand-out counted, instead of leased and then done: the row ends the same.
   // Only a job handed out once, not taken back, answered once in the batch.
-  std::unordered_map<std::uint64_t, int> uses;  // job -> hand-outs + results; taken back: never folded
-  for (const Assignment& a : batch.assignments) ++uses[a.job];
-  for (std::uint64_t job : batch.requeued) uses[job] += 100;
-  std::unordered_map<std::uint64_t, const Assignment*> folded;  // job -> its hand-out
-  for (const StoredResult& r : batch.results) {
-    auto it = uses.find(r.job);
-    if (it != uses.end() && ++it->second == 2) folded[r.job] = nullptr;
-    else if (it != uses.end()) folded.erase(r.job);
+  struct Uses {
+    const Assignment* handout = nullptr;
+    int handouts = 0, answers = 0;
+    bool taken_back = false;
+  };
+  std::unordered_map<std::uint64_t, Uses> uses;
+  for (const Assignment& a : batch.assignments) {
+    Uses& u = uses[a.job];
+    u.handout = &a;
+    ++u.handouts;
   }
-  for (const Assignment& a : batch.assignments)
-    if (auto it = folded.find(a.job); it != folded.end()) it->second = &a;
+  for (std::uint64_t job : batch.requeued) uses[job].taken_back = true;
+  for (const StoredResult& r : batch.results)
+    if (auto it = uses.find(r.job); it != uses.end()) ++it->second.answers;
+  std::unordered_map<std::uint64_t, const Assignment*> folded;  // job -> its hand-out
+  for (const auto& [job, u] : uses)
+    if (u.handouts == 1 && u.answers == 1 && !u.taken_back) folded.emplace(job, u.handout);
   in_transaction([&] {
     Stmt lease(db_,
                "UPDATE jobs SET state = 'leased', worker_id = ?, attempts = attempts + 1, leased_at = ? "
@@ -836,12 +842,12 @@ BackgroundCheckpoints::BackgroundCheckpoints(Store& store, int max_wal_pages) : 
   }
   // A new connection learns that the file is in WAL mode on its first read;
   // before it, a checkpoint through it does nothing.
-  sqlite3_stmt* mode = nullptr;
   std::string journal;
-  if (sqlite3_prepare_v2(impl_->db, "PRAGMA journal_mode", -1, &mode, nullptr) == SQLITE_OK &&
-      sqlite3_step(mode) == SQLITE_ROW && sqlite3_column_text(mode, 0) != nullptr)
-    journal = reinterpret_cast<const char*>(sqlite3_column_text(mode, 0));
-  sqlite3_finalize(mode);
+  try {
+    Stmt mode(impl_->db, "PRAGMA journal_mode");
+    if (mode.step()) journal = mode.text(0);
+  } catch (const StoreError&) {  // reported as the journal mode it could not read
+  }
   if (journal != "wal") {
     sqlite3_close(impl_->db);
     throw StoreError(impl_->path + ": background checkpoints need a WAL store, its journal mode is '" + journal + "'");
