@@ -58,6 +58,13 @@ inline double process_cpu_s() {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
+// Peak resident memory of this process [MB].
+inline double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
 inline std::string temp_db(const std::string& name) {
   const std::string path = "/tmp/cafarm-bench-" + std::to_string(getpid()) + "-" + name + ".db";
   for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path + s);

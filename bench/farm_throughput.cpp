@@ -57,10 +57,8 @@ int main(int argc, char** argv) {
                 "one coordinator core takes about %.0f results/s\n",
                 coordinator_cpu_s, 1e6 * coordinator_cpu_s / static_cast<double>(summary.done),
                 static_cast<double>(summary.done) / coordinator_cpu_s);
-    rusage usage{};
-    getrusage(RUSAGE_SELF, &usage);
     std::printf("farm_throughput: coordinator peak RSS %.1f MB (the process also expanded the campaign)\n",
-                static_cast<double>(usage.ru_maxrss) / 1024.0);
+                bench::peak_rss_mb());
     std::printf("farm_throughput: duplicates %llu, rejected %llu, re-issued %llu\n",
                 static_cast<unsigned long long>(summary.duplicates), static_cast<unsigned long long>(summary.rejected),
                 static_cast<unsigned long long>(summary.reissued));
