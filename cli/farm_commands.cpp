@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -408,10 +409,12 @@ void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions
 
 // Validates the sweep first: a refused sweep never opens (or creates) the database.
 // An unfinished campaign of the same sweep is resumed, not run twice, unless asked.
-std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int> local_workers, bool force_new) {
-  if (const auto open = s.unfinished_campaign_of(sweep); open && !force_new) {
+std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int> local_workers, bool force_new,
+                          std::optional<CampaignPart> part) {
+  if (const auto open = s.unfinished_campaign_of(sweep, part); open && !force_new) {
     const store::Progress p = s.progress(*open);
-    throw std::runtime_error(s.path() + " already holds campaign " + std::to_string(*open) + " of this sweep, unfinished (" +
+    throw std::runtime_error(s.path() + " already holds campaign " + std::to_string(*open) + " of this sweep" +
+                             (part ? " (part " + part->text() + ")" : std::string()) + ", unfinished (" +
                              std::to_string(p.done + p.failed) + " of " + std::to_string(p.total) +
                              " jobs): continue it with `cafarm resume --db " + s.path() +
                              "`, or start another with --new-campaign");
@@ -422,11 +425,27 @@ std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int
   } catch (const std::exception& e) {
     std::cerr << "cafarm: warning: encounter variables not stored (" << e.what() << ")" << std::endl;
   }
-  const std::int64_t id = s.create_campaign(sweep, sampler, local_workers);
+  const std::int64_t id = s.create_campaign(sweep, sampler, local_workers, part);
   std::cerr << "cafarm: campaign " << id << " '" << sweep.name << "': " << sweep.encounter_count << " encounters x "
             << sweep.conditions.size() << " conditions x " << sweep.logics.size() << " logics = " << sweep.job_count()
             << " jobs" << std::endl;
+  if (part)
+    std::cerr << "cafarm: campaign " << id << " is part " << part->text() << ": encounters "
+              << part->first_encounter(sweep.encounter_count) << ".." << part->end_encounter(sweep.encounter_count) - 1
+              << " of every (condition, logic), " << part->job_count(sweep)
+              << " jobs; join the parts' stores with `cafarm merge`" << std::endl;
   return id;
+}
+
+constexpr const char* kPartHelp =
+    "run only part K of N of the sweep (encounters [(K-1)E/N, KE/N) of every condition and logic, E the encounter "
+    "count) as a campaign of its own; run each part with its own coordinator and store, then join them with "
+    "`cafarm merge` (docs/farm.md)";
+
+// --part K/N, read before any store is opened (a refused value changes nothing).
+std::optional<CampaignPart> read_part(const std::string& text, const Sweep& sweep) {
+  if (text.empty()) return std::nullopt;
+  return parse_campaign_part(text, sweep.encounter_count, "--part");
 }
 
 // run and resume: coordinate with `local_workers` worker processes of this
@@ -464,16 +483,19 @@ void add_farm_commands(CLI::App& app) {
     cmd->add_option("--workers", *workers, "local worker processes (default: number of cores)")->check(CLI::Range(0, 1024));
     auto force_new = std::make_shared<bool>(false);
     cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
+    auto part = std::make_shared<std::string>();
+    cmd->add_option("--part", *part, kPartHelp);
     bus->add(cmd);
     coord->add(cmd);
     cmd->callback([=] {
       const Sweep sweep = load_sweep(*sweep_path);
+      const std::optional<CampaignPart> campaign_part = read_part(*part, sweep);
       bus->check_coordinator(*workers);
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
-      const std::int64_t id = new_campaign(s, sweep, *workers, *force_new);
+      const std::int64_t id = new_campaign(s, sweep, *workers, *force_new, campaign_part);
       coordinate_and_report(s, id, *workers, *bus, *coord);
     });
   }
@@ -489,16 +511,19 @@ void add_farm_commands(CLI::App& app) {
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
     auto force_new = std::make_shared<bool>(false);
     cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
+    auto part = std::make_shared<std::string>();
+    cmd->add_option("--part", *part, kPartHelp);
     bus->add(cmd);
     coord->add(cmd);
     cmd->callback([=] {
       const Sweep sweep = load_sweep(*sweep_path);
+      const std::optional<CampaignPart> campaign_part = read_part(*part, sweep);
       bus->check_coordinator(0);
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
-      const std::int64_t id = new_campaign(s, sweep, std::nullopt, *force_new);
+      const std::int64_t id = new_campaign(s, sweep, std::nullopt, *force_new, campaign_part);
       coordinate(s, id, coord->options(*bus));
       print_report(s, id, false);
       fail_if_jobs_failed(s, id);
@@ -626,6 +651,10 @@ void add_farm_commands(CLI::App& app) {
       std::cout << "campaign " << id << " '" << c.name << "' created " << c.created_at
                 << (c.cafarm_version.empty() ? std::string() : " by cafarm " + c.cafarm_version) << ": "
                 << (c.finished ? "finished" : "not finished") << "\n";
+      if (c.part)
+        std::cout << "part " << c.part->text() << " of its sweep: encounters " << c.part->first_encounter(c.sweep.encounter_count)
+                  << ".." << c.part->end_encounter(c.sweep.encounter_count) - 1 << " of every (condition, logic), "
+                  << c.jobs_held() << " of " << c.job_count << " jobs (join the parts with `cafarm merge`)\n";
       // Is a coordinator running it now? (its lock's heartbeat, coordinator.cpp: every 2 s)
       const auto lock = s.coordinator_lock(id);
       const bool live = lock && lock->live();
@@ -685,6 +714,51 @@ void add_farm_commands(CLI::App& app) {
                 << store::kSchemaVersion << "\n";
     });
   }
+  // ---------------------------------------------------------------- merge
+  {
+    auto* cmd = app.add_subcommand("merge", "Join the stores of a campaign's parts (`cafarm run --part K/N`, each run by its own coordinator) into one whole campaign of a store; the parts' stores are only read");
+    cmd->footer("Example:\n  cafarm run sweep.toml --db part1.db --part 1/2   # on one machine\n"
+                "  cafarm run sweep.toml --db part2.db --part 2/2   # on another\n"
+                "  cafarm merge --db campaign.db part1.db part2.db\n"
+                "A missing part's jobs are pending in the merged campaign: `cafarm resume --db campaign.db` runs them.");
+    auto db = std::make_shared<std::string>();
+    auto inputs = std::make_shared<std::vector<std::string>>();
+    cmd->add_option("--db", *db, "store to add the merged campaign to (created if missing)")->required();
+    cmd->add_option("parts", *inputs, "the parts' stores (every campaign part in them is merged: one sweep's)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    cmd->callback([=] {
+      const bool existed = std::filesystem::exists(*db);
+      store::MergeSummary m;
+      try {
+        store::Store s(*db, store::Store::Mode::create);
+        store::EncounterSampler sampler;
+        try {
+          sampler = farm::default_encounter_sampler();
+        } catch (const std::exception& e) {
+          std::cerr << "cafarm: warning: encounter variables not stored (" << e.what() << ")" << std::endl;
+        }
+        m = s.merge_parts(*inputs, sampler);
+      } catch (...) {
+        // A store this command created holds nothing of value: it goes (an existing one is unchanged).
+        if (!existed)
+          for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(*db + suffix);
+        throw;
+      }
+      std::cerr << "cafarm: merged into campaign " << m.campaign_id << " '" << m.name << "' of " << *db << ":\n";
+      for (const std::string& part : m.merged) std::cerr << "  part " << part << "\n";
+      std::cerr << "cafarm: " << m.recorded << " of " << m.jobs << " jobs recorded";
+      if (!m.missing.empty()) {
+        std::cerr << "; missing part(s)";
+        for (std::uint64_t k : m.missing) std::cerr << " " << k << "/" << m.parts_count;
+        std::cerr << " (their jobs are pending: cafarm resume --db " << *db << " --campaign " << m.campaign_id << ")";
+      } else if (m.recorded < m.jobs) {
+        std::cerr << " (the parts were unfinished: cafarm resume --db " << *db << " --campaign " << m.campaign_id << ")";
+      }
+      std::cerr << std::endl;
+      std::cout << m.campaign_id << "\n";
+    });
+  }
   // ---------------------------------------------------------------- digest
   {
     auto* cmd = app.add_subcommand("digest", "Print the SHA-256 digest of a finished campaign's results (equal to `cafarm simulate --sweep FILE --digest` for the same sweep)");
@@ -697,6 +771,11 @@ void add_farm_commands(CLI::App& app) {
       store::Store s(*db, store::Store::Mode::read_only);
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::Progress p = s.progress(id);
+      if (const auto part = s.campaign(id).part)
+        std::cerr << "cafarm: campaign " << id << " is part " << part->text()
+                  << " of its sweep: the digest covers that part's jobs only (`cafarm merge` the parts for the whole "
+                     "campaign's)"
+                  << std::endl;
       if (p.done + p.failed != p.total)
         throw std::runtime_error("campaign " + std::to_string(id) + " is incomplete: " + std::to_string(p.done + p.failed) +
                                  " of " + std::to_string(p.total) + " jobs recorded (cafarm resume --db " + *db + ")");

@@ -66,6 +66,11 @@ class Coordinator {
     const std::vector<store::JobState> states = store_.job_states(id);
     states_.resize(states.size());
     for (std::size_t j = 0; j < states.size(); ++j) {
+      if (states[j] == store::JobState::outside) {  // another part's (CampaignPart): never handed out here
+        states_[j] = kOutside;
+        continue;
+      }
+      ++total_;
       const bool finished = states[j] == store::JobState::done || states[j] == store::JobState::failed;
       states_[j] = finished ? kDone : kPending;
       if (finished) ++done_;
@@ -94,13 +99,16 @@ class Coordinator {
   CampaignSummary run() {
     const auto start = Clock::now();
     start_ = start;
-    log("campaign " + std::to_string(id_) + " '" + campaign_.name + "': " + std::to_string(campaign_.job_count) +
-        " jobs, " + std::to_string(done_) + " already recorded");
+    log("campaign " + std::to_string(id_) + " '" + campaign_.name + "': " +
+        (campaign_.part ? "part " + campaign_.part->text() + ", " + std::to_string(total_) + " of " +
+                              std::to_string(campaign_.job_count) + " jobs"
+                        : std::to_string(total_) + " jobs") +
+        ", " + std::to_string(done_) + " already recorded");
     auto last_flush = Clock::now();
     auto last_lease_check = Clock::now();
     auto last_heartbeat = Clock::now();
     auto last_progress = Clock::now() - std::chrono::hours(1);
-    while (done_ < states_.size()) {
+    while (done_ < total_) {
       if (options_.stop != nullptr && options_.stop->load()) break;
       endpoint_.wait(0.05);
       // Results before statuses: a worker that flushed its results and then
@@ -136,13 +144,13 @@ class Coordinator {
     }
     flush();
     writer_.drain();
-    const bool complete = done_ >= states_.size();
+    const bool complete = done_ >= total_;
     if (complete) store_.mark_finished(id_);
     if (style_ != ProgressStyle::none) print_progress(true);
     const store::CampaignInfo info = store_.campaign(id_);
     CampaignSummary s;
     s.campaign_id = id_;
-    s.jobs = states_.size();
+    s.jobs = total_;
     s.done = done_;
     s.failed = failed_;
     s.duplicates = info.duplicates;
@@ -160,7 +168,8 @@ class Coordinator {
   }
 
  private:
-  static constexpr std::uint8_t kPending = 0, kLeased = 1, kDone = 2;
+  // kOutside: a job of another part of the campaign (store::JobState::outside).
+  static constexpr std::uint8_t kPending = 0, kLeased = 1, kDone = 2, kOutside = 3;
   // The campaign lock (store::Store::acquire_coordinator): refreshed every
   // 2 s, taken over by another coordinator only after
   // store::kCoordinatorLockStaleS of silence (a stalled coordinator, SIGSTOP
@@ -437,7 +446,9 @@ class Coordinator {
   void accept(const std::string& worker, std::uint64_t lease_id, const std::vector<std::string>& specs_run,
               std::vector<std::optional<std::uint64_t>>& spec_group, bus::Result& r) {
     const std::uint64_t job = r.job_number;
-    if (job >= states_.size()) return reject(worker, "job " + std::to_string(job) + " is not in the campaign");
+    if (job >= states_.size() || states_[job] == kOutside)
+      return reject(worker, "job " + std::to_string(job) + " is not in the campaign" +
+                                (campaign_.part ? " part " + campaign_.part->text() : std::string()));
     if (states_[job] == kDone) {
       ++pending_write_.duplicates;
       ++duplicates_;
@@ -645,7 +656,7 @@ class Coordinator {
   }
 
   std::uint64_t pending_count() const {
-    return states_.size() - done_ - leases_.size();
+    return total_ - done_ - leases_.size();
   }
 
   void assign() {
@@ -765,11 +776,11 @@ class Coordinator {
     const double elapsed = since(start_);
     const std::uint64_t done_now = done_ - done_at_start_;
     const double rate = elapsed > 0 ? static_cast<double>(done_now) / elapsed : 0.0;
-    const std::uint64_t remaining = states_.size() - done_;
+    const std::uint64_t remaining = total_ - done_;
     const std::size_t alive = alive_workers();
     std::ostringstream line;
-    const double pct = states_.empty() ? 100.0 : 100.0 * static_cast<double>(done_) / static_cast<double>(states_.size());
-    line << "done " << done_ << "/" << states_.size() << " (" << std::fixed << std::setprecision(1) << pct
+    const double pct = total_ == 0 ? 100.0 : 100.0 * static_cast<double>(done_) / static_cast<double>(total_);
+    line << "done " << done_ << "/" << total_ << " (" << std::fixed << std::setprecision(1) << pct
          << "%), running " << leases_.size() << ", pending " << pending_count() << ", failed " << failed_ << " | "
          << std::setprecision(1) << rate << " jobs/s | ETA " << eta_text(remaining, elapsed)
          << " | workers " << alive;
@@ -802,7 +813,8 @@ class Coordinator {
   std::map<std::string, Clock::time_point> last_restart_;  // worker id -> its last accepted pid change
   std::set<std::string> flap_logged_;
   bus::CoordinatorEndpoint endpoint_{options_.bus};
-  std::vector<std::uint8_t> states_;
+  std::vector<std::uint8_t> states_;  // per job number of the whole campaign
+  std::uint64_t total_ = 0;           // the jobs this campaign (or part) runs: those not kOutside
   std::deque<std::uint64_t> retry_;
   std::uint64_t cursor_ = 0;
   LeaseTable leases_;

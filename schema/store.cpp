@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -91,6 +92,10 @@ class Stmt {
     return p == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(p), sqlite3_column_bytes(s_, c));
   }
   sqlite3_stmt* get() { return s_; }
+  int columns() const { return sqlite3_column_count(s_); }
+  std::string column_name(int c) const { return sqlite3_column_name(s_, c); }
+  // Binds column `c` of `row` (its current row) as it is: type and bits.
+  Stmt& bind_column(int i, const Stmt& row, int c) { return ok(sqlite3_bind_value(s_, i, sqlite3_column_value(row.s_, c))); }
 
  private:
   Stmt& ok(int rc) {
@@ -359,6 +364,7 @@ void Store::init_schema() {
     exec(detail::kSchemaV4Sql);
     exec(detail::kSchemaV5Sql);
     rewrite_checks();
+    exec(detail::kSchemaV7Sql);
   });
   if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
@@ -378,6 +384,7 @@ void Store::migrate_older() {
       fill_resolved_parameters();
     }
     if (version < 6) rewrite_checks();
+    if (version < 7) exec(detail::kSchemaV7Sql);
   });
   migrated_ = version < kSchemaVersion;
 }
@@ -429,17 +436,28 @@ void Store::fill_resolved_parameters() {
 }
 
 std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
-                                    std::optional<int> local_workers) {
+                                    std::optional<int> local_workers, std::optional<CampaignPart> part) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   std::int64_t id = 0;
-  in_transaction([&] {
+  in_transaction([&] { id = insert_campaign(sweep, sampler, local_workers, part); });
+  return id;
+}
+
+std::int64_t Store::insert_campaign(const Sweep& sweep, const EncounterSampler& sampler,
+                                    std::optional<int> local_workers, std::optional<CampaignPart> part) {
+  if (part && (part->index < 1 || part->index > part->count || part->count > sweep.encounter_count))
+    throw StoreError(path_ + ": part " + part->text() + " of a sweep of " + std::to_string(sweep.encounter_count) +
+                     " encounters: allowed K/N with 1 <= K <= N <= the encounter count");
+  std::int64_t id = 0;
+  {
     Stmt c(db_,
            "INSERT INTO campaigns (name, token, sweep_json, seed, encounter_count, job_count, step_s, local_workers, "
-           "cafarm_version) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+           "cafarm_version, part, parts) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     c.bind(1, sweep.name).bind(2, random_token()).bind(3, sweep_to_json(sweep)).bind(4, sweep.seed);
     c.bind(5, sweep.encounter_count).bind(6, sweep.job_count()).bind(7, sweep.step_s);
     if (local_workers) c.bind(8, static_cast<std::int64_t>(*local_workers));
     c.bind(9, std::string(kCafarmVersionText));
+    if (part) c.bind(10, part->index).bind(11, part->count);
     c.run();
     id = sqlite3_last_insert_rowid(db_);
 
@@ -473,10 +491,14 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
                           "WHERE c.campaign_id = ?");
     emergency_totals.bind(1, id);
     emergency_totals.run();
+    // A part has rows for its own encounters and jobs only (schema_v7.sql).
+    const CampaignPart whole;
+    const std::uint64_t first = part.value_or(whole).first_encounter(sweep.encounter_count);
+    const std::uint64_t end = part.value_or(whole).end_encounter(sweep.encounter_count);
     Stmt enc(db_,
              "INSERT INTO encounters (campaign_id, encounter_index, encounter_class, vmd_bin, hmd_m, vmd_m, "
              "approach_angle_rad, altitude_m, tca_s, variables_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-    for (std::uint64_t i = 0; i < sweep.encounter_count; ++i) {
+    for (std::uint64_t i = first; i < end; ++i) {
       enc.bind(1, id).bind(2, i);
       std::optional<EncounterRow> row;
       if (sampler) row = sampler(sweep.seed, i);
@@ -489,12 +511,14 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
     Stmt job(db_,
              "INSERT INTO jobs (campaign_id, job, encounter_index, condition_id, logic_id) VALUES (?, ?, ?, ?, ?)");
     const std::uint64_t per_condition = sweep.encounter_count * sweep.logics.size();
-    for (std::uint64_t j = 0; j < sweep.job_count(); ++j) {
-      job.bind(1, id).bind(2, j).bind(3, j % sweep.encounter_count).bind(4, j / per_condition);
-      job.bind(5, (j % per_condition) / sweep.encounter_count);
-      job.run();
+    for (std::uint64_t group = 0; group < sweep.conditions.size() * sweep.logics.size(); ++group) {
+      for (std::uint64_t j = group * sweep.encounter_count + first; j < group * sweep.encounter_count + end; ++j) {
+        job.bind(1, id).bind(2, j).bind(3, j % sweep.encounter_count).bind(4, j / per_condition);
+        job.bind(5, (j % per_condition) / sweep.encounter_count);
+        job.run();
+      }
     }
-  });
+  }
   return id;
 }
 
@@ -565,9 +589,11 @@ void Store::release_coordinator(std::int64_t id, const std::string& token) noexc
   }
 }
 
-std::optional<std::int64_t> Store::unfinished_campaign_of(const Sweep& sweep) const {
-  Stmt s(db_, "SELECT max(campaign_id) FROM campaigns WHERE finished_at IS NULL AND sweep_json = ?");
+std::optional<std::int64_t> Store::unfinished_campaign_of(const Sweep& sweep, std::optional<CampaignPart> part) const {
+  Stmt s(db_,
+         "SELECT max(campaign_id) FROM campaigns WHERE finished_at IS NULL AND sweep_json = ? AND part IS ? AND parts IS ?");
   s.bind(1, sweep_to_json(sweep));
+  if (part) s.bind(2, part->index).bind(3, part->count);
   if (!s.step() || s.null(0)) return std::nullopt;
   return s.i64(0);
 }
@@ -575,7 +601,7 @@ std::optional<std::int64_t> Store::unfinished_campaign_of(const Sweep& sweep) co
 CampaignInfo Store::campaign(std::int64_t id) const {
   Stmt s(db_,
          "SELECT name, token, sweep_json, job_count, finished_at IS NOT NULL, duplicates, rejected, created_at, "
-         "local_workers, cafarm_version FROM campaigns WHERE campaign_id = ?");
+         "local_workers, cafarm_version, part, parts FROM campaigns WHERE campaign_id = ?");
   s.bind(1, id);
   if (!s.step()) throw StoreError(path_ + ": no campaign " + std::to_string(id));
   CampaignInfo c;
@@ -597,24 +623,34 @@ CampaignInfo Store::campaign(std::int64_t id) const {
   }
   if (c.sweep.job_count() != c.job_count)
     throw StoreError(path_ + ": campaign " + std::to_string(id) + ": job count does not match its sweep");
+  if (!s.null(10) || !s.null(11)) {
+    const std::int64_t index = s.i64(10), count = s.i64(11);
+    if (s.null(10) || s.null(11) || index < 1 || index > count || static_cast<std::uint64_t>(count) > c.sweep.encounter_count)
+      throw StoreError(path_ + ": campaign " + std::to_string(id) + ": part " + s.text(10) + "/" + s.text(11) +
+                       " is not one of its sweep (allowed K/N with 1 <= K <= N <= " +
+                       std::to_string(c.sweep.encounter_count) + ")");
+    c.part = CampaignPart{static_cast<std::uint64_t>(index), static_cast<std::uint64_t>(count)};
+  }
   return c;
 }
 
 std::vector<JobState> Store::job_states(std::int64_t id) const {
   const CampaignInfo c = campaign(id);
-  std::vector<JobState> states(c.job_count, JobState::pending);
+  std::vector<JobState> states(c.job_count, c.part ? JobState::outside : JobState::pending);
   Stmt s(db_, "SELECT job, state FROM jobs WHERE campaign_id = ?");
   s.bind(1, id);
   std::uint64_t rows = 0;
   while (s.step()) {
     const auto job = static_cast<std::uint64_t>(s.i64(0));
-    if (job >= states.size()) throw StoreError(path_ + ": job " + std::to_string(job) + " is out of range");
+    if (!c.holds_job(job))
+      throw StoreError(path_ + ": job " + std::to_string(job) + " is out of range" +
+                       (c.part ? " of part " + c.part->text() : std::string()));
     states[job] = state_from(s.text(1));
     ++rows;
   }
-  if (rows != c.job_count)
+  if (rows != c.jobs_held())
     throw StoreError(path_ + ": campaign " + std::to_string(id) + " has " + std::to_string(rows) + " jobs, expected " +
-                     std::to_string(c.job_count));
+                     std::to_string(c.jobs_held()));
   return states;
 }
 
@@ -885,7 +921,7 @@ void Store::mark_finished(std::int64_t id) {
 Progress Store::progress(std::int64_t id) const {
   const CampaignInfo c = campaign(id);
   Progress p;
-  p.total = c.job_count;
+  p.total = c.jobs_held();
   p.duplicates = c.duplicates;
   p.rejected = c.rejected;
   Stmt s(db_, "SELECT state, count(*) FROM jobs WHERE campaign_id = ? GROUP BY state");
@@ -897,6 +933,7 @@ Progress Store::progress(std::int64_t id) const {
       case JobState::leased: p.leased = n; break;
       case JobState::done: p.done = n; break;
       case JobState::failed: p.failed = n; break;
+      case JobState::outside: break;  // never a stored state
     }
   }
   // From the totals (schema_v4.sql), not a scan of the results.
@@ -941,6 +978,169 @@ std::vector<FailedJob> Store::failed_jobs(std::int64_t id, std::size_t limit) co
   return out;
 }
 
+namespace {
+
+// Copies the rows `select` gives (one campaign's, from another store) into
+// `table` of `to`, every column as it is (type and bits) except campaign_id,
+// which becomes `campaign`. `conflict`: the statement's ON CONFLICT clause, if any.
+void copy_rows(Stmt& select, sqlite3* to, const std::string& table, std::int64_t campaign,
+               const std::string& conflict = "") {
+  Stmt* insert = nullptr;
+  std::unique_ptr<Stmt> made;
+  int campaign_column = -1;
+  while (select.step()) {
+    if (insert == nullptr) {
+      std::string names, values;
+      for (int c = 0; c < select.columns(); ++c) {
+        const std::string name = select.column_name(c);
+        if (name == "campaign_id") campaign_column = c;
+        names += (c > 0 ? ", \"" : "\"") + name + "\"";
+        values += c > 0 ? ", ?" : "?";
+      }
+      made = std::make_unique<Stmt>(to, ("INSERT INTO " + table + " (" + names + ") VALUES (" + values + ") " + conflict).c_str());
+      insert = made.get();
+    }
+    for (int c = 0; c < select.columns(); ++c) {
+      if (c == campaign_column)
+        insert->bind(c + 1, campaign);
+      else
+        insert->bind_column(c + 1, select, c);
+    }
+    insert->run();
+  }
+}
+
+}  // namespace
+
+MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, const EncounterSampler& sampler) {
+  if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
+  if (part_paths.empty()) throw StoreError("merge: no part store given");
+  struct Part {
+    std::string path;
+    const Store* store;
+    CampaignInfo campaign;
+  };
+  std::vector<std::unique_ptr<Store>> stores;  // open read-only until the merge is written
+  std::vector<Part> parts;
+  for (const std::string& path : part_paths) {
+    std::error_code ec;
+    if (std::filesystem::equivalent(path, path_, ec))
+      throw StoreError(path + ": is the store merged into (--db); give the parts' stores only");
+    const Store* store = stores.emplace_back(std::make_unique<Store>(path, Mode::read_only)).get();
+    std::vector<std::int64_t> ids;
+    {
+      Stmt s(store->db_, "SELECT campaign_id FROM campaigns WHERE part IS NOT NULL ORDER BY campaign_id");
+      while (s.step()) ids.push_back(s.i64(0));
+    }
+    if (ids.empty()) throw StoreError(path + ": holds no campaign part (made by `cafarm run --part K/N`)");
+    for (const std::int64_t part_id : ids) {
+      CampaignInfo c = store->campaign(part_id);
+      const std::string where = path + " campaign " + std::to_string(c.id) + " (part " + c.part->text() + ")";
+      if (const auto lock = store->coordinator_lock(c.id); lock && lock->live())
+        throw StoreError(where + ": is being coordinated (host " + lock->host + ", pid " + std::to_string(lock->pid) +
+                         "): merge it once its coordinator has stopped");
+      if (const auto problems = store->inconsistencies(c.id); !problems.empty())
+        throw StoreError(where + ": inconsistent: " + problems.front());
+      parts.push_back(Part{path, store, std::move(c)});
+    }
+  }
+  // One sweep, one N, one cafarm, each part once.
+  const CampaignInfo& first = parts.front().campaign;
+  auto where = [](const Part& p) { return p.path + " campaign " + std::to_string(p.campaign.id); };
+  std::map<std::uint64_t, const Part*> by_index;
+  for (const Part& p : parts) {
+    const CampaignInfo& c = p.campaign;
+    if (c.sweep_json != first.sweep_json)
+      throw StoreError(where(p) + " ('" + c.name + "'): its sweep (sweep_json) differs from that of " +
+                       where(parts.front()) + " ('" + first.name + "'): merge the parts of one sweep");
+    if (c.part->count != first.part->count)
+      throw StoreError(where(p) + ": part " + c.part->text() + " is not of the same split as " + where(parts.front()) +
+                       "'s part " + first.part->text() + " (parts N)");
+    if (c.cafarm_version != first.cafarm_version)
+      throw StoreError(where(p) + ": made by cafarm " + c.cafarm_version + ", " + where(parts.front()) + " by " +
+                       first.cafarm_version + " (cafarm_version): results of two versions are not one campaign");
+    if (const auto [it, fresh] = by_index.emplace(c.part->index, &p); !fresh)
+      throw StoreError("part " + c.part->text() + " is in both " + where(*it->second) + " and " + where(p));
+  }
+
+  MergeSummary summary;
+  summary.name = first.name;
+  summary.parts_count = first.part->count;
+  in_transaction([&] {
+    const std::int64_t id = insert_campaign(first.sweep, sampler, std::nullopt, std::nullopt);
+    summary.campaign_id = id;
+    std::uint64_t duplicates = 0, rejected = 0;
+    Stmt job(db_, "UPDATE jobs SET state = ?, worker_id = ?, attempts = ?, leased_at = ? WHERE campaign_id = ? AND job = ?");
+    for (const auto& [index, part] : by_index) {
+      sqlite3* from = part->store->db_;
+      const std::int64_t part_id = part->campaign.id;
+      {
+        // A leased job's lease ended with its coordinator: pending, as a restarted coordinator makes it.
+        Stmt rows(from,
+                  "SELECT job, CASE state WHEN 'leased' THEN 'pending' ELSE state END, worker_id, attempts, leased_at "
+                  "FROM jobs WHERE campaign_id = ?");
+        rows.bind(1, part_id);
+        while (rows.step()) {
+          job.bind(1, rows.text(1));
+          job.bind_column(2, rows, 2).bind_column(3, rows, 3).bind_column(4, rows, 4);
+          job.bind(5, id).bind(6, rows.i64(0));
+          job.run();
+        }
+      }
+      Stmt results(from, "SELECT * FROM results WHERE campaign_id = ? ORDER BY job");
+      results.bind(1, part_id);
+      copy_rows(results, db_, "results", id);
+      // A worker seen by several parts keeps its latest row (its counts are its process's, not a part's).
+      Stmt workers(from, "SELECT * FROM workers");
+      copy_rows(workers, db_, "workers", id,
+                "ON CONFLICT (worker_id) DO UPDATE SET host = excluded.host, pid = excluded.pid, state = excluded.state, "
+                "first_seen = min(first_seen, excluded.first_seen), last_seen = excluded.last_seen, "
+                "jobs_done = excluded.jobs_done, jobs_failed = excluded.jobs_failed, busy_s = excluded.busy_s "
+                "WHERE excluded.last_seen > workers.last_seen");
+      duplicates += part->campaign.duplicates;
+      rejected += part->campaign.rejected;
+      summary.merged.push_back(part->campaign.part->text() + " from " + where(*part));
+    }
+    // The totals from the merged results (schema_v4.sql's upgrade, for this campaign).
+    Stmt totals(db_,
+                "UPDATE result_totals SET results = s.results, sum_elapsed_s = s.sum_elapsed_s, n = s.n, cr = s.cr, "
+                "cd = s.cd, fa = s.fa, md = s.md, \"in\" = s.\"in\", la = s.la, "
+                "secondary_conflicts = s.secondary_conflicts, clear_of_conflict = s.clear_of_conflict, "
+                "sum_feedback_availability = s.sum_feedback_availability, sum_feedback_error = s.sum_feedback_error "
+                "FROM (SELECT * FROM result_totals_from_results WHERE campaign_id = ?1) AS s "
+                "WHERE result_totals.campaign_id = ?1 AND result_totals.condition_id = s.condition_id "
+                "AND result_totals.logic_id = s.logic_id");
+    totals.bind(1, id);
+    totals.run();
+    Stmt emergency(db_,
+                   "UPDATE emergency_totals SET n = s.n, nmac = s.nmac "
+                   "FROM (SELECT * FROM emergency_totals_from_results WHERE campaign_id = ?1) AS s "
+                   "WHERE emergency_totals.campaign_id = ?1 AND emergency_totals.condition_id = s.condition_id "
+                   "AND emergency_totals.logic_id = s.logic_id AND emergency_totals.emergency_id = s.emergency_id");
+    emergency.bind(1, id);
+    emergency.run();
+    // The parts' cafarm made the results: the merged campaign says so.
+    Stmt c(db_, "UPDATE campaigns SET duplicates = ?, rejected = ?, cafarm_version = ? WHERE campaign_id = ?");
+    c.bind(1, duplicates).bind(2, rejected);
+    if (first.cafarm_version.empty())
+      c.bind_null(3);
+    else
+      c.bind(3, first.cafarm_version);
+    c.bind(4, id);
+    c.run();
+    for (std::uint64_t k = 1; k <= first.part->count; ++k)
+      if (by_index.count(k) == 0) summary.missing.push_back(k);
+    const Progress p = progress(id);
+    summary.jobs = p.total;
+    summary.recorded = p.done + p.failed;
+    if (summary.recorded == summary.jobs) mark_finished(id);
+    if (const auto problems = inconsistencies(id); !problems.empty())
+      throw StoreError(path_ + ": the merged campaign would be inconsistent (" + problems.front() +
+                       "); nothing was written");
+  });
+  return summary;
+}
+
 std::string Store::digest(std::int64_t id) const {
   ResultsDigest digest;
   for (const std::string& line : campaign(id).sweep.digest_parameter_lines()) digest.add_parameter_line(line);
@@ -970,9 +1170,22 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
     Stmt n(db_, "SELECT count(*) FROM jobs WHERE campaign_id = ?");
     n.bind(1, id);
     n.step();
-    if (static_cast<std::uint64_t>(n.i64(0)) != c.job_count)
-      out.push_back("the job table has " + std::to_string(n.i64(0)) + " rows for " + std::to_string(c.job_count) +
-                    " jobs");
+    if (static_cast<std::uint64_t>(n.i64(0)) != c.jobs_held())
+      out.push_back("the job table has " + std::to_string(n.i64(0)) + " rows for " + std::to_string(c.jobs_held()) +
+                    " jobs" + (c.part ? " of part " + c.part->text() : std::string()));
+    // Rows of jobs the campaign does not hold: numbers past the sweep, or another part's encounters.
+    const CampaignPart whole;
+    Stmt outside(db_,
+                 "SELECT count(*), min(job) FROM jobs WHERE campaign_id = ? AND (job < 0 OR job >= ? OR "
+                 "encounter_index <> job % ? OR encounter_index < ? OR encounter_index >= ?)");
+    const std::uint64_t encounters = c.sweep.encounter_count;
+    outside.bind(1, id).bind(2, c.job_count).bind(3, encounters);
+    outside.bind(4, c.part.value_or(whole).first_encounter(encounters));
+    outside.bind(5, c.part.value_or(whole).end_encounter(encounters));
+    if (outside.step() && outside.i64(0) > 0)
+      out.push_back(std::to_string(outside.i64(0)) + " job row(s) not of the campaign" +
+                    (c.part ? " part " + c.part->text() : std::string()) + " (first: job " +
+                    std::to_string(outside.i64(1)) + ")");
   }
   check("SELECT count(*), min(j.job) FROM jobs j LEFT JOIN results r ON r.campaign_id = j.campaign_id AND r.job = j.job "
         "WHERE j.campaign_id = ? AND j.state IN ('done', 'failed') AND r.job IS NULL",

@@ -1,7 +1,7 @@
 #pragma once
 // The campaign store: one SQLite file (WAL mode) holding campaigns, their
 // encounter database, conditions, logics, job table, results and the workers
-// seen (schema_v1.sql .. schema_v4.sql, docs/schema.md), and per-(condition,
+// seen (schema_v1.sql .. schema_v7.sql, docs/schema.md), and per-(condition,
 // logic) totals of the results, kept by write() and retry_failed(), which the
 // metric views read instead of the results (schema_v4.sql). The coordinator
 // is its only writer; `status`, `query`, `digest` and `report` open it read-only.
@@ -28,7 +28,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 6;
+inline constexpr int kSchemaVersion = 7;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 
 class StoreError : public std::runtime_error {
@@ -48,7 +48,8 @@ struct EncounterRow {
 // (then the row keeps only its index).
 using EncounterSampler = std::function<std::optional<EncounterRow>(std::uint64_t seed, std::uint64_t index)>;
 
-enum class JobState : std::uint8_t { pending = 0, leased = 1, done = 2, failed = 3 };
+// `outside`: a job of another part of the campaign (CampaignPart), which this store has no row for.
+enum class JobState : std::uint8_t { pending = 0, leased = 1, done = 2, failed = 3, outside = 4 };
 
 struct CampaignInfo {
   std::int64_t id = 0;
@@ -56,13 +57,30 @@ struct CampaignInfo {
   std::string token;
   std::string sweep_json;
   Sweep sweep;
-  std::uint64_t job_count = 0;
+  std::uint64_t job_count = 0;  // the whole sweep's, also for a part
+  // The part of the sweep this campaign holds (schema_v7.sql); empty: all of it.
+  std::optional<CampaignPart> part;
   bool finished = false;
   std::uint64_t duplicates = 0;
   std::uint64_t rejected = 0;
   std::string created_at;
   std::optional<int> local_workers;  // `cafarm run`'s local worker processes; empty: a standalone coordinator
   std::string cafarm_version;        // the cafarm that created it ("<version> (git <commit>)"); empty before schema 3
+  // The jobs this campaign runs and has rows for: job_count, or its part's share.
+  std::uint64_t jobs_held() const { return part ? part->job_count(sweep) : job_count; }
+  bool holds_job(std::uint64_t job) const {
+    return job < job_count && (!part || part->holds_encounter(job % sweep.encounter_count, sweep.encounter_count));
+  }
+};
+
+// What Store::merge_parts made.
+struct MergeSummary {
+  std::int64_t campaign_id = 0;
+  std::string name;
+  std::uint64_t parts_count = 0;       // N of the parts' K/N
+  std::vector<std::string> merged;     // "K/N from FILE (campaign ID)", in part order
+  std::vector<std::uint64_t> missing;  // the part numbers no input held: their jobs are pending
+  std::uint64_t jobs = 0, recorded = 0;
 };
 
 // One result as the coordinator records it.
@@ -155,8 +173,23 @@ class Store {
   // conditions, logics and jobs, in one transaction. Returns the campaign id.
   // `local_workers`: the local worker processes `cafarm run` starts beside its
   // coordinator (empty for a standalone coordinator), for `resume`.
+  // `part`: only that part of the sweep's encounters (and their jobs) get rows.
   std::int64_t create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
-                               std::optional<int> local_workers = std::nullopt);
+                               std::optional<int> local_workers = std::nullopt,
+                               std::optional<CampaignPart> part = std::nullopt);
+  // `cafarm merge`: one new whole campaign in this store from the part
+  // campaigns (CampaignPart) in the stores `part_paths`, opened read-only
+  // and left unchanged. Every part campaign found must be of one sweep
+  // (sweep_json, count N, the cafarm that made it), each part number at most
+  // once, consistent (inconsistencies()) and not being coordinated (a live
+  // lock). The merged campaign has every part's jobs as they are recorded
+  // (a leased one pending), results and worker rows, the jobs of the parts
+  // no input holds pending (finished with `cafarm resume`), the duplicates
+  // and rejections summed and totals summed from the results in job order;
+  // it is checked (inconsistencies()) before the one transaction commits.
+  // Throws StoreError naming the file, the campaign and the field; this store
+  // is then unchanged.
+  MergeSummary merge_parts(const std::vector<std::string>& part_paths, const EncounterSampler& sampler);
   // One live coordinator per campaign (table coordinator_locks). acquire
   // takes the lock for (host, pid) and returns its token, unless another
   // holder is still live (CoordinatorLock::live); then StoreError names it. heartbeat
@@ -167,11 +200,12 @@ class Store {
   std::optional<CoordinatorLock> coordinator_lock(std::int64_t id) const;
   void release_coordinator(std::int64_t id, const std::string& token) noexcept;
   // The latest unfinished campaign of exactly this sweep, if any (run refuses to start a second one).
-  std::optional<std::int64_t> unfinished_campaign_of(const Sweep& sweep) const;
+  std::optional<std::int64_t> unfinished_campaign_of(const Sweep& sweep,
+                                                    std::optional<CampaignPart> part = std::nullopt) const;
   std::optional<std::int64_t> latest_campaign() const;
   std::optional<std::int64_t> latest_unfinished_campaign() const;
   CampaignInfo campaign(std::int64_t id) const;  // throws StoreError if absent
-  // State of every job of the campaign (index = job number).
+  // State of every job of the campaign (index = job number; `outside` for the jobs of other parts).
   std::vector<JobState> job_states(std::int64_t id) const;
   // Sets every leased job back to pending (a restarted coordinator knows no lease).
   void reset_leases(std::int64_t id);
@@ -212,12 +246,15 @@ class Store {
   // Runs `body` in one write transaction (BEGIN IMMEDIATE .. COMMIT); an
   // exception rolls it back and propagates.
   void in_transaction(const std::function<void()>& body);
+  // create_campaign's rows, inside the caller's transaction.
+  std::int64_t insert_campaign(const Sweep& sweep, const EncounterSampler& sampler, std::optional<int> local_workers,
+                               std::optional<CampaignPart> part);
   // Returns the schema version (after the checks that need no write).
   int check_header() const;
   void init_schema();
   std::int64_t table_count() const;  // entries of sqlite_master
   void set_wal_mode();
-  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v6.sql), in one transaction.
+  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v7.sql), in one transaction.
   void migrate_older();
   // schema_v6.sql: the CHECK constraints without IN lists, checked, and the
   // schema_version bumped so every connection reloads the tables' text.

@@ -251,6 +251,25 @@ JobSpec Sweep::job(std::uint64_t job) const {
   return spec;
 }
 
+CampaignPart parse_campaign_part(std::string_view text, std::uint64_t encounter_count, std::string_view field) {
+  const std::string allowed = "K/N with 1 <= K <= N <= " + std::to_string(encounter_count) +
+                              " (the sweep's encounter count: no part may be empty)";
+  auto refuse = [&] { throw SweepError(std::string(field) + ": '" + std::string(text) + "': expected " + allowed); };
+  const std::size_t slash = text.find('/');
+  if (slash == std::string_view::npos) refuse();
+  auto number = [&](std::string_view digits) {
+    if (digits.empty() || digits.size() > 9 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      refuse();
+    return static_cast<std::uint64_t>(std::stoull(std::string(digits)));
+  };
+  CampaignPart part;
+  part.index = number(text.substr(0, slash));
+  part.count = number(text.substr(slash + 1));
+  if (part.index < 1 || part.index > part.count || part.count > encounter_count) refuse();
+  return part;
+}
+
 Sweep parse_sweep(std::string_view toml_text, std::string_view origin) {
   // The TOML parser recurses into dotted keys and nested tables: a
   // 50,000-component header overflowed its stack (issue 13). Sweep files are

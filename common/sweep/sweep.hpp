@@ -80,6 +80,31 @@ struct Sweep {
   JobSpec job(std::uint64_t job) const;
 };
 
+// Part `index` of `count` of a campaign (`cafarm run --part K/N`; docs/farm.md,
+// "A campaign bigger than one coordinator"): the encounters [first, end) of
+// every (condition, logic), so each part holds a share of every group and
+// its own metric table. The parts of one sweep are disjoint and together hold
+// every job, numbered as in the whole campaign; `cafarm merge` joins their stores.
+struct CampaignPart {
+  std::uint64_t index = 1;  // 1 .. count
+  std::uint64_t count = 1;
+  std::uint64_t first_encounter(std::uint64_t encounters) const { return (index - 1) * encounters / count; }
+  std::uint64_t end_encounter(std::uint64_t encounters) const { return index * encounters / count; }
+  bool holds_encounter(std::uint64_t encounter, std::uint64_t encounters) const {
+    return encounter >= first_encounter(encounters) && encounter < end_encounter(encounters);
+  }
+  // The jobs of the sweep in this part.
+  std::uint64_t job_count(const Sweep& sweep) const {
+    return (end_encounter(sweep.encounter_count) - first_encounter(sweep.encounter_count)) * sweep.conditions.size() *
+           sweep.logics.size();
+  }
+  std::string text() const { return std::to_string(index) + "/" + std::to_string(count); }
+  bool operator==(const CampaignPart&) const = default;
+};
+// Reads "K/N" (1 <= K <= N <= the sweep's encounter count, so no part is
+// empty); throws SweepError naming `field`, the text and the allowed range.
+CampaignPart parse_campaign_part(std::string_view text, std::uint64_t encounter_count, std::string_view field);
+
 // Parses and validates a sweep; throws SweepError. `origin` names the source
 // in messages. Plug-in logics are left as written (no file is read):
 // load_sweep resolves them (resolve_plugin_logics, sweep/plugin_logic.hpp).

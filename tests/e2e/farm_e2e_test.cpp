@@ -334,6 +334,71 @@ TEST_F(FarmE2E, TwoRunsOnOneDomainNeverShareWorkers) {
   }
 }
 
+// Issue 14, item 3: a campaign bigger than one coordinator runs as parts,
+// each with a coordinator, workers and a store of its own (here two at once on
+// one domain), and `cafarm merge` joins their stores into the whole campaign:
+// the in-process digest. A missing part's jobs are pending in the merged store
+// and `cafarm resume` runs them; bad --part values and bad merges change nothing.
+TEST_F(FarmE2E, ACampaignRunAsPartsByTwoCoordinatorsMergesIntoTheInProcessDigest) {
+  const std::string s = sweep("parts", 60, "\"CAS-30-500\", \"none\"");
+  const std::string expected = sim_digest(s);
+  for (const std::string bad : {"3/2", "0/2", "1/61", "half"}) {
+    const Outcome o = cmd({"run", s, "--db", path("bad.db"), "--part", bad, "--workers", "1"}, true);
+    EXPECT_NE(o.status, 0) << bad;
+    EXPECT_NE(o.err.find("--part: '" + bad + "'"), std::string::npos) << o.err;
+    EXPECT_FALSE(std::filesystem::exists(path("bad.db"))) << bad;
+  }
+  Process& one = start({"run", s, "--db", path("part1.db"), "--part", "1/2", "--workers", "1", "--progress", "log"}, "part1");
+  Process& two = start({"run", s, "--db", path("part2.db"), "--part", "2/2", "--workers", "1", "--progress", "log"}, "part2");
+  ASSERT_EQ(wait_exit(one, 150.0), 0) << one.err();
+  ASSERT_EQ(wait_exit(two, 150.0), 0) << two.err();
+  EXPECT_NE(one.err().find("part 1/2: encounters 0..29"), std::string::npos) << one.err();
+  for (const std::string& db : {path("part1.db"), path("part2.db")}) {
+    expect_exactly_one_result_per_job(db, 60);
+    EXPECT_EQ(value(db, "SELECT count(*) FROM encounters"), 30);
+    EXPECT_EQ(value(db, "SELECT count(*) FROM metrics WHERE n = 30"), 2);
+    const Outcome status = cmd({"status", "--db", db});
+    ASSERT_EQ(status.status, 0) << status.err;
+    EXPECT_NE(status.out.find("of every (condition, logic), 60 of 120 jobs"), std::string::npos) << status.out;
+    const Outcome d = cmd({"digest", "--db", db});
+    ASSERT_EQ(d.status, 0) << d.err;
+    EXPECT_NE(trim(d.out), expected);
+    EXPECT_NE(d.err.find("covers that part's jobs only"), std::string::npos) << d.err;
+  }
+  EXPECT_EQ(value(path("part2.db"), "SELECT min(encounter_index) FROM jobs"), 30);
+
+  const Outcome merged = cmd({"merge", "--db", path("whole.db"), path("part2.db"), path("part1.db")});
+  ASSERT_EQ(merged.status, 0) << merged.err;
+  EXPECT_NE(merged.err.find("120 of 120 jobs recorded"), std::string::npos) << merged.err;
+  EXPECT_EQ(digest(path("whole.db")), expected);
+  expect_exactly_one_result_per_job(path("whole.db"), 120);
+  EXPECT_EQ(value(path("whole.db"), "SELECT count(*) FROM metrics WHERE n = 60"), 2);
+  EXPECT_EQ(value(path("whole.db"), "SELECT count(*) FROM encounters"), 60);
+  EXPECT_EQ(value(path("whole.db"), "SELECT count(*) FROM campaigns WHERE part IS NULL AND finished_at IS NOT NULL"), 1);
+  const Outcome report = cmd({"report", "--db", path("whole.db")});
+  EXPECT_EQ(report.status, 0) << report.err;
+
+  // Only part 2: part 1's jobs wait, and resume runs them.
+  const Outcome half = cmd({"merge", "--db", path("half.db"), path("part2.db")});
+  ASSERT_EQ(half.status, 0) << half.err;
+  EXPECT_NE(half.err.find("missing part(s) 1/2"), std::string::npos) << half.err;
+  EXPECT_EQ(value(path("half.db"), "SELECT count(*) FROM jobs WHERE state = 'pending'"), 60);
+  const Outcome resumed = cmd({"resume", "--db", path("half.db"), "--workers", "1", "--progress", "log"}, true, 150.0);
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_EQ(digest(path("half.db")), expected);
+  expect_exactly_one_result_per_job(path("half.db"), 120);
+
+  // A part twice, and the merged store as its own input: refused, nothing written.
+  const Outcome twice = cmd({"merge", "--db", path("twice.db"), path("part1.db"), path("part1.db")});
+  EXPECT_NE(twice.status, 0);
+  EXPECT_NE(twice.err.find("part 1/2 is in both"), std::string::npos) << twice.err;
+  EXPECT_FALSE(std::filesystem::exists(path("twice.db")));
+  const Outcome itself = cmd({"merge", "--db", path("whole.db"), path("whole.db")});
+  EXPECT_NE(itself.status, 0);
+  EXPECT_NE(itself.err.find("is the store merged into"), std::string::npos) << itself.err;
+  EXPECT_EQ(value(path("whole.db"), "SELECT count(*) FROM campaigns"), 1);
+}
+
 // Two standalone coordinators on the shared farm and one worker: the worker
 // announces the campaign it works for (WorkerStatus::campaign), and the
 // second coordinator hands it nothing until the first is done with it.
@@ -1044,7 +1109,7 @@ void set_user_version(const std::string& db, int version) {
 TEST_F(FarmBadInput, OtherSchemaVersionTruncatedAndForeignFilesAreRefusedUnchanged) {
   const std::string other = path("other.db");
   std::filesystem::copy_file(db_, other);
-  set_user_version(other, 7);
+  set_user_version(other, 1000);  // a version from the future
   const std::string truncated = path("truncated.db");
   write_file(truncated, bytes_.substr(0, bytes_.size() / 2));
   const std::string foreign = path("foreign.db");
@@ -1052,7 +1117,7 @@ TEST_F(FarmBadInput, OtherSchemaVersionTruncatedAndForeignFilesAreRefusedUnchang
   struct Case {
     std::string db, needle;
   };
-  for (const Case& c : std::vector<Case>{{other, "schema version 7"}, {truncated, "corrupt"}, {foreign, "not a cafarm database"}}) {
+  for (const Case& c : std::vector<Case>{{other, "schema version 1000"}, {truncated, "corrupt"}, {foreign, "not a cafarm database"}}) {
     const std::string before = read_file(c.db);
     expect_refused(cmd({"status", "--db", c.db}), c.needle);
     expect_refused(cmd({"digest", "--db", c.db}), c.needle);

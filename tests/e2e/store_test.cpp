@@ -195,22 +195,27 @@ void exec_sql(const std::string& path, const std::string& sql) {
 // Takes a store back to an older schema version, as that cafarm left it:
 // what each later upgrade added is removed, results and jobs stay.
 void downgrade(const std::string& path, int version) {
-  // Version 5's CHECK constraints with IN lists (schema_v6.sql rewrote them), written back as
-  // schema_v6.sql writes them forward; a new connection reads the tables' text again.
-  std::string sql = "PRAGMA writable_schema = ON;";
-  for (const auto& [table, column, values] :
-       {std::tuple{"jobs", "state", std::vector<std::string>{"pending", "leased", "done", "failed"}},
-        std::tuple{"results", "outcome", std::vector<std::string>{"CR", "CD", "FA", "MD", "IN", "LA"}},
-        std::tuple{"workers", "state", std::vector<std::string>{"idle", "busy", "stopping", "left", "lost"}}}) {
-    std::string in_list, or_chain;
-    for (const std::string& v : values) {
-      in_list += (in_list.empty() ? "" : ", ") + std::string("''") + v + "''";
-      or_chain += (or_chain.empty() ? "" : " OR ") + std::string(column) + " = ''" + v + "''";
+  // Version 6 had no campaign parts (schema_v7.sql).
+  std::string sql = "ALTER TABLE campaigns DROP COLUMN part; ALTER TABLE campaigns DROP COLUMN parts; "
+                    "PRAGMA user_version = 6;";
+  if (version <= 5) {
+    // Version 5's CHECK constraints with IN lists (schema_v6.sql rewrote them), written back as
+    // schema_v6.sql writes them forward; a new connection reads the tables' text again.
+    sql += "PRAGMA writable_schema = ON;";
+    for (const auto& [table, column, values] :
+         {std::tuple{"jobs", "state", std::vector<std::string>{"pending", "leased", "done", "failed"}},
+          std::tuple{"results", "outcome", std::vector<std::string>{"CR", "CD", "FA", "MD", "IN", "LA"}},
+          std::tuple{"workers", "state", std::vector<std::string>{"idle", "busy", "stopping", "left", "lost"}}}) {
+      std::string in_list, or_chain;
+      for (const std::string& v : values) {
+        in_list += (in_list.empty() ? "" : ", ") + std::string("''") + v + "''";
+        or_chain += (or_chain.empty() ? "" : " OR ") + std::string(column) + " = ''" + v + "''";
+      }
+      sql += "UPDATE sqlite_master SET sql = replace(sql, 'CHECK (" + or_chain + ")', 'CHECK (" + column + " IN (" +
+             in_list + "))') WHERE type = 'table' AND name = '" + table + "';";
     }
-    sql += "UPDATE sqlite_master SET sql = replace(sql, 'CHECK (" + or_chain + ")', 'CHECK (" + column + " IN (" +
-           in_list + "))') WHERE type = 'table' AND name = '" + table + "';";
+    sql += "PRAGMA writable_schema = OFF; PRAGMA user_version = 5;";
   }
-  sql += "PRAGMA writable_schema = OFF; PRAGMA user_version = 5;";
   if (version <= 4)
     sql += "ALTER TABLE logics DROP COLUMN kind; ALTER TABLE logics DROP COLUMN parameters_json; "
            "ALTER TABLE conditions DROP COLUMN parameters_json; PRAGMA user_version = 4;";
@@ -842,6 +847,276 @@ TEST_F(StoreTest, TwoCreatorsOfOneNewStoreBothAddTheirCampaign) {
     Store check(path_, Store::Mode::read_only);
     EXPECT_EQ(*check.latest_campaign(), 2) << "trial " << trial;
   }
+}
+
+
+// Issue 14, item 3: a campaign bigger than one coordinator runs as parts
+// (CampaignPart), each a campaign of its own store, which merge_parts joins.
+class StorePartsTest : public StoreTest {
+ protected:
+  std::string part_path(const std::string& name) const { return path_ + "." + name; }
+  void TearDown() override {
+    StoreTest::TearDown();
+    for (const std::string& name : made_)
+      for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(part_path(name) + suffix);
+  }
+  // Job `job`'s result: the same whichever store records it.
+  static StoredResult result_of(std::uint64_t job) {
+    std::mt19937_64 g(1000 + job);
+    StoredResult r;
+    r.job = job;
+    r.worker_id = "w" + std::to_string(job % 3);
+    r.elapsed_s = 0.001 * static_cast<double>(job % 7);
+    if (job % 41 == 5) {
+      r.error = "deliberate failure of job " + std::to_string(job);
+    } else {
+      r.ok = true;
+      r.result = fake_result(g);
+      r.canonical = canonical_result(r.result);
+    }
+    return r;
+  }
+  // Records every job the campaign holds (each handed out once first), the workers seen, some duplicates.
+  static void record_all(Store& store, std::int64_t id, std::uint64_t duplicates = 0) {
+    const std::vector<JobState> states = store.job_states(id);
+    WriteBatch batch;
+    for (std::uint64_t job = 0; job < states.size(); ++job) {
+      if (states[job] == JobState::outside) continue;
+      batch.assignments.push_back({job, result_of(job).worker_id});
+      batch.results.push_back(result_of(job));
+    }
+    for (int w = 0; w < 3; ++w) {
+      WorkerRow row;
+      row.worker_id = "w" + std::to_string(w);
+      row.host = "h";
+      row.state = "left";
+      row.jobs_done = static_cast<std::uint64_t>(id * 10 + w);
+      batch.workers.push_back(row);
+    }
+    batch.duplicates = duplicates;
+    store.write(id, batch);
+    store.mark_finished(id);
+  }
+  // A store holding part `part` of `sweep`, recorded completely.
+  std::string part_store(const std::string& name, const Sweep& sweep, CampaignPart part, bool record = true) {
+    made_.push_back(name);
+    Store store(part_path(name), Store::Mode::create);
+    const std::int64_t id = store.create_campaign(sweep, {}, std::nullopt, part);
+    if (record) record_all(store, id, part.index);
+    return part_path(name);
+  }
+  std::vector<std::string> made_;
+};
+
+TEST_F(StorePartsTest, PartsHoldTheirEncountersOfEveryGroupAndMergeIntoTheWholeCampaign) {
+  std::string whole_digest;
+  std::vector<nlohmann::json> whole_metrics;
+  {
+    Store whole(path_, Store::Mode::create);
+    const std::int64_t id = whole.create_campaign(sweep_, {});
+    record_all(whole, id);
+    whole_digest = whole.digest(id);
+    whole_metrics = whole.metrics(id);
+  }
+  // 50 encounters in 3 parts: 0..15, 16..32, 33..49 of each of the 4 groups.
+  std::vector<std::string> parts;
+  for (std::uint64_t k = 1; k <= 3; ++k) {
+    const CampaignPart part{k, 3};
+    parts.push_back(part_store("part" + std::to_string(k), sweep_, part));
+    Store store(parts.back(), Store::Mode::read_only);
+    const CampaignInfo c = store.campaign(1);
+    ASSERT_TRUE(c.part.has_value());
+    EXPECT_EQ(*c.part, part);
+    const std::uint64_t first = std::vector<std::uint64_t>{0, 16, 33}[k - 1];
+    const std::uint64_t end = std::vector<std::uint64_t>{16, 33, 50}[k - 1];
+    EXPECT_EQ(c.jobs_held(), 4 * (end - first));
+    const std::vector<JobState> states = store.job_states(1);
+    ASSERT_EQ(states.size(), 200u);
+    for (std::uint64_t job = 0; job < states.size(); ++job) {
+      const std::uint64_t e = job % 50;
+      EXPECT_EQ(states[job] == JobState::outside, e < first || e >= end) << "job " << job << " part " << k;
+    }
+    EXPECT_EQ(store.progress(1).total, c.jobs_held());
+    EXPECT_TRUE(store.inconsistencies(1).empty());
+  }
+  // Merged in any order of the files: the whole campaign's results, digest and metrics.
+  for (const auto& order : {std::vector<std::size_t>{0, 1, 2}, std::vector<std::size_t>{2, 0, 1}}) {
+    const std::string merged_path = part_path("merged" + std::to_string(order[0]));
+    made_.push_back("merged" + std::to_string(order[0]));
+    std::vector<std::string> inputs;
+    for (std::size_t i : order) inputs.push_back(parts[i]);
+    Store merged(merged_path, Store::Mode::create);
+    const MergeSummary m = merged.merge_parts(inputs, {});
+    EXPECT_EQ(m.parts_count, 3u);
+    EXPECT_TRUE(m.missing.empty());
+    EXPECT_EQ(m.merged.size(), 3u);
+    EXPECT_EQ(m.jobs, 200u);
+    EXPECT_EQ(m.recorded, 200u);
+    const CampaignInfo c = merged.campaign(m.campaign_id);
+    EXPECT_FALSE(c.part.has_value());
+    EXPECT_TRUE(c.finished);
+    EXPECT_EQ(c.duplicates, 1u + 2u + 3u);
+    EXPECT_EQ(merged.digest(m.campaign_id), whole_digest);
+    EXPECT_TRUE(merged.inconsistencies(m.campaign_id).empty());
+    const std::vector<nlohmann::json> rows = merged.metrics(m.campaign_id);
+    ASSERT_EQ(rows.size(), whole_metrics.size());
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      for (const auto& [key, value] : whole_metrics[r].items()) {
+        if (value.is_number_float())
+          EXPECT_NEAR(rows[r][key].get<double>(), value.get<double>(), 1e-12) << key;
+        else
+          EXPECT_EQ(rows[r][key], value) << key;
+      }
+    }
+    // Each worker once, with the row of the part that heard it last (the counts are its process's).
+    const auto workers = merged.workers();
+    EXPECT_EQ(workers.size(), 3u);
+    for (const WorkerRow& w : workers) EXPECT_EQ(w.jobs_done % 10, static_cast<std::uint64_t>(w.worker_id[1] - '0'));
+  }
+}
+
+TEST_F(StorePartsTest, AMissingPartLeavesItsJobsPendingForResumeAndTheRestEqualsTheWhole) {
+  std::string whole_digest;
+  {
+    Store whole(path_, Store::Mode::create);
+    const std::int64_t id = whole.create_campaign(sweep_, {});
+    record_all(whole, id);
+    whole_digest = whole.digest(id);
+  }
+  const std::string p1 = part_store("p1", sweep_, {1, 3});
+  const std::string p3 = part_store("p3", sweep_, {3, 3});
+  // Part 2 was started but its coordinator stopped: leased jobs, no results (not merged here).
+  made_.push_back("merged");
+  Store merged(part_path("merged"), Store::Mode::create);
+  const MergeSummary m = merged.merge_parts({p3, p1}, {});
+  EXPECT_EQ(m.missing, std::vector<std::uint64_t>{2});
+  EXPECT_EQ(m.recorded, 200u - 4u * 17u);
+  const CampaignInfo c = merged.campaign(m.campaign_id);
+  EXPECT_FALSE(c.finished);
+  EXPECT_TRUE(merged.inconsistencies(m.campaign_id).empty());
+  const std::vector<JobState> states = merged.job_states(m.campaign_id);
+  for (std::uint64_t job = 0; job < states.size(); ++job) {
+    const bool in_part_2 = job % 50 >= 16 && job % 50 < 33;
+    if (in_part_2)
+      EXPECT_EQ(states[job], JobState::pending) << job;
+    else
+      EXPECT_TRUE(states[job] == JobState::done || states[job] == JobState::failed) << job;
+  }
+  // What resume does with them: the rest recorded, the whole campaign's digest.
+  WriteBatch rest;
+  for (std::uint64_t job = 0; job < states.size(); ++job)
+    if (states[job] == JobState::pending) rest.results.push_back(result_of(job));
+  merged.write(m.campaign_id, rest);
+  EXPECT_EQ(merged.digest(m.campaign_id), whole_digest);
+  EXPECT_TRUE(merged.inconsistencies(m.campaign_id).empty());
+}
+
+TEST_F(StorePartsTest, UnfinishedPartsMergeWithTheirLeasesPending) {
+  made_.push_back("p1");
+  {
+    Store store(part_path("p1"), Store::Mode::create);
+    const std::int64_t id = store.create_campaign(sweep_, {}, std::nullopt, CampaignPart{1, 2});
+    WriteBatch batch;
+    batch.assignments.push_back({0, "w0"});
+    batch.assignments.push_back({1, "w0"});
+    batch.results.push_back(result_of(0));
+    store.write(id, batch);
+  }
+  const std::string p2 = part_store("p2", sweep_, {2, 2});
+  Store merged(path_, Store::Mode::create);
+  const MergeSummary m = merged.merge_parts({part_path("p1"), p2}, {});
+  EXPECT_TRUE(m.missing.empty());
+  EXPECT_EQ(m.recorded, 100u + 1u);
+  const std::vector<JobState> states = merged.job_states(m.campaign_id);
+  EXPECT_EQ(states[0], JobState::done);
+  EXPECT_EQ(states[1], JobState::pending);  // its lease ended with its coordinator
+  EXPECT_FALSE(merged.campaign(m.campaign_id).finished);
+  EXPECT_TRUE(merged.inconsistencies(m.campaign_id).empty());
+}
+
+TEST_F(StorePartsTest, PartsThatAreNotOfOneSplitOfOneSweepAreRefusedAndTheStoreIsUnchanged) {
+  const std::string p1 = part_store("p1", sweep_, {1, 2});
+  const std::string p1_again = part_store("p1-again", sweep_, {1, 2});
+  const std::string p2 = part_store("p2", sweep_, {2, 2});
+  const std::string third = part_store("third", sweep_, {2, 3});
+  Sweep other = sweep_;
+  other.seed = 4;
+  const std::string other_seed = part_store("other-seed", other, {2, 2});
+  made_.push_back("whole");
+  {
+    Store whole(part_path("whole"), Store::Mode::create);
+    whole.create_campaign(sweep_, {});
+  }
+  made_.push_back("live");
+  {
+    Store live(part_path("live"), Store::Mode::create);
+    const std::int64_t id = live.create_campaign(sweep_, {}, std::nullopt, CampaignPart{2, 2});
+    live.acquire_coordinator(id, local_host_name(), static_cast<std::int64_t>(getpid()));
+  }
+  Store out(path_, Store::Mode::create);
+  const std::int64_t before = out.create_campaign(sweep_, {});
+  auto refused = [&](const std::vector<std::string>& inputs, const std::string& expected) {
+    try {
+      out.merge_parts(inputs, {});
+      ADD_FAILURE() << "merged; expected: " << expected;
+    } catch (const StoreError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(out.latest_campaign(), before) << expected;
+  };
+  refused({p1, p1_again}, "part 1/2 is in both");
+  refused({p1, other_seed}, "(sweep_json) differs");
+  refused({p1, third}, "(parts N)");
+  refused({p1, part_path("whole")}, "holds no campaign part");
+  refused({p1, part_path("live")}, "is being coordinated");
+  refused({p1, path_}, "is the store merged into");
+  refused({p1, part_path("absent")}, "no such database file");
+  refused({}, "no part store given");
+  // A part store damaged by hand: a result without its job's state.
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(p2.c_str(), &h), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(h, "UPDATE jobs SET state = 'pending' WHERE job = 40", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(h);
+  }
+  refused({p1, p2}, "inconsistent");
+}
+
+TEST_F(StorePartsTest, RunFindsOnlyTheSameUnfinishedPartAndRowsOfAnotherPartAreInconsistent) {
+  Store store(path_, Store::Mode::create);
+  const std::int64_t one = store.create_campaign(sweep_, {}, std::nullopt, CampaignPart{1, 2});
+  EXPECT_EQ(store.unfinished_campaign_of(sweep_, CampaignPart{1, 2}), one);
+  EXPECT_EQ(store.unfinished_campaign_of(sweep_, CampaignPart{2, 2}), std::nullopt);
+  EXPECT_EQ(store.unfinished_campaign_of(sweep_), std::nullopt);
+  EXPECT_THROW(store.create_campaign(sweep_, {}, std::nullopt, CampaignPart{3, 2}), StoreError);
+  EXPECT_THROW(store.create_campaign(sweep_, {}, std::nullopt, CampaignPart{1, 51}), StoreError);
+  // A job row of another part (edited in by hand) is found.
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &h), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(h, "INSERT INTO jobs (campaign_id, job, encounter_index, condition_id, logic_id) VALUES (1, 30, 30, 0, 0)",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(h);
+  const auto problems = store.inconsistencies(one);
+  ASSERT_FALSE(problems.empty());
+  EXPECT_NE(problems.back().find("not of the campaign part 1/2 (first: job 30)"), std::string::npos) << problems.back();
+  EXPECT_THROW(store.job_states(one), StoreError);
+}
+
+TEST_F(StoreTest, AVersion6StoreIsUpgradedToWholeCampaigns) {
+  std::string digest_before;
+  {
+    Store store(path_, Store::Mode::create);
+    const std::int64_t id = store.create_campaign(sweep_, {});
+    digest_before = store.digest(id);
+  }
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 6));
+  expect_refused_read_only(path_, 6);
+  Store upgraded(path_, Store::Mode::read_write);
+  EXPECT_TRUE(upgraded.migrated());
+  EXPECT_FALSE(upgraded.campaign(1).part.has_value());
+  EXPECT_EQ(upgraded.digest(1), digest_before);
+  EXPECT_TRUE(upgraded.inconsistencies(1).empty());
 }
 
 }  // namespace

@@ -188,3 +188,58 @@ TEST(Sweep, RefusesHugeOrDeeplyNestedFilesBeforeParsing) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// Issue 14, item 3: K/N parts of a campaign's encounters (CampaignPart).
+TEST(CampaignPart, PartsAreDisjointCoverEveryEncounterAndDifferInSizeByAtMostOne) {
+  for (std::uint64_t encounters = 1; encounters <= 60; ++encounters) {
+    for (std::uint64_t count = 1; count <= encounters; ++count) {
+      std::uint64_t next = 0, smallest = encounters, largest = 0;
+      for (std::uint64_t index = 1; index <= count; ++index) {
+        const CampaignPart part{index, count};
+        ASSERT_EQ(part.first_encounter(encounters), next) << index << "/" << count << " of " << encounters;
+        const std::uint64_t size = part.end_encounter(encounters) - next;
+        ASSERT_GE(size, 1u);
+        smallest = std::min(smallest, size);
+        largest = std::max(largest, size);
+        for (std::uint64_t e = 0; e < encounters; ++e)
+          ASSERT_EQ(part.holds_encounter(e, encounters), e >= next && e < part.end_encounter(encounters));
+        next = part.end_encounter(encounters);
+      }
+      ASSERT_EQ(next, encounters);
+      ASSERT_LE(largest - smallest, 1u);
+    }
+  }
+}
+
+TEST(CampaignPart, JobCountIsThePartsEncountersTimesTheGroups) {
+  Sweep sweep;
+  sweep.encounter_count = 50;
+  sweep.conditions.resize(2);
+  sweep.logics.resize(3);
+  std::uint64_t total = 0;
+  for (std::uint64_t k = 1; k <= 3; ++k) total += CampaignPart{k, 3}.job_count(sweep);
+  EXPECT_EQ(total, sweep.job_count());
+  EXPECT_EQ((CampaignPart{1, 3}.job_count(sweep)), 16u * 6u);
+}
+
+TEST(CampaignPart, ParsesKOfNAndRefusesAnythingElseNamingTheFieldAndTheRange) {
+  EXPECT_EQ(parse_campaign_part("2/3", 50, "--part"), (CampaignPart{2, 3}));
+  EXPECT_EQ(parse_campaign_part("50/50", 50, "--part"), (CampaignPart{50, 50}));
+  for (const char* bad : {"0/3", "4/3", "1/0", "1/51", "a/b", "3", "", "/3", "2/", "-1/3", "1/3/4", " 1/3", "1/3x",
+                          "1234567890/1234567891"}) {
+    try {
+      parse_campaign_part(bad, 50, "--part");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const SweepError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("--part: '" + std::string(bad) + "'"), std::string::npos) << what;
+      EXPECT_NE(what.find("1 <= K <= N <= 50"), std::string::npos) << what;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cafarm
