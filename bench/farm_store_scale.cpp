@@ -3,10 +3,12 @@
 // through Store::write in the coordinator's batches (its flush_results, each
 // write also leasing the next batch), then times what the read-only commands
 // run on it. Target: `outcome_counts` and `metrics` under 1 s at 10^6 results.
-//   farm_store_scale [results=1000000] [--db FILE]
+//   farm_store_scale [results=1000000] [--db FILE] [--parts N]
 // --db FILE keeps the store there; a FILE that already holds a campaign is not
 // filled again but opened for writing (which upgrades an older schema, timed)
-// and queried.
+// and queried. --parts N also fills N part stores of the same sweep (`run
+// --part K/N`, the same results), times `cafarm merge` of them
+// (Store::merge_parts) and checks the merged digest against the whole store's.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -105,7 +107,12 @@ store::StoredResult realistic_stored_result(const Sweep& sweep, std::uint64_t jo
 // inside Store::write per result [s] (making up the results not counted).
 double fill(store::Store& s, std::int64_t id, const Sweep& sweep) {
   const std::uint64_t batch_size = farm::CoordinatorOptions{}.flush_results;
-  const std::uint64_t jobs = sweep.job_count();
+  // The campaign's jobs (a part's: its own), in job order.
+  std::vector<std::uint64_t> held;
+  const std::vector<store::JobState> states = s.job_states(id);
+  for (std::uint64_t j = 0; j < states.size(); ++j)
+    if (states[j] != store::JobState::outside) held.push_back(j);
+  const std::uint64_t jobs = held.size();
   double write_s = 0.0;
   auto write = [&](const store::WriteBatch& w) {
     const auto start = Clock::now();
@@ -113,7 +120,8 @@ double fill(store::Store& s, std::int64_t id, const Sweep& sweep) {
     write_s += seconds_since(start);
   };
   auto lease = [&](store::WriteBatch& w, std::uint64_t first) {
-    for (std::uint64_t j = first; j < std::min(jobs, first + batch_size); ++j) w.assignments.push_back({j, "worker-" + std::to_string(j % 2)});
+    for (std::uint64_t k = first; k < std::min(jobs, first + batch_size); ++k)
+      w.assignments.push_back({held[k], "worker-" + std::to_string(held[k] % 2)});
   };
   store::WriteBatch first;
   lease(first, 0);
@@ -121,7 +129,8 @@ double fill(store::Store& s, std::int64_t id, const Sweep& sweep) {
   for (std::uint64_t begin = 0; begin < jobs; begin += batch_size) {
     store::WriteBatch w;
     lease(w, begin + batch_size);
-    for (std::uint64_t j = begin; j < std::min(jobs, begin + batch_size); ++j) w.results.push_back(realistic_stored_result(sweep, j));
+    for (std::uint64_t k = begin; k < std::min(jobs, begin + batch_size); ++k)
+      w.results.push_back(realistic_stored_result(sweep, held[k]));
     write(w);
   }
   s.mark_finished(id);
@@ -146,9 +155,12 @@ void time_it(const char* name, const std::function<void()>& what) {
 int main(int argc, char** argv) {
   std::uint64_t results = 1'000'000;
   std::string kept;
+  std::uint64_t parts = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--db") == 0 && i + 1 < argc) {
       kept = argv[++i];
+    } else if (std::strcmp(argv[i], "--parts") == 0 && i + 1 < argc) {
+      parts = std::strtoull(argv[++i], nullptr, 10);
     } else {
       results = std::strtoull(argv[i], nullptr, 10);
     }
@@ -196,6 +208,35 @@ int main(int argc, char** argv) {
   time_it("Store::failed_jobs 50 (status)", [&] { (void)s.failed_jobs(id, 50); });
   time_it("Store::inconsistencies (report, digest)", [&] { (void)s.inconsistencies(id); });
   time_it("Store::digest (digest, report --html)", [&] { (void)s.digest(id); });
+  if (parts > 0) {
+    // The same campaign as N parts, each filled as its coordinator would, then merged.
+    const store::CampaignInfo whole = s.campaign(id);
+    std::vector<std::string> part_paths;
+    for (std::uint64_t k = 1; k <= parts; ++k) {
+      part_paths.push_back(bench::temp_db("store-scale-part" + std::to_string(k)));
+      store::Store part(part_paths.back(), store::Store::Mode::create);
+      const std::int64_t part_id = part.create_campaign(whole.sweep, {}, std::nullopt, CampaignPart{k, parts});
+      fill(part, part_id, whole.sweep);
+    }
+    const std::string merged_path = bench::temp_db("store-scale-merged");
+    const auto merge_start = Clock::now();
+    store::MergeSummary m;
+    {
+      store::Store merged(merged_path, store::Store::Mode::create);
+      m = merged.merge_parts(part_paths, {});
+    }
+    const double merge_s = seconds_since(merge_start);
+    const store::Store merged(merged_path, store::Store::Mode::read_only);
+    const bool same = merged.digest(m.campaign_id) == s.digest(id);
+    std::printf("farm_store_scale: merge of %llu parts, %llu of %llu jobs recorded: %.2f s (%.1f us per result); "
+                "digest %s the whole store's\n",
+                static_cast<unsigned long long>(parts), static_cast<unsigned long long>(m.recorded),
+                static_cast<unsigned long long>(m.jobs), merge_s, 1e6 * merge_s / static_cast<double>(m.jobs),
+                same ? "equal to" : "DIFFERENT from");
+    for (const std::string& p : part_paths) bench::remove_db(p);
+    bench::remove_db(merged_path);
+    if (!same) return 1;
+  }
   if (kept.empty()) bench::remove_db(path);
   return 0;
 }

@@ -57,7 +57,7 @@ JobSpec spec_from_sweep(const TraceOptions& o) {
   if (o.encounter >= sweep.encounter_count)
     throw CLI::ValidationError("--encounter", std::to_string(o.encounter) + ": allowed 0.." +
                                                   std::to_string(sweep.encounter_count - 1));
-  return sweep.job((c * sweep.logics.size() + l) * sweep.encounter_count + o.encounter);
+  return sweep.job(sweep.numbering().job(c * sweep.logics.size() + l, o.encounter));
 }
 
 TraceRuns runs_from(const std::string& name) {

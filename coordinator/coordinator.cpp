@@ -61,7 +61,7 @@ class Coordinator {
         options_(options),
         out_(options.out ? *options.out : std::cerr),
         campaign_(store_.campaign(id)),
-        cost_(campaign_.sweep.conditions.size(), campaign_.sweep.logics.size(), campaign_.sweep.encounter_count),
+        cost_(campaign_.sweep),
         group_specs_(campaign_.sweep.conditions.size() * campaign_.sweep.logics.size()) {
     const std::vector<store::JobState> states = store_.job_states(id);
     states_.resize(states.size());
@@ -396,7 +396,7 @@ class Coordinator {
   const std::string& group_spec(std::uint64_t group) {
     std::string& text = group_specs_.at(group);
     if (text.empty()) {
-      JobSpec spec = campaign_.sweep.job(group * campaign_.sweep.encounter_count);
+      JobSpec spec = campaign_.sweep.job(campaign_.sweep.numbering().job(group, 0));
       spec.encounter_index = 0;
       text = nlohmann::json(spec).dump();
     }
@@ -471,7 +471,7 @@ class Coordinator {
                                                    ", expected " + group_spec(group));
       spec_group[r.spec] = group;
     }
-    const std::uint64_t encounter = job % campaign_.sweep.encounter_count;
+    const std::uint64_t encounter = campaign_.sweep.numbering().encounter(job);
     if (r.encounter_index != encounter)
       return reject_from_holder(worker, job, "job " + std::to_string(job) + " ran encounter " +
                                                  std::to_string(r.encounter_index) + ", expected " +
@@ -709,7 +709,7 @@ class Coordinator {
             batch.specs.push_back(group_spec(group));
             spec = batch_groups.insert(batch_groups.end(), group);
           }
-          batch.jobs.push_back({job, job % campaign_.sweep.encounter_count,
+          batch.jobs.push_back({job, campaign_.sweep.numbering().encounter(job),
                                 static_cast<std::uint32_t>(spec - batch_groups.begin())});
           if (isolated_.count(job) > 0) break;
         }

@@ -4,9 +4,8 @@
 
 namespace cafarm::farm {
 
-JobCostModel::JobCostModel(std::uint64_t conditions, std::uint64_t logics, std::uint64_t encounters)
-    : logics_(logics), encounters_(encounters), groups_(conditions * logics) {
-  if (conditions == 0 || logics == 0 || encounters == 0)
+JobCostModel::JobCostModel(const Sweep& sweep) : numbering_(sweep.numbering()), groups_(sweep.group_count()) {
+  if (sweep.conditions.empty() || sweep.logics.empty() || sweep.encounter_count == 0)
     throw std::invalid_argument("JobCostModel: conditions, logics and encounters must be > 0");
 }
 
@@ -31,10 +30,10 @@ std::optional<double> JobCostModel::expected_s(std::uint64_t group) const {
   const Group& g = groups_.at(group);
   if (g.observed > 0) return g.busy_s / static_cast<double>(g.observed);
   // The same logic under the other conditions.
-  const std::uint64_t logic = group % logics_;
+  const std::uint64_t logic = group % numbering_.logics;
   std::uint64_t n = 0;
   double busy = 0.0;
-  for (std::uint64_t k = logic; k < groups_.size(); k += logics_) {
+  for (std::uint64_t k = logic; k < groups_.size(); k += numbering_.logics) {
     n += groups_[k].observed;
     busy += groups_[k].busy_s;
   }

@@ -8,19 +8,20 @@
 // observed, else the mean of every observed job: the estimate does not swing
 // when the cheap groups end and the expensive ones begin.
 //
-// Job numbering (schema_v1.sql): job = group * encounter_count + encounter_index,
-// group = condition_id * logics + logic_id.
+// A group is JobNumbering::group of the job (sweep/sweep.hpp).
 #include <cstdint>
 #include <optional>
 #include <vector>
+
+#include "sweep/sweep.hpp"
 
 namespace cafarm::farm {
 
 class JobCostModel {
  public:
-  JobCostModel(std::uint64_t conditions, std::uint64_t logics, std::uint64_t encounters);
+  explicit JobCostModel(const Sweep& sweep);
 
-  std::uint64_t group_of(std::uint64_t job) const { return job / encounters_; }
+  std::uint64_t group_of(std::uint64_t job) const { return numbering_.group(job); }
   // A job still to run (at start, for every job not recorded yet).
   void add_remaining(std::uint64_t job);
   // A job recorded after elapsed_s of busy time on its worker.
@@ -44,8 +45,7 @@ class JobCostModel {
     std::uint64_t observed = 0;
     double busy_s = 0.0;
   };
-  std::uint64_t logics_;
-  std::uint64_t encounters_;
+  JobNumbering numbering_;
   std::vector<Group> groups_;
   std::uint64_t observed_ = 0;
   double busy_s_ = 0.0;

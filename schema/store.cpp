@@ -444,7 +444,7 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
 }
 
 std::int64_t Store::insert_campaign(const Sweep& sweep, const EncounterSampler& sampler,
-                                    std::optional<int> local_workers, std::optional<CampaignPart> part) {
+                                    std::optional<int> local_workers, std::optional<CampaignPart> part, bool job_rows) {
   if (part && (part->index < 1 || part->index > part->count || part->count > sweep.encounter_count))
     throw StoreError(path_ + ": part " + part->text() + " of a sweep of " + std::to_string(sweep.encounter_count) +
                      " encounters: allowed K/N with 1 <= K <= N <= the encounter count");
@@ -508,18 +508,21 @@ std::int64_t Store::insert_campaign(const Sweep& sweep, const EncounterSampler& 
       }
       enc.run();
     }
-    Stmt job(db_,
-             "INSERT INTO jobs (campaign_id, job, encounter_index, condition_id, logic_id) VALUES (?, ?, ?, ?, ?)");
-    const std::uint64_t per_condition = sweep.encounter_count * sweep.logics.size();
-    for (std::uint64_t group = 0; group < sweep.conditions.size() * sweep.logics.size(); ++group) {
-      for (std::uint64_t j = group * sweep.encounter_count + first; j < group * sweep.encounter_count + end; ++j) {
-        job.bind(1, id).bind(2, j).bind(3, j % sweep.encounter_count).bind(4, j / per_condition);
-        job.bind(5, (j % per_condition) / sweep.encounter_count);
-        job.run();
-      }
-    }
+    if (job_rows) insert_job_rows(id, sweep, first, end);
   }
   return id;
+}
+
+void Store::insert_job_rows(std::int64_t id, const Sweep& sweep, std::uint64_t first, std::uint64_t end) {
+  Stmt job(db_, "INSERT INTO jobs (campaign_id, job, encounter_index, condition_id, logic_id) VALUES (?, ?, ?, ?, ?)");
+  const JobNumbering numbering = sweep.numbering();
+  for (std::uint64_t group = 0; group < sweep.group_count(); ++group) {
+    for (std::uint64_t e = first; e < end; ++e) {
+      const std::uint64_t j = numbering.job(group, e);
+      job.bind(1, id).bind(2, j).bind(3, e).bind(4, numbering.condition(j)).bind(5, numbering.logic(j));
+      job.run();
+    }
+  }
 }
 
 std::optional<std::int64_t> Store::latest_campaign() const {
@@ -741,8 +744,7 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
                "host_horizontally_accelerating, host_vertically_accelerating, intruder_turning, "
                "intruder_horizontally_accelerating, intruder_vertically_accelerating) VALUES "
                "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-      // A result's group for the totals, from its job number (schema_v1.sql:
-      // job = (condition_id * logics + logic_id) * encounter_count + encounter_index).
+      // A result's group for the totals, from its job number (JobNumbering).
       // Not read back from the job row: UPDATE .. RETURNING builds a temporary
       // table per statement, a third of the statement's cost.
       Stmt shape(db_,
@@ -750,8 +752,8 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
                  "WHERE campaign_id = ?1");
       shape.bind(1, id);
       if (!shape.step()) throw StoreError(path_ + ": no campaign " + std::to_string(id));
-      const std::int64_t encounters = std::max<std::int64_t>(1, shape.i64(0));
-      const std::int64_t logics = std::max<std::int64_t>(1, shape.i64(1));
+      const JobNumbering numbering{static_cast<std::uint64_t>(std::max<std::int64_t>(1, shape.i64(1))),
+                                   static_cast<std::uint64_t>(std::max<std::int64_t>(1, shape.i64(0)))};
       Stmt done(db_, "UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ?");
       Stmt leased_and_done(db_,
                            "UPDATE jobs SET state = ?, worker_id = ?, attempts = attempts + 1, leased_at = ? "
@@ -793,8 +795,8 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
         }
         // A result without a job row is in no group, as in the views of version 3.
         if (sqlite3_changes(db_) > 0) {
-          const auto group = static_cast<std::int64_t>(r.job) / encounters;
-          totals.add({group / logics, group % logics}, r);
+          totals.add({static_cast<std::int64_t>(numbering.condition(r.job)), static_cast<std::int64_t>(numbering.logic(r.job))},
+                     r);
         }
       }
       totals.flush();
@@ -1067,26 +1069,19 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
   summary.name = first.name;
   summary.parts_count = first.part->count;
   in_transaction([&] {
-    const std::int64_t id = insert_campaign(first.sweep, sampler, std::nullopt, std::nullopt);
+    const std::int64_t id = insert_campaign(first.sweep, sampler, std::nullopt, std::nullopt, /*job_rows=*/false);
     summary.campaign_id = id;
     std::uint64_t duplicates = 0, rejected = 0;
-    Stmt job(db_, "UPDATE jobs SET state = ?, worker_id = ?, attempts = ?, leased_at = ? WHERE campaign_id = ? AND job = ?");
     for (const auto& [index, part] : by_index) {
       sqlite3* from = part->store->db_;
       const std::int64_t part_id = part->campaign.id;
-      {
-        // A leased job's lease ended with its coordinator: pending, as a restarted coordinator makes it.
-        Stmt rows(from,
-                  "SELECT job, CASE state WHEN 'leased' THEN 'pending' ELSE state END, worker_id, attempts, leased_at "
-                  "FROM jobs WHERE campaign_id = ?");
-        rows.bind(1, part_id);
-        while (rows.step()) {
-          job.bind(1, rows.text(1));
-          job.bind_column(2, rows, 2).bind_column(3, rows, 3).bind_column(4, rows, 4);
-          job.bind(5, id).bind(6, rows.i64(0));
-          job.run();
-        }
-      }
+      // A leased job's lease ended with its coordinator: pending, as a restarted coordinator makes it.
+      Stmt jobs(from,
+                "SELECT campaign_id, job, encounter_index, condition_id, logic_id, "
+                "CASE state WHEN 'leased' THEN 'pending' ELSE state END AS state, worker_id, attempts, leased_at "
+                "FROM jobs WHERE campaign_id = ? ORDER BY job");
+      jobs.bind(1, part_id);
+      copy_rows(jobs, db_, "jobs", id);
       Stmt results(from, "SELECT * FROM results WHERE campaign_id = ? ORDER BY job");
       results.bind(1, part_id);
       copy_rows(results, db_, "results", id);
@@ -1128,15 +1123,30 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
       c.bind(3, first.cafarm_version);
     c.bind(4, id);
     c.run();
-    for (std::uint64_t k = 1; k <= first.part->count; ++k)
-      if (by_index.count(k) == 0) summary.missing.push_back(k);
+    // The parts no input holds: their jobs pending.
+    const std::uint64_t encounters = first.sweep.encounter_count;
+    for (std::uint64_t k = 1; k <= first.part->count; ++k) {
+      if (by_index.count(k) > 0) continue;
+      summary.missing.push_back(k);
+      const CampaignPart missing{k, first.part->count};
+      insert_job_rows(id, first.sweep, missing.first_encounter(encounters), missing.end_encounter(encounters));
+    }
     const Progress p = progress(id);
     summary.jobs = p.total;
     summary.recorded = p.done + p.failed;
+    // Each part passed inconsistencies() and its rows are copied as they are:
+    // what is left to check is that they add up (the full check would read
+    // every result once more: 9 s at 10^6 results).
+    Stmt results(db_, "SELECT count(*) FROM results WHERE campaign_id = ?");
+    results.bind(1, id);
+    results.step();
+    if (p.done + p.failed + p.pending + p.leased != first.job_count || p.leased != 0 ||
+        static_cast<std::uint64_t>(results.i64(0)) != summary.recorded)
+      throw StoreError(path_ + ": the merged campaign would be inconsistent (" + std::to_string(results.i64(0)) +
+                       " results for " + std::to_string(summary.recorded) + " recorded jobs, " +
+                       std::to_string(p.done + p.failed + p.pending + p.leased) + " job rows for " +
+                       std::to_string(first.job_count) + " jobs); nothing was written");
     if (summary.recorded == summary.jobs) mark_finished(id);
-    if (const auto problems = inconsistencies(id); !problems.empty())
-      throw StoreError(path_ + ": the merged campaign would be inconsistent (" + problems.front() +
-                       "); nothing was written");
   });
   return summary;
 }

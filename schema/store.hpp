@@ -69,7 +69,7 @@ struct CampaignInfo {
   // The jobs this campaign runs and has rows for: job_count, or its part's share.
   std::uint64_t jobs_held() const { return part ? part->job_count(sweep) : job_count; }
   bool holds_job(std::uint64_t job) const {
-    return job < job_count && (!part || part->holds_encounter(job % sweep.encounter_count, sweep.encounter_count));
+    return job < job_count && (!part || part->holds_encounter(sweep.numbering().encounter(job), sweep.encounter_count));
   }
 };
 
@@ -185,8 +185,9 @@ class Store {
   // lock). The merged campaign has every part's jobs as they are recorded
   // (a leased one pending), results and worker rows, the jobs of the parts
   // no input holds pending (finished with `cafarm resume`), the duplicates
-  // and rejections summed and totals summed from the results in job order;
-  // it is checked (inconsistencies()) before the one transaction commits.
+  // and rejections summed and totals summed from the results; its row counts
+  // are checked before the one transaction commits (the parts' rows passed
+  // inconsistencies() and are copied as they are).
   // Throws StoreError naming the file, the campaign and the field; this store
   // is then unchanged.
   MergeSummary merge_parts(const std::vector<std::string>& part_paths, const EncounterSampler& sampler);
@@ -246,9 +247,12 @@ class Store {
   // Runs `body` in one write transaction (BEGIN IMMEDIATE .. COMMIT); an
   // exception rolls it back and propagates.
   void in_transaction(const std::function<void()>& body);
-  // create_campaign's rows, inside the caller's transaction.
+  // create_campaign's rows, inside the caller's transaction; without
+  // `job_rows` the jobs are left to the caller (merge_parts).
   std::int64_t insert_campaign(const Sweep& sweep, const EncounterSampler& sampler, std::optional<int> local_workers,
-                               std::optional<CampaignPart> part);
+                               std::optional<CampaignPart> part, bool job_rows = true);
+  // Pending job rows for the encounters [first, end) of every group.
+  void insert_job_rows(std::int64_t id, const Sweep& sweep, std::uint64_t first, std::uint64_t end);
   // Returns the schema version (after the checks that need no write).
   int check_header() const;
   void init_schema();

@@ -423,7 +423,8 @@ std::string plan_case_json(const std::string& json_in) {
     const PlanningProblem pb(c.inputs, params);
     const PlanResult r = solver->solve(pb, budget, guess);
     json traj = json::array();
-    for (const TrajectorySample& s : r.trajectory)
+    // The plan sampled every 0.5 s (the deliberative logic samples what it needs itself).
+    for (const TrajectorySample& s : pb.sample(r.zbar, 0.5))
       traj.push_back({{"t_s", s.t_s}, {"position_m", vec_json(s.position_m)}, {"velocity_mps", vec_json(s.velocity_mps)}});
     json out{{"solver", r.solver},
              {"class", to_string(r.result_class)},

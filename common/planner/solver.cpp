@@ -17,8 +17,7 @@ double thread_cpu_ms() {
   return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::string solver_name,
-                         double sample_dt_s) {
+PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::string solver_name) {
   PlanResult r;
   r.solver = std::move(solver_name);
   r.zbar = zbar;
@@ -27,7 +26,6 @@ PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::
   r.result_class = problem.classify(r.constraints);
   r.cost = problem.cost(zbar);
   r.xi = problem.xi_from_z(problem.unscale(zbar));
-  r.trajectory = problem.sample(zbar, sample_dt_s);
   r.min_volume_ratio = problem.min_volume_ratio(zbar, 0.1);
   return r;
 }

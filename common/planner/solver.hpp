@@ -38,7 +38,6 @@ struct PlanResult {
   std::string solver;
   VecZ zbar = VecZ::Zero();             // scaled reduced variables (solver space)
   Eigen::VectorXd xi;                   // the 15 variables in the order of eq. 5.3.19 (physical, SI)
-  std::vector<TrajectorySample> trajectory;  // sampled every sample_dt_s, absolute NED
   ResultClass result_class = ResultClass::both_infeasible;
   ConstraintSummary constraints;
   Eigen::VectorXd constraint_vector;    // the 17 N + 1 rows at zbar (eq. 5.3.23, percent), re-computed
@@ -75,9 +74,8 @@ std::vector<std::string> solver_names();
 // CPU time of the calling thread [ms] (CLOCK_THREAD_CPUTIME_ID).
 double thread_cpu_ms();
 
-// Builds the result at zbar: constraint re-check, class, cost, xi, samples.
-PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::string solver_name,
-                         double sample_dt_s = 0.5);
+// Builds the result at zbar: constraint re-check, class, cost, xi, minimum volume ratio.
+PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::string solver_name);
 
 // Warm start for re-planning dt later (§6.2: the planner re-plans at 2 Hz): the
 // previous plan shifted by dt, expressed as eq. 5.3.19 variables of next_problem

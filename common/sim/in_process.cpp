@@ -50,10 +50,11 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
 }
 
 std::vector<OutcomeCounts> count_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes) {
-  std::vector<OutcomeCounts> counts(sweep.conditions.size() * sweep.logics.size());
+  std::vector<OutcomeCounts> counts(sweep.group_count());
+  const JobNumbering numbering = sweep.numbering();
   for (std::uint64_t job = 0; job < outcomes.size(); ++job) {
     if (!outcomes[job].error.empty()) continue;
-    counts[job / sweep.encounter_count].add(outcomes[job].result);
+    counts[numbering.group(job)].add(outcomes[job].result);
   }
   return counts;
 }
@@ -61,12 +62,12 @@ std::vector<OutcomeCounts> count_outcomes(const Sweep& sweep, const std::vector<
 std::vector<std::vector<OutcomeCounts>> count_outcomes_by_subset(const Sweep& sweep,
                                                                  const std::vector<JobOutcome>& outcomes,
                                                                  const std::vector<int>& subset_of, int subsets) {
-  std::vector<std::vector<OutcomeCounts>> counts(sweep.conditions.size() * sweep.logics.size(),
+  std::vector<std::vector<OutcomeCounts>> counts(sweep.group_count(),
                                                  std::vector<OutcomeCounts>(static_cast<std::size_t>(subsets)));
+  const JobNumbering numbering = sweep.numbering();
   for (std::uint64_t job = 0; job < outcomes.size(); ++job) {
     if (!outcomes[job].error.empty()) continue;
-    const std::uint64_t encounter = job % sweep.encounter_count;
-    counts[job / sweep.encounter_count][static_cast<std::size_t>(subset_of[encounter])].add(outcomes[job].result);
+    counts[numbering.group(job)][static_cast<std::size_t>(subset_of[numbering.encounter(job)])].add(outcomes[job].result);
   }
   return counts;
 }

@@ -234,11 +234,11 @@ SweepLogic parse_logic_table(const toml::table& t, const std::string& path, std:
 }  // namespace
 
 JobSpec Sweep::job(std::uint64_t job) const {
-  const std::uint64_t per_condition = encounter_count * logics.size();
+  const JobNumbering n = numbering();
   JobSpec spec;
   spec.campaign_seed = seed;
-  spec.condition = conditions.at(job / per_condition);
-  const SweepLogic& logic = logics.at((job % per_condition) / encounter_count);
+  spec.condition = conditions.at(n.condition(job));
+  const SweepLogic& logic = logics.at(n.logic(job));
   spec.logic = logic.name;
   if (logic.kind == "plugin") {
     spec.plugin = plugins.at(logic.name);
@@ -246,7 +246,7 @@ JobSpec Sweep::job(std::uint64_t job) const {
     spec.logic_kind = logic.kind;
     spec.logic_parameters = logic.parameters;
   }
-  spec.encounter_index = job % encounter_count;
+  spec.encounter_index = n.encounter(job);
   spec.step_s = step_s;
   return spec;
 }
@@ -405,7 +405,7 @@ void check_job_spec_sizes(const Sweep& sweep, std::string_view origin) {
   // The last encounter's spec: the longest index of each (condition, logic).
   for (std::size_t c = 0; c < sweep.conditions.size(); ++c) {
     for (std::size_t l = 0; l < sweep.logics.size(); ++l) {
-      const std::uint64_t job = (c * sweep.logics.size() + l) * sweep.encounter_count + sweep.encounter_count - 1;
+      const std::uint64_t job = sweep.numbering().job(c * sweep.logics.size() + l, sweep.encounter_count - 1);
       const std::size_t size = nlohmann::json(sweep.job(job)).dump().size();
       if (size > kMaxJobSpecText)
         fail(origin, "logic '" + sweep.logics[l].name + "' under condition '" + sweep.conditions[c].name.substr(0, 60) +

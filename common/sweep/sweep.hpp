@@ -52,6 +52,19 @@ struct SweepLogic {
   bool operator==(const SweepLogic&) const = default;
 };
 
+// How a sweep's jobs are numbered (docs/schema.md, `jobs.job`): condition-major,
+// then logic, then encounter index: job = group * encounters + encounter,
+// group = condition * logics + logic. The one place the rule is written.
+struct JobNumbering {
+  std::uint64_t logics = 1;
+  std::uint64_t encounters = 1;
+  std::uint64_t group(std::uint64_t job) const { return job / encounters; }
+  std::uint64_t encounter(std::uint64_t job) const { return job % encounters; }
+  std::uint64_t condition(std::uint64_t job) const { return group(job) / logics; }
+  std::uint64_t logic(std::uint64_t job) const { return group(job) % logics; }
+  std::uint64_t job(std::uint64_t group, std::uint64_t encounter) const { return group * encounters + encounter; }
+};
+
 struct Sweep {
   std::string name;
   std::uint64_t encounter_count = 0;
@@ -75,8 +88,9 @@ struct Sweep {
   std::vector<std::string> digest_parameter_lines() const;
 
   std::uint64_t job_count() const { return encounter_count * conditions.size() * logics.size(); }
-  // Job number `job` of the expansion, ordered condition-major, then logic,
-  // then encounter index: job = (c * logics + l) * encounters + i.
+  std::uint64_t group_count() const { return conditions.size() * logics.size(); }
+  JobNumbering numbering() const { return {logics.size(), encounter_count}; }
+  // Job number `job` of the expansion (numbering()).
   JobSpec job(std::uint64_t job) const;
 };
 
@@ -95,8 +109,7 @@ struct CampaignPart {
   }
   // The jobs of the sweep in this part.
   std::uint64_t job_count(const Sweep& sweep) const {
-    return (end_encounter(sweep.encounter_count) - first_encounter(sweep.encounter_count)) * sweep.conditions.size() *
-           sweep.logics.size();
+    return (end_encounter(sweep.encounter_count) - first_encounter(sweep.encounter_count)) * sweep.group_count();
   }
   std::string text() const { return std::to_string(index) + "/" + std::to_string(count); }
   bool operator==(const CampaignPart&) const = default;

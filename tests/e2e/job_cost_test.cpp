@@ -7,9 +7,18 @@
 namespace cafarm::farm {
 namespace {
 
+// A sweep of that many conditions, logics and encounters (all the model reads of it).
+Sweep shape(std::size_t conditions, std::size_t logics, std::uint64_t encounters) {
+  Sweep sweep;
+  sweep.conditions.resize(conditions);
+  sweep.logics.resize(logics);
+  sweep.encounter_count = encounters;
+  return sweep;
+}
+
 // 2 conditions x 2 logics x 10 encounters: groups 0..3, job = group * 10 + i.
 TEST(JobCostModel, NothingObservedMeansNoEstimate) {
-  JobCostModel m(2, 2, 10);
+  JobCostModel m(shape(2, 2, 10));
   for (std::uint64_t j = 0; j < 40; ++j) m.add_remaining(j);
   EXPECT_FALSE(m.expected_s(0));
   EXPECT_FALSE(m.remaining_busy_s());
@@ -18,7 +27,7 @@ TEST(JobCostModel, NothingObservedMeansNoEstimate) {
 }
 
 TEST(JobCostModel, EachGroupAtItsOwnCostThenItsLogicsThenTheMean) {
-  JobCostModel m(2, 2, 10);
+  JobCostModel m(shape(2, 2, 10));
   for (std::uint64_t j = 0; j < 40; ++j) m.add_remaining(j);
   // Condition 0: logic 0 costs 1 ms, logic 1 costs 30 ms (group 1 = jobs 10..19).
   for (std::uint64_t j = 0; j < 10; ++j) m.observe(j, 0.001);
@@ -36,7 +45,7 @@ TEST(JobCostModel, EachGroupAtItsOwnCostThenItsLogicsThenTheMean) {
 }
 
 TEST(JobCostModel, AnUnseenLogicTakesTheMeanOfEveryObservedJob) {
-  JobCostModel m(1, 2, 4);
+  JobCostModel m(shape(1, 2, 4));
   for (std::uint64_t j = 0; j < 8; ++j) m.add_remaining(j);
   m.observe(0, 0.002);
   m.observe(1, 0.004);
@@ -46,7 +55,7 @@ TEST(JobCostModel, AnUnseenLogicTakesTheMeanOfEveryObservedJob) {
   m.forget(7);
   m.observe(6, -1.0);
   EXPECT_NEAR(*m.remaining_busy_s(), 2 * 0.003 + 2 * 0.003, 1e-15);
-  EXPECT_THROW(JobCostModel(0, 1, 1), std::invalid_argument);
+  EXPECT_THROW(JobCostModel(shape(0, 1, 1)), std::invalid_argument);
 }
 
 }  // namespace

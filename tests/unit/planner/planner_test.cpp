@@ -448,7 +448,7 @@ void expect_resolved(const PlanningInputs& in, const std::string& solver_name, c
   EXPECT_LE(c.maxCoeff(), pb.params().feasible_tolerance_pct) << what;
   EXPECT_EQ(r.constraint_vector, c) << what;  // the result carries the re-computed vector
   EXPECT_EQ(r.xi.size(), kNumVariables);
-  EXPECT_EQ(r.trajectory.front().position_m, in.host.position_m);
+  EXPECT_EQ(pb.sample(r.zbar, 0.5).front().position_m, in.host.position_m);
   // The unresolved straight flight would have violated the volume.
   VecZ straight = VecZ::Zero();
   straight[0] = in.host.velocity_mps.norm();
@@ -540,7 +540,7 @@ TEST(PlannerSolve, WarmReplanFromShiftedPlan) {
   const PlanningProblem next(advance_inputs(r, pb, 0.5), PlannerParams{});
   const Eigen::VectorXd guess = shift_plan(r, pb, next, 0.5);
   // The shifted plan ends where the old plan, extrapolated 0.5 s, ends.
-  const TrajectorySample old_end = r.trajectory.back();
+  const TrajectorySample old_end = pb.sample(r.zbar, 0.5).back();
   const Vec3 end_new = next.inputs().host.position_m + Vec3(guess[1], guess[2], guess[3]);
   EXPECT_LT((end_new - (old_end.position_m + old_end.velocity_mps * 0.5)).norm(), 0.5);
   const PlanResult w = s->solve(next, SolverBudget{}, guess);

@@ -243,3 +243,35 @@ TEST(CampaignPart, ParsesKOfNAndRefusesAnythingElseNamingTheFieldAndTheRange) {
 
 }  // namespace
 }  // namespace cafarm
+
+namespace cafarm {
+namespace {
+
+// JobNumbering is the expansion's order, and Sweep::job follows it.
+TEST(JobNumbering, IsConditionMajorThenLogicThenEncounterAndInvertible) {
+  Sweep sweep;
+  sweep.encounter_count = 7;
+  const std::vector<std::string> names = {"c0", "c1", "c2"};
+  sweep.conditions.resize(3);
+  for (std::size_t c = 0; c < 3; ++c) sweep.conditions[c].name = names[c];
+  sweep.logics = {SweepLogic{"none", "", {}}, SweepLogic{"CAS-30-500", "", {}}};
+  const JobNumbering n = sweep.numbering();
+  std::uint64_t job = 0;
+  for (std::uint64_t c = 0; c < 3; ++c)
+    for (std::uint64_t l = 0; l < 2; ++l)
+      for (std::uint64_t e = 0; e < 7; ++e, ++job) {
+        EXPECT_EQ(n.condition(job), c);
+        EXPECT_EQ(n.logic(job), l);
+        EXPECT_EQ(n.encounter(job), e);
+        EXPECT_EQ(n.group(job), c * 2 + l);
+        EXPECT_EQ(n.job(c * 2 + l, e), job);
+        const JobSpec spec = sweep.job(job);
+        EXPECT_EQ(spec.condition.name, names[c]);
+        EXPECT_EQ(spec.logic, sweep.logics[l].name);
+        EXPECT_EQ(spec.encounter_index, e);
+      }
+  EXPECT_EQ(job, sweep.job_count());
+}
+
+}  // namespace
+}  // namespace cafarm
