@@ -250,6 +250,11 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
       }
     };
     if (fresh || (mode == Mode::create && holds_no_table())) {
+      // 16 KiB pages (SQLite's default is 4 KiB): a result row is about 900
+      // bytes, and the coordinator's commits and checkpoints write about 15 %
+      // less per result with the larger page (docs/assumptions/farm.md). Only
+      // a new file takes it; an existing store keeps its page size.
+      exec(("PRAGMA page_size = " + std::to_string(kPageSizeBytes)).c_str());
       set_wal_mode();
       init_schema();
     } else if (const int version = check_header(); version < kSchemaVersion) {
@@ -869,10 +874,15 @@ struct BackgroundCheckpoints::Impl {
   }
 };
 
-BackgroundCheckpoints::BackgroundCheckpoints(Store& store, int max_wal_pages) : impl_(std::make_unique<Impl>()) {
+BackgroundCheckpoints::BackgroundCheckpoints(Store& store, std::int64_t max_wal_bytes) : impl_(std::make_unique<Impl>()) {
   impl_->writer = store.db_;
   impl_->path = store.path();
-  impl_->max_wal_pages = max_wal_pages;
+  {
+    // The hook counts pages, whose size is the store's (kPageSizeBytes for a new one).
+    Stmt page(store.db_, "PRAGMA page_size");
+    page.step();
+    impl_->max_wal_pages = static_cast<int>(std::max<std::int64_t>(1, max_wal_bytes / std::max<std::int64_t>(512, page.i64(0))));
+  }
   if (sqlite3_open_v2(impl_->path.c_str(), &impl_->db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
     const std::string message = impl_->db != nullptr ? sqlite3_errmsg(impl_->db) : "out of memory";
     sqlite3_close(impl_->db);

@@ -30,6 +30,8 @@ namespace cafarm::store {
 
 inline constexpr int kSchemaVersion = 7;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
+// The page size of a new store [bytes] (an existing one keeps its own).
+inline constexpr int kPageSizeBytes = 16384;
 
 class StoreError : public std::runtime_error {
  public:
@@ -279,7 +281,7 @@ class Store {
 // waits for the copy (on disk, a third of the coordinator's time per result).
 // While this object lives, each commit of `store` only wakes a thread that
 // makes a PASSIVE checkpoint (it never blocks a writer or a reader) while the
-// writer goes on. A commit that leaves the WAL longer than `max_wal_pages`
+// writer goes on. A commit that leaves the WAL longer than `max_wal_bytes`
 // waits for that checkpoint, so the next transaction starts the WAL afresh:
 // the WAL stays bounded however fast results come. The destructor makes a
 // last checkpoint and gives the store its automatic checkpoints back. A
@@ -287,7 +289,7 @@ class Store {
 // says what failed.
 class BackgroundCheckpoints {
  public:
-  explicit BackgroundCheckpoints(Store& store, int max_wal_pages = 4096);
+  explicit BackgroundCheckpoints(Store& store, std::int64_t max_wal_bytes = 16 * 1024 * 1024);
   ~BackgroundCheckpoints();
   BackgroundCheckpoints(const BackgroundCheckpoints&) = delete;
   BackgroundCheckpoints& operator=(const BackgroundCheckpoints&) = delete;

@@ -794,7 +794,7 @@ TEST_F(StoreV4Test, BackgroundCheckpointsKeepTheWalBoundedAndTheStoreTheSame) {
     digest_plain = plain.digest(id);
   }
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(plain_path + suffix);
-  constexpr int kMaxWalPages = 256;
+  constexpr std::int64_t kMaxWalBytes = 1024 * 1024;
   std::uintmax_t largest_wal = 0;
   std::int64_t id = 0;
   {
@@ -802,7 +802,7 @@ TEST_F(StoreV4Test, BackgroundCheckpointsKeepTheWalBoundedAndTheStoreTheSame) {
     id = store.create_campaign(big, {});
     std::mt19937_64 g(14);
     {
-      BackgroundCheckpoints checkpoints(store, kMaxWalPages);
+      BackgroundCheckpoints checkpoints(store, kMaxWalBytes);
       for (std::size_t begin = 0; begin < jobs.size(); begin += 400) {
         WriteBatch batch;
         for (std::size_t k = begin; k < std::min(jobs.size(), begin + 400); ++k)
@@ -815,12 +815,38 @@ TEST_F(StoreV4Test, BackgroundCheckpointsKeepTheWalBoundedAndTheStoreTheSame) {
     EXPECT_EQ(store.digest(id), digest_plain);
     EXPECT_TRUE(store.inconsistencies(id).empty());
   }
-  // Bounded: the pages past which a commit waits, plus the largest transaction
-  // (400 results: about 110 pages), each page with its frame header.
-  EXPECT_LT(largest_wal, static_cast<std::uintmax_t>((kMaxWalPages + 250) * (4096 + 24)));
+  // Bounded: the bytes past which a commit waits, plus the largest transaction
+  // (400 results: about 400 kB of pages, each with its frame header).
+  EXPECT_LT(largest_wal, static_cast<std::uintmax_t>(kMaxWalBytes + 1024 * 1024));
   EXPECT_GT(std::filesystem::file_size(path_), 10u * 1024 * 1024) << "the results were copied into the database";
   Store read_only(path_, Store::Mode::read_only);
   EXPECT_EQ(read_only.digest(id), digest_plain);
+}
+
+// A new store has 16 KiB pages (kPageSizeBytes: the coordinator writes about
+// 15 % less per result than with SQLite's 4 KiB); the page size stays with the file.
+TEST_F(StoreTest, ANewStoreHasTheLargerPagesAndKeepsThem) {
+  auto page_size = [&] {
+    sqlite3* h = nullptr;
+    EXPECT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    sqlite3_stmt* s = nullptr;
+    sqlite3_prepare_v2(h, "PRAGMA page_size", -1, &s, nullptr);
+    sqlite3_step(s);
+    const int size = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+    sqlite3_close(h);
+    return size;
+  };
+  {
+    Store store(path_, Store::Mode::create);
+    store.create_campaign(sweep_, {});
+  }
+  EXPECT_EQ(page_size(), kPageSizeBytes);
+  {
+    Store again(path_, Store::Mode::read_write);
+    again.create_campaign(sweep_, {});
+  }
+  EXPECT_EQ(page_size(), kPageSizeBytes);
 }
 
 // Issue 12, item 7: two processes creating the same new store at once used to
