@@ -5,7 +5,11 @@
 // thread of the in-process run (where a difference is the job's own cost, not
 // the bus's). The default is the whole standard set (3800 encounters): with
 // 400 the reactive campaign lasts 0.08 s and the fixed costs decide.
-//   farm_overhead [encounters=3800] [workers=2] [logic=CAS-30-500]
+//   farm_overhead [encounters=3800] [workers=2] [logics=CAS-30-500]
+// logics: one shorthand name or several separated by commas, in job order
+// (e.g. none,CAS-30-500-TP: a cheap group, then a dear one at the end, the
+// case where batch sizes must follow each group's own cost for the campaign
+// to end without a tail).
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -21,7 +25,7 @@ int main(int argc, char** argv) {
   keep_freed_memory();  // as the cafarm CLI does, so the forked workers are those of `cafarm worker`
   const std::uint64_t encounters = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 3800;
   const int workers = argc > 2 ? std::atoi(argv[2]) : 2;
-  const std::string logic = argc > 3 ? argv[3] : "CAS-30-500";
+  const std::string logic_list = argc > 3 ? argv[3] : "CAS-30-500";
   const std::uint32_t domain = 1 + static_cast<std::uint32_t>(getpid() % 200);
   bench::use_loopback_dds();
   Sweep sweep;
@@ -29,7 +33,11 @@ int main(int argc, char** argv) {
   sweep.encounter_count = encounters;
   sweep.seed = 5;
   sweep.conditions = {ConditionSpec{}};
-  sweep.logics = {SweepLogic{logic, "", {}}};
+  for (std::size_t start = 0; start <= logic_list.size();) {
+    const std::size_t comma = std::min(logic_list.find(',', start), logic_list.size());
+    sweep.logics.push_back(SweepLogic{logic_list.substr(start, comma - start), "", {}});
+    start = comma + 1;
+  }
 
   // Farm first (the workers are forked before anything else is created here).
   const auto pids = bench::fork_workers(workers, farm::default_job_runner(), domain);
@@ -61,15 +69,16 @@ int main(int argc, char** argv) {
   for (const JobOutcome& o : outcomes) in_job_busy_s += o.elapsed_s;
 
   const double ratio = farm_s / in_s;
-  std::printf("farm_overhead: %llu jobs of %s, %d workers/threads\n", static_cast<unsigned long long>(encounters),
-              logic.c_str(), workers);
+  const double jobs = static_cast<double>(sweep.job_count());
+  std::printf("farm_overhead: %llu jobs (%llu encounters of %s), %d workers/threads\n",
+              static_cast<unsigned long long>(sweep.job_count()), static_cast<unsigned long long>(encounters),
+              logic_list.c_str(), workers);
   std::printf("farm_overhead: in process %.3f s (%.1f jobs/s), farm %.3f s (+0.5 s settle) (%.1f jobs/s)\n", in_s,
-              static_cast<double>(encounters) / in_s, farm_s, static_cast<double>(encounters) / farm_s);
+              jobs / in_s, farm_s, jobs / farm_s);
   std::printf("farm_overhead: ratio farm / in-process = %.3f (target <= 1.05): %s\n", ratio,
               ratio <= 1.05 ? "met" : "NOT met");
-  const double n = static_cast<double>(encounters);
   std::printf("farm_overhead: one job inside run_job: worker %.3f ms, in process %.3f ms, ratio %.3f\n",
-              1e3 * farm_job_busy_s / n, 1e3 * in_job_busy_s / n, farm_job_busy_s / in_job_busy_s);
+              1e3 * farm_job_busy_s / jobs, 1e3 * in_job_busy_s / jobs, farm_job_busy_s / in_job_busy_s);
   std::printf("farm_overhead: tail (first worker's last result to the end) %.3f s, %.1f %% of the farm's time\n",
               farm_tail_s, 100.0 * farm_tail_s / farm_s);
   std::printf("farm_overhead: digests %s\n", farm_digest == in_digest ? "equal" : "DIFFER");

@@ -397,6 +397,8 @@ void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions
   std::cerr << "cafarm: campaign " << id << ": " << summary.done << "/" << summary.jobs << " jobs recorded ("
             << summary.failed << " failed), " << summary.duplicates << " duplicates ignored, " << summary.rejected
             << " results rejected, " << summary.reissued << " re-issued, " << fixed_text(summary.wall_s, 1) << " s"
+            << (summary.tail_s > 0 ? " (tail " + fixed_text(summary.tail_s, 2) + " s: the first worker done to the end)"
+                                   : std::string())
             << std::endl;
   if (!summary.complete && g_stop.load()) {
     std::cerr << "cafarm: interrupted before the campaign finished; continue with: cafarm resume --db " << s.path()

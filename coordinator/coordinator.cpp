@@ -307,14 +307,15 @@ class Coordinator {
     record_failed(std::move(stored));
   }
 
-  // The expected cost of the next job to hand out: the first waiting re-issue, else the cursor's.
+  // The observed cost of the next job to hand out (its own group's,
+  // JobCostModel::observed_s): the first waiting re-issue, else the cursor's.
   std::optional<double> next_job_cost_s() const {
     for (std::uint64_t job : retry_)
-      if (states_[job] == kPending) return cost_.expected_s(cost_.group_of(job));
+      if (states_[job] == kPending) return cost_.observed_s(cost_.group_of(job));
     // A bounded look past the cursor (recorded jobs of a resumed campaign may lie ahead).
     for (std::uint64_t job = cursor_; job < states_.size() && job < cursor_ + 1024; ++job)
-      if (states_[job] == kPending) return cost_.expected_s(cost_.group_of(job));
-    return cursor_ < states_.size() ? cost_.expected_s(cost_.group_of(cursor_)) : std::nullopt;
+      if (states_[job] == kPending) return cost_.observed_s(cost_.group_of(job));
+    return cursor_ < states_.size() ? cost_.observed_s(cost_.group_of(cursor_)) : std::nullopt;
   }
 
   bool holds_isolated(const WorkerInfo& w) const {
@@ -668,9 +669,13 @@ class Coordinator {
         ready.push_back(id);
     if (ready.empty()) return;
     // Batch size: about target_batch_s of work, small enough to share the tail among all workers.
-    // The observed cost of the jobs about to go out (JobCostModel: their
-    // (condition, logic)'s mean), so batches follow the cheap and the dear
-    // groups alike; one job per batch until anything has been measured.
+    // The observed cost of the jobs about to go out (JobCostModel::observed_s:
+    // their own (condition, logic)'s mean), so batches follow the cheap and
+    // the dear groups alike; one job per batch of a group not measured yet.
+    // A batch also ends where its next job's group would take it past
+    // target_batch_s, or is not measured yet (below): batches sized for cheap
+    // jobs that ran on into a dear group left one worker with seconds of work
+    // queued at the end of a campaign while the others stood idle.
     const double per_job = next_job_cost_s().value_or(options_.target_batch_s);
     std::uint64_t size = static_cast<std::uint64_t>(std::max(1.0, std::floor(options_.target_batch_s / std::max(per_job, 1e-7))));
     size = std::min<std::uint64_t>(size, options_.max_batch);
@@ -696,14 +701,21 @@ class Coordinator {
         std::uint64_t job = 0;
         if (w.held() > 0 && holds_isolated(w)) continue;  // an isolated job runs alone
         std::vector<std::uint64_t> batch_groups;  // the group of each of batch.specs
+        double batch_cost_s = 0.0;                // the observed cost of the jobs in it
         while (batch.jobs.size() < limit && next_pending(job, id)) {
           // A job of a lost worker goes out alone (lost_holder), so a crash names it.
           if (isolated_.count(job) > 0 && (!batch.jobs.empty() || w.held() > 0)) {
             retry_.push_front(job);
             break;
           }
-          // Each group's spec goes once into the batch; a job names its entry.
           const std::uint64_t group = cost_.group_of(job);
+          const std::optional<double> job_cost_s = cost_.observed_s(group);
+          if (!batch.jobs.empty() && (!job_cost_s || batch_cost_s + *job_cost_s > options_.target_batch_s)) {
+            retry_.push_front(job);  // the next batch's first job
+            break;
+          }
+          batch_cost_s += job_cost_s.value_or(0.0);
+          // Each group's spec goes once into the batch; a job names its entry.
           auto spec = std::find(batch_groups.begin(), batch_groups.end(), group);
           if (spec == batch_groups.end()) {
             batch.specs.push_back(group_spec(group));

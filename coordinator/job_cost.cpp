@@ -42,6 +42,12 @@ std::optional<double> JobCostModel::expected_s(std::uint64_t group) const {
   return std::nullopt;
 }
 
+std::optional<double> JobCostModel::observed_s(std::uint64_t group) const {
+  const Group& g = groups_.at(group);
+  if (g.observed == 0) return std::nullopt;
+  return g.busy_s / static_cast<double>(g.observed);
+}
+
 std::optional<double> JobCostModel::remaining_busy_s() const {
   if (observed_ == 0) return std::nullopt;
   double total = 0.0;

@@ -31,6 +31,9 @@ class JobCostModel {
 
   // The expected busy time of a job of `group` [s]; nothing before the first observation.
   std::optional<double> expected_s(std::uint64_t group) const;
+  // The mean busy time of the observed jobs of `group` itself [s]; nothing
+  // before its first (no stand-in from other groups: what batch sizes follow).
+  std::optional<double> observed_s(std::uint64_t group) const;
   // Expected busy time of every remaining job [s]; nothing before the first observation.
   std::optional<double> remaining_busy_s() const;
   // Remaining wall time [s] at the observed parallelism: remaining busy time x

@@ -38,6 +38,11 @@ TEST(JobCostModel, EachGroupAtItsOwnCostThenItsLogicsThenTheMean) {
   // Condition 1 unobserved: each logic at its cost under condition 0.
   EXPECT_DOUBLE_EQ(*m.expected_s(2), 0.001);
   EXPECT_DOUBLE_EQ(*m.expected_s(3), 0.030);
+  // What batch sizes follow: a group's own cost only, nothing for a group not run yet.
+  EXPECT_DOUBLE_EQ(*m.observed_s(0), 0.001);
+  EXPECT_DOUBLE_EQ(*m.observed_s(1), 0.030);
+  EXPECT_FALSE(m.observed_s(2));
+  EXPECT_FALSE(m.observed_s(3));
   // Remaining: 8 of group 1, 10 of group 2, 10 of group 3.
   EXPECT_NEAR(*m.remaining_busy_s(), 8 * 0.030 + 10 * 0.001 + 10 * 0.030, 1e-12);
   // 0.07 s of busy time observed in 0.035 s of wall time (two workers): the ETA halves the busy time.
