@@ -86,37 +86,14 @@ std::vector<std::string> from_c(const dds_sequence_string& q) {
 }
 
 // JobResult and its wire form (farm.idl JobResult) have the same members:
-// one list of them serves both directions.
-template <typename To, typename From, typename Copy>
-void for_each_result_field(To& to, const From& from, Copy copy) {
-  copy(to.nmac_unequipped, from.nmac_unequipped);
-  copy(to.nmac, from.nmac);
-  copy(to.alert, from.alert);
-  copy(to.outcome, from.outcome);
-  copy(to.min_horizontal_m, from.min_horizontal_m);
-  copy(to.min_vertical_m, from.min_vertical_m);
-  copy(to.min_horizontal_unequipped_m, from.min_horizontal_unequipped_m);
-  copy(to.min_vertical_unequipped_m, from.min_vertical_unequipped_m);
-  copy(to.conflicts, from.conflicts);
-  copy(to.clear_of_conflict, from.clear_of_conflict);
-  copy(to.feedback_availability, from.feedback_availability);
-  copy(to.feedback_error, from.feedback_error);
-  copy(to.first_alert_s, from.first_alert_s);
-  copy(to.first_alert_tcpa_s, from.first_alert_tcpa_s);
-  copy(to.first_alert_range_h_m, from.first_alert_range_h_m);
-  copy(to.first_alert_range_v_m, from.first_alert_range_v_m);
-  copy(to.host_turning, from.host_turning);
-  copy(to.host_horizontally_accelerating, from.host_horizontally_accelerating);
-  copy(to.host_vertically_accelerating, from.host_vertically_accelerating);
-  copy(to.intruder_turning, from.intruder_turning);
-  copy(to.intruder_horizontally_accelerating, from.intruder_horizontally_accelerating);
-  copy(to.intruder_vertically_accelerating, from.intruder_vertically_accelerating);
-}
+// for_each_result_field (sim/job.hpp) pairs them in both directions.
 
 // Every value as it is; Outcome <-> octet by its number. An octet outside
 // Outcome's values is kept as it came (Outcome has uint8_t underneath):
 // result_problems refuses it, as it disagrees with the flags.
-constexpr auto copy_field = [](auto& to, const auto& from) { to = static_cast<std::remove_reference_t<decltype(to)>>(from); };
+constexpr auto copy_field = [](const char*, auto& to, const auto& from) {
+  to = static_cast<std::remove_reference_t<decltype(to)>>(from);
+};
 
 cafarm_bus_JobResult to_wire(const JobResult& r) {
   cafarm_bus_JobResult w{};

@@ -20,6 +20,7 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 #include <unordered_map>
 
 #include "evaluation/digest.hpp"
@@ -741,14 +742,18 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       }
     }
     if (!batch.results.empty()) {
-      Stmt ins(db_,
-               "INSERT OR IGNORE INTO results (campaign_id, job, worker_id, elapsed_s, finished_at, error, canonical, "
-               "outcome, nmac_unequipped, nmac, alert, min_horizontal_m, min_vertical_m, min_horizontal_unequipped_m, "
-               "min_vertical_unequipped_m, conflicts, clear_of_conflict, feedback_availability, feedback_error, "
-               "first_alert_s, first_alert_tcpa_s, first_alert_range_h_m, first_alert_range_v_m, host_turning, "
-               "host_horizontally_accelerating, host_vertically_accelerating, intruder_turning, "
-               "intruder_horizontally_accelerating, intruder_vertically_accelerating) VALUES "
-               "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      // Columns 1-7, then one per JobResult field (for_each_result_field: the column is the field's name).
+      static const std::string insert_sql = [] {
+        std::string columns = "campaign_id, job, worker_id, elapsed_s, finished_at, error, canonical";
+        std::string values = "?, ?, ?, ?, ?, ?, ?";
+        JobResult r;
+        for_each_result_field(r, [&](const char* name, const auto&) {
+          columns += std::string(", ") + name;
+          values += ", ?";
+        });
+        return "INSERT OR IGNORE INTO results (" + columns + ") VALUES (" + values + ")";
+      }();
+      Stmt ins(db_, insert_sql.c_str());
       // A result's group for the totals, from its job number (JobNumbering).
       // Not read back from the job row: UPDATE .. RETURNING builds a temporary
       // table per statement, a third of the statement's cost.
@@ -767,16 +772,14 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       for (const StoredResult& r : batch.results) {
         ins.bind(1, id).bind(2, r.job).bind(3, r.worker_id).bind(4, r.elapsed_s).bind(5, now);
         if (r.ok) {
-          const JobResult& x = r.result;
-          ins.bind_null(6).bind(7, r.canonical).bind(8, std::string(outcome_name(x.outcome)));
-          ins.bind(9, x.nmac_unequipped).bind(10, x.nmac).bind(11, x.alert).bind(12, x.min_horizontal_m);
-          ins.bind(13, x.min_vertical_m).bind(14, x.min_horizontal_unequipped_m).bind(15, x.min_vertical_unequipped_m);
-          ins.bind(16, x.conflicts).bind(17, x.clear_of_conflict).bind(18, x.feedback_availability);
-          ins.bind(19, x.feedback_error).bind(20, x.first_alert_s).bind(21, x.first_alert_tcpa_s);
-          ins.bind(22, x.first_alert_range_h_m).bind(23, x.first_alert_range_v_m).bind(24, x.host_turning);
-          ins.bind(25, x.host_horizontally_accelerating).bind(26, x.host_vertically_accelerating);
-          ins.bind(27, x.intruder_turning).bind(28, x.intruder_horizontally_accelerating);
-          ins.bind(29, x.intruder_vertically_accelerating);
+          ins.bind_null(6).bind(7, r.canonical);
+          int column = 8;
+          for_each_result_field(r.result, [&](const char*, const auto& value) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Outcome>)
+              ins.bind(column++, std::string(outcome_name(value)));
+            else
+              ins.bind(column++, value);
+          });
         } else {
           ins.bind(6, r.error);
         }

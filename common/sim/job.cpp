@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace cafarm {
 
@@ -157,55 +158,25 @@ void from_json(const nlohmann::json& j, JobSpec& s) {
 }
 
 void to_json(nlohmann::json& j, const JobResult& r) {
-  j = nlohmann::json{
-      {"nmac_unequipped", r.nmac_unequipped},
-      {"nmac", r.nmac},
-      {"alert", r.alert},
-      {"outcome", outcome_name(r.outcome)},
-      {"min_horizontal_m", r.min_horizontal_m},
-      {"min_vertical_m", r.min_vertical_m},
-      {"min_horizontal_unequipped_m", r.min_horizontal_unequipped_m},
-      {"min_vertical_unequipped_m", r.min_vertical_unequipped_m},
-      {"conflicts", r.conflicts},
-      {"clear_of_conflict", r.clear_of_conflict},
-      {"feedback_availability", r.feedback_availability},
-      {"feedback_error", r.feedback_error},
-      {"first_alert_s", r.first_alert_s},
-      {"first_alert_tcpa_s", r.first_alert_tcpa_s},
-      {"first_alert_range_h_m", r.first_alert_range_h_m},
-      {"first_alert_range_v_m", r.first_alert_range_v_m},
-      {"host_turning", r.host_turning},
-      {"host_horizontally_accelerating", r.host_horizontally_accelerating},
-      {"host_vertically_accelerating", r.host_vertically_accelerating},
-      {"intruder_turning", r.intruder_turning},
-      {"intruder_horizontally_accelerating", r.intruder_horizontally_accelerating},
-      {"intruder_vertically_accelerating", r.intruder_vertically_accelerating},
-  };
+  j = nlohmann::json::object();
+  for_each_result_field(r, [&](const char* name, const auto& value) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Outcome>)
+      j[name] = outcome_name(value);
+    else
+      j[name] = value;
+  });
 }
 
 void from_json(const nlohmann::json& j, JobResult& r) {
-  r.nmac_unequipped = j.at("nmac_unequipped").get<bool>();
-  r.nmac = j.at("nmac").get<bool>();
-  r.alert = j.at("alert").get<bool>();
-  r.outcome = outcome_from_name(j.at("outcome").get<std::string>());
-  r.min_horizontal_m = j.at("min_horizontal_m").get<double>();
-  r.min_vertical_m = j.at("min_vertical_m").get<double>();
-  r.min_horizontal_unequipped_m = j.at("min_horizontal_unequipped_m").get<double>();
-  r.min_vertical_unequipped_m = j.at("min_vertical_unequipped_m").get<double>();
-  r.conflicts = json_integer<int>(j, "conflicts");
-  r.clear_of_conflict = j.at("clear_of_conflict").get<bool>();
-  r.feedback_availability = j.at("feedback_availability").get<double>();
-  r.feedback_error = j.at("feedback_error").get<double>();
-  r.first_alert_s = j.at("first_alert_s").get<double>();
-  r.first_alert_tcpa_s = j.at("first_alert_tcpa_s").get<double>();
-  r.first_alert_range_h_m = j.at("first_alert_range_h_m").get<double>();
-  r.first_alert_range_v_m = j.at("first_alert_range_v_m").get<double>();
-  r.host_turning = j.at("host_turning").get<bool>();
-  r.host_horizontally_accelerating = j.at("host_horizontally_accelerating").get<bool>();
-  r.host_vertically_accelerating = j.at("host_vertically_accelerating").get<bool>();
-  r.intruder_turning = j.at("intruder_turning").get<bool>();
-  r.intruder_horizontally_accelerating = j.at("intruder_horizontally_accelerating").get<bool>();
-  r.intruder_vertically_accelerating = j.at("intruder_vertically_accelerating").get<bool>();
+  for_each_result_field(r, [&](const char* name, auto& value) {
+    using T = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<T, Outcome>)
+      value = outcome_from_name(j.at(name).get<std::string>());
+    else if constexpr (std::is_same_v<T, int>)
+      value = json_integer<int>(j, name);
+    else
+      value = j.at(name).get<T>();
+  });
 }
 
 std::vector<std::string> plugin_spec_problems(const PluginSpec& p) {

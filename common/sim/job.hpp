@@ -119,6 +119,44 @@ struct JobResult {
   bool operator==(const JobResult&) const = default;
 };
 
+// The one list of JobResult's fields: calls f(name, a.field, b.field) for
+// each, in declaration order, where a and b are any two structs with
+// JobResult's member names (JobResult itself, the bus's cafarm_bus_JobResult).
+// The name is the field's JSON key and its column in the store's results
+// table. to_json, from_json, the bus's wire conversion and the store's INSERT
+// walk it; canonical_result writes the same fields in its own (sorted) order,
+// held to the JSON dump by a test.
+template <class A, class B, class F>
+void for_each_result_field(A& a, B& b, F&& f) {
+  f("nmac_unequipped", a.nmac_unequipped, b.nmac_unequipped);
+  f("nmac", a.nmac, b.nmac);
+  f("alert", a.alert, b.alert);
+  f("outcome", a.outcome, b.outcome);
+  f("min_horizontal_m", a.min_horizontal_m, b.min_horizontal_m);
+  f("min_vertical_m", a.min_vertical_m, b.min_vertical_m);
+  f("min_horizontal_unequipped_m", a.min_horizontal_unequipped_m, b.min_horizontal_unequipped_m);
+  f("min_vertical_unequipped_m", a.min_vertical_unequipped_m, b.min_vertical_unequipped_m);
+  f("conflicts", a.conflicts, b.conflicts);
+  f("clear_of_conflict", a.clear_of_conflict, b.clear_of_conflict);
+  f("feedback_availability", a.feedback_availability, b.feedback_availability);
+  f("feedback_error", a.feedback_error, b.feedback_error);
+  f("first_alert_s", a.first_alert_s, b.first_alert_s);
+  f("first_alert_tcpa_s", a.first_alert_tcpa_s, b.first_alert_tcpa_s);
+  f("first_alert_range_h_m", a.first_alert_range_h_m, b.first_alert_range_h_m);
+  f("first_alert_range_v_m", a.first_alert_range_v_m, b.first_alert_range_v_m);
+  f("host_turning", a.host_turning, b.host_turning);
+  f("host_horizontally_accelerating", a.host_horizontally_accelerating, b.host_horizontally_accelerating);
+  f("host_vertically_accelerating", a.host_vertically_accelerating, b.host_vertically_accelerating);
+  f("intruder_turning", a.intruder_turning, b.intruder_turning);
+  f("intruder_horizontally_accelerating", a.intruder_horizontally_accelerating, b.intruder_horizontally_accelerating);
+  f("intruder_vertically_accelerating", a.intruder_vertically_accelerating, b.intruder_vertically_accelerating);
+}
+// The same for one result: f(name, r.field).
+template <class R, class F>
+void for_each_result_field(R& r, F&& f) {
+  for_each_result_field(r, r, [&](const char* name, auto& field, auto&) { f(name, field); });
+}
+
 // What makes a result impossible (empty: none): an outcome that disagrees with
 // its NA / alert / NMAC flags (Table 4.1), conflicts below 0, an alert with no
 // conflict or a conflict without alert, feedback availability outside [0, 1],
