@@ -81,7 +81,12 @@ int run(const TraceOptions& o) {
                                               " (campaign " + std::to_string(id) + ")");
     spec = info.sweep.job(o.job);
     const auto stored = s.stored_result(id, o.job);
-    if (!stored) {
+    if (!info.holds_job(o.job)) {
+      std::cerr << "cafarm: note: job " << o.job << " is not in part " << info.part->text() << " of its sweep that campaign "
+                << id << " holds (encounters " << info.part->first_encounter(info.sweep.encounter_count) << ".."
+                << info.part->end_encounter(info.sweep.encounter_count) - 1
+                << "): traced from its spec, with no stored result to compare\n";
+    } else if (!stored) {
       std::cerr << "cafarm: note: job " << o.job << " of campaign " << id << " has no stored result yet\n";
     } else if (!stored->ok) {
       std::cerr << "cafarm: note: job " << o.job << " failed on worker " << stored->worker_id << ": " << stored->error

@@ -366,6 +366,10 @@ TEST_F(FarmE2E, ACampaignRunAsPartsByTwoCoordinatorsMergesIntoTheInProcessDigest
     EXPECT_NE(d.err.find("covers that part's jobs only"), std::string::npos) << d.err;
   }
   EXPECT_EQ(value(path("part2.db"), "SELECT min(encounter_index) FROM jobs"), 30);
+  // A job of the other part is traced from its spec, and says there is nothing stored to compare.
+  const Outcome other = cmd({"trace", "--db", path("part1.db"), "--job", "45", "--output", path("j45.csv")});
+  EXPECT_EQ(other.status, 0) << other.err;
+  EXPECT_NE(other.err.find("job 45 is not in part 1/2"), std::string::npos) << other.err;
 
   const Outcome merged = cmd({"merge", "--db", path("whole.db"), path("part2.db"), path("part1.db")});
   ASSERT_EQ(merged.status, 0) << merged.err;
