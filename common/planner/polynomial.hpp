@@ -55,15 +55,22 @@ S poly_position(const std::array<S, 8>& a, double t) {
          a[6] * (t6 / 30.0) + a[7] * (t7 / 42.0);
 }
 
+// The same into four given places (the NLP's derivative-carrying scalars are
+// assigned where they are used, not copied out of a PolyValue).
+template <class S>
+void poly_evaluate_into(const std::array<S, 8>& a, double t, S& p, S& v, S& acc, S& j) {
+  const double t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t, t6 = t5 * t;
+  p = poly_position(a, t);
+  v = a[1] + a[2] * t + a[3] * (t2 / 2.0) + a[4] * (t3 / 3.0) + a[5] * (t4 / 4.0) + a[6] * (t5 / 5.0) +
+      a[7] * (t6 / 6.0);
+  acc = a[2] + a[3] * t + a[4] * t2 + a[5] * t3 + a[6] * t4 + a[7] * t5;
+  j = a[3] + 2.0 * a[4] * t + 3.0 * a[5] * t2 + 4.0 * a[6] * t3 + 5.0 * a[7] * t4;
+}
+
 template <class S>
 PolyValue<S> poly_evaluate(const std::array<S, 8>& a, double t) {
-  const double t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t, t6 = t5 * t;
   PolyValue<S> r;
-  r.p = poly_position(a, t);
-  r.v = a[1] + a[2] * t + a[3] * (t2 / 2.0) + a[4] * (t3 / 3.0) + a[5] * (t4 / 4.0) + a[6] * (t5 / 5.0) +
-        a[7] * (t6 / 6.0);
-  r.a = a[2] + a[3] * t + a[4] * t2 + a[5] * t3 + a[6] * t4 + a[7] * t5;
-  r.j = a[3] + 2.0 * a[4] * t + 3.0 * a[5] * t2 + 4.0 * a[6] * t3 + 5.0 * a[7] * t4;
+  poly_evaluate_into(a, t, r.p, r.v, r.a, r.j);
   return r;
 }
 

@@ -273,13 +273,7 @@ S PlanningProblem::evaluate(const S* zbar, S* c, S* cost_terms) const {
   for (int i = 0; i < n; ++i) {
     const double t = t_[i];
     S p[3], v[3], a[3], j[3];
-    for (int k = 0; k < 3; ++k) {
-      const PolyValue<S> pv = poly_evaluate(coef[k], t);
-      p[k] = pv.p;
-      v[k] = pv.v;
-      a[k] = pv.a;
-      j[k] = pv.j;
-    }
+    for (int k = 0; k < 3; ++k) poly_evaluate_into(coef[k], t, p[k], v[k], a[k], j[k]);
     const FlatState<S> fs = inverse_dynamics<S, false>(v, a, j, model_);
     S* ci = c + kConstraintsPerPoint * i;
     ci[kThrottleMax] = detail::rel_max(fs.throttle, P.throttle_max);

@@ -35,7 +35,6 @@ std::unique_ptr<Solver> make_ipopt_solver();
 inline constexpr int kAdDerivatives = kNumVariables + 1;
 using AdDerivatives = Eigen::Matrix<double, kAdDerivatives, 1>;
 using AdScalar = Eigen::AutoDiffScalar<AdDerivatives>;
-using Jacobian = Eigen::Matrix<double, Eigen::Dynamic, kNumVariables, Eigen::RowMajor>;
 
 // The share of the scaled cost F-bar that is the intruder-invisibility running
 // cost L3 (eq. 5.2.25-5.2.30). L3 is piecewise constant in the variables: its
@@ -53,8 +52,7 @@ class GradientEvaluator {
       : problem_(problem),
         m_(problem.num_constraints()),
         c_ad_(m_),
-        c(m_),
-        jac(m_, kNumVariables) {}
+        c(m_) {}
 
   // Evaluates at zbar unless zbar equals the last point (cached).
   void evaluate(const double* zbar) {
@@ -69,10 +67,7 @@ class GradientEvaluator {
     cost = f.value();
     smooth_cost = cost - invisibility_share(problem_, terms[kCostInvisibility].value());
     grad = f.derivatives().head<kNumVariables>();
-    for (int k = 0; k < m_; ++k) {
-      c[k] = c_ad_[k].value();
-      jac.row(k) = c_ad_[k].derivatives().head<kNumVariables>().transpose();
-    }
+    for (int k = 0; k < m_; ++k) c[k] = c_ad_[k].value();
     std::copy(zbar, zbar + kNumVariables, last_.data());
     valid_ = true;
     ++evaluations;
@@ -87,11 +82,16 @@ class GradientEvaluator {
 
   int total_evaluations() const { return evaluations + value_evaluations; }
 
+  // The constraint Jacobian at the last point, read where it is used (no copy).
+  double jac(int row, int variable) const { return c_ad_[static_cast<std::size_t>(row)].derivatives()[variable]; }
+  auto jac_row(int row) const {
+    return c_ad_[static_cast<std::size_t>(row)].derivatives().template head<kNumVariables>().transpose();
+  }
+
   const PlanningProblem& problem_;
   int m_;
   std::vector<AdScalar> c_ad_;
   Eigen::VectorXd c;
-  Jacobian jac;
   double cost = 0.0;
   double smooth_cost = 0.0;  // cost without the piecewise-constant L3 share
   VecZ grad = VecZ::Zero();

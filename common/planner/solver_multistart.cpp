@@ -192,7 +192,7 @@ std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, Vec
     jac.resize(m, kNumVariables);
     for (int k = 0; k < m; ++k) {
       c[k] = ev.c[rows[k]] * 0.01;
-      jac.row(k) = ev.jac.row(rows[k]) * 0.01;
+      jac.row(k) = ev.jac_row(rows[k]) * 0.01;
     }
   };
   SqpOptions opt;
