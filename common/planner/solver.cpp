@@ -21,10 +21,12 @@ PlanResult finish_result(const PlanningProblem& problem, const VecZ& zbar, std::
   PlanResult r;
   r.solver = std::move(solver_name);
   r.zbar = zbar;
-  r.constraint_vector = problem.constraints(zbar);
+  // Constraints and cost from one evaluation (the constraint rows do not depend on whether the cost is asked for).
+  r.constraint_vector.resize(problem.num_constraints());
+  double terms[kNumCostTerms];
+  r.cost = problem.evaluate<double>(zbar.data(), r.constraint_vector.data(), terms);
   r.constraints = problem.summarize(r.constraint_vector);
   r.result_class = problem.classify(r.constraints);
-  r.cost = problem.cost(zbar);
   r.xi = problem.xi_from_z(problem.unscale(zbar));
   r.min_volume_ratio = problem.min_volume_ratio(zbar, 0.1);
   return r;
