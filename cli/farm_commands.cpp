@@ -409,6 +409,17 @@ void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions
     throw std::runtime_error("stopped before the campaign finished; continue with: cafarm resume --db " + s.path());
 }
 
+// The encounter model's sampler for the encounters table, or none with a
+// warning (the campaign still runs; its rows keep only their index).
+store::EncounterSampler encounter_sampler_or_warn() {
+  try {
+    return farm::default_encounter_sampler();
+  } catch (const std::exception& e) {
+    std::cerr << "cafarm: warning: encounter variables not stored (" << e.what() << ")" << std::endl;
+    return {};
+  }
+}
+
 // Validates the sweep first: a refused sweep never opens (or creates) the database.
 // An unfinished campaign of the same sweep is resumed, not run twice, unless asked.
 std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int> local_workers, bool force_new,
@@ -421,20 +432,13 @@ std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int
                              " jobs): continue it with `cafarm resume --db " + s.path() +
                              "`, or start another with --new-campaign");
   }
-  store::EncounterSampler sampler;
-  try {
-    sampler = farm::default_encounter_sampler();
-  } catch (const std::exception& e) {
-    std::cerr << "cafarm: warning: encounter variables not stored (" << e.what() << ")" << std::endl;
-  }
-  const std::int64_t id = s.create_campaign(sweep, sampler, local_workers, part);
+  const std::int64_t id = s.create_campaign(sweep, encounter_sampler_or_warn(), local_workers, part);
   std::cerr << "cafarm: campaign " << id << " '" << sweep.name << "': " << sweep.encounter_count << " encounters x "
             << sweep.conditions.size() << " conditions x " << sweep.logics.size() << " logics = " << sweep.job_count()
             << " jobs" << std::endl;
   if (part)
-    std::cerr << "cafarm: campaign " << id << " is part " << part->text() << ": encounters "
-              << part->first_encounter(sweep.encounter_count) << ".." << part->end_encounter(sweep.encounter_count) - 1
-              << " of every (condition, logic), " << part->job_count(sweep)
+    std::cerr << "cafarm: campaign " << id << " is part " << part->text() << ": "
+              << part->encounters_text(sweep.encounter_count) << " of every (condition, logic), " << part->job_count(sweep)
               << " jobs; join the parts' stores with `cafarm merge`" << std::endl;
   return id;
 }
@@ -654,8 +658,8 @@ void add_farm_commands(CLI::App& app) {
                 << (c.cafarm_version.empty() ? std::string() : " by cafarm " + c.cafarm_version) << ": "
                 << (c.finished ? "finished" : "not finished") << "\n";
       if (c.part)
-        std::cout << "part " << c.part->text() << " of its sweep: encounters " << c.part->first_encounter(c.sweep.encounter_count)
-                  << ".." << c.part->end_encounter(c.sweep.encounter_count) - 1 << " of every (condition, logic), "
+        std::cout << "part " << c.part->text() << " of its sweep: " << c.part->encounters_text(c.sweep.encounter_count)
+                  << " of every (condition, logic), "
                   << c.jobs_held() << " of " << c.job_count << " jobs (join the parts with `cafarm merge`)\n";
       // Is a coordinator running it now? (its lock's heartbeat, coordinator.cpp: every 2 s)
       const auto lock = s.coordinator_lock(id);
@@ -734,13 +738,7 @@ void add_farm_commands(CLI::App& app) {
       store::MergeSummary m;
       try {
         store::Store s(*db, store::Store::Mode::create);
-        store::EncounterSampler sampler;
-        try {
-          sampler = farm::default_encounter_sampler();
-        } catch (const std::exception& e) {
-          std::cerr << "cafarm: warning: encounter variables not stored (" << e.what() << ")" << std::endl;
-        }
-        m = s.merge_parts(*inputs, sampler);
+        m = s.merge_parts(*inputs, encounter_sampler_or_warn());
       } catch (...) {
         // A store this command created holds nothing of value: it goes (an existing one is unchanged).
         if (!existed)

@@ -57,7 +57,8 @@ JobSpec spec_from_sweep(const TraceOptions& o) {
   if (o.encounter >= sweep.encounter_count)
     throw CLI::ValidationError("--encounter", std::to_string(o.encounter) + ": allowed 0.." +
                                                   std::to_string(sweep.encounter_count - 1));
-  return sweep.job(sweep.numbering().job(c * sweep.logics.size() + l, o.encounter));
+  const JobNumbering n = sweep.numbering();
+  return sweep.job(n.job(n.group_of(c, l), o.encounter));
 }
 
 TraceRuns runs_from(const std::string& name) {
@@ -83,8 +84,7 @@ int run(const TraceOptions& o) {
     const auto stored = s.stored_result(id, o.job);
     if (!info.holds_job(o.job)) {
       std::cerr << "cafarm: note: job " << o.job << " is not in part " << info.part->text() << " of its sweep that campaign "
-                << id << " holds (encounters " << info.part->first_encounter(info.sweep.encounter_count) << ".."
-                << info.part->end_encounter(info.sweep.encounter_count) - 1
+                << id << " holds (" << info.part->encounters_text(info.sweep.encounter_count)
                 << "): traced from its spec, with no stored result to compare\n";
     } else if (!stored) {
       std::cerr << "cafarm: note: job " << o.job << " of campaign " << id << " has no stored result yet\n";

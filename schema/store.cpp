@@ -451,7 +451,7 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
 
 std::int64_t Store::insert_campaign(const Sweep& sweep, const EncounterSampler& sampler,
                                     std::optional<int> local_workers, std::optional<CampaignPart> part, bool job_rows) {
-  if (part && (part->index < 1 || part->index > part->count || part->count > sweep.encounter_count))
+  if (part && !part->valid_for(sweep.encounter_count))
     throw StoreError(path_ + ": part " + part->text() + " of a sweep of " + std::to_string(sweep.encounter_count) +
                      " encounters: allowed K/N with 1 <= K <= N <= the encounter count");
   std::int64_t id = 0;
@@ -634,11 +634,13 @@ CampaignInfo Store::campaign(std::int64_t id) const {
     throw StoreError(path_ + ": campaign " + std::to_string(id) + ": job count does not match its sweep");
   if (!s.null(10) || !s.null(11)) {
     const std::int64_t index = s.i64(10), count = s.i64(11);
-    if (s.null(10) || s.null(11) || index < 1 || index > count || static_cast<std::uint64_t>(count) > c.sweep.encounter_count)
+    const CampaignPart part{static_cast<std::uint64_t>(std::max<std::int64_t>(0, index)),
+                            static_cast<std::uint64_t>(std::max<std::int64_t>(0, count))};
+    if (s.null(10) || s.null(11) || !part.valid_for(c.sweep.encounter_count))
       throw StoreError(path_ + ": campaign " + std::to_string(id) + ": part " + s.text(10) + "/" + s.text(11) +
                        " is not one of its sweep (allowed K/N with 1 <= K <= N <= " +
                        std::to_string(c.sweep.encounter_count) + ")");
-    c.part = CampaignPart{static_cast<std::uint64_t>(index), static_cast<std::uint64_t>(count)};
+    c.part = part;
   }
   return c;
 }

@@ -266,7 +266,7 @@ CampaignPart parse_campaign_part(std::string_view text, std::uint64_t encounter_
   CampaignPart part;
   part.index = number(text.substr(0, slash));
   part.count = number(text.substr(slash + 1));
-  if (part.index < 1 || part.index > part.count || part.count > encounter_count) refuse();
+  if (!part.valid_for(encounter_count)) refuse();
   return part;
 }
 
@@ -405,7 +405,8 @@ void check_job_spec_sizes(const Sweep& sweep, std::string_view origin) {
   // The last encounter's spec: the longest index of each (condition, logic).
   for (std::size_t c = 0; c < sweep.conditions.size(); ++c) {
     for (std::size_t l = 0; l < sweep.logics.size(); ++l) {
-      const std::uint64_t job = sweep.numbering().job(c * sweep.logics.size() + l, sweep.encounter_count - 1);
+      const JobNumbering n = sweep.numbering();
+      const std::uint64_t job = n.job(n.group_of(c, l), sweep.encounter_count - 1);
       const std::size_t size = nlohmann::json(sweep.job(job)).dump().size();
       if (size > kMaxJobSpecText)
         fail(origin, "logic '" + sweep.logics[l].name + "' under condition '" + sweep.conditions[c].name.substr(0, 60) +

@@ -63,6 +63,7 @@ struct JobNumbering {
   std::uint64_t condition(std::uint64_t job) const { return group(job) / logics; }
   std::uint64_t logic(std::uint64_t job) const { return group(job) % logics; }
   std::uint64_t job(std::uint64_t group, std::uint64_t encounter) const { return group * encounters + encounter; }
+  std::uint64_t group_of(std::uint64_t condition, std::uint64_t logic) const { return condition * logics + logic; }
 };
 
 struct Sweep {
@@ -112,6 +113,12 @@ struct CampaignPart {
     return (end_encounter(sweep.encounter_count) - first_encounter(sweep.encounter_count)) * sweep.group_count();
   }
   std::string text() const { return std::to_string(index) + "/" + std::to_string(count); }
+  // 1 <= K <= N <= the encounter count: no part is empty.
+  bool valid_for(std::uint64_t encounters) const { return index >= 1 && index <= count && count <= encounters; }
+  // "encounters a..b", its first and last, for messages.
+  std::string encounters_text(std::uint64_t encounters) const {
+    return "encounters " + std::to_string(first_encounter(encounters)) + ".." + std::to_string(end_encounter(encounters) - 1);
+  }
   bool operator==(const CampaignPart&) const = default;
 };
 // Reads "K/N" (1 <= K <= N <= the sweep's encounter count, so no part is
