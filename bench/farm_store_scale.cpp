@@ -98,7 +98,6 @@ store::StoredResult realistic_stored_result(const Sweep& sweep, std::uint64_t jo
   }
   r.ok = true;
   r.result = realistic_result(g, spec.logic != "none", spec.condition.noise_level);
-  r.canonical = canonical_result(r.result);
   return r;
 }
 

@@ -92,7 +92,7 @@ int run(const TraceOptions& o) {
       std::cerr << "cafarm: note: job " << o.job << " failed on worker " << stored->worker_id << ": " << stored->error
                 << "\n";
     } else {
-      stored_canonical = stored->canonical;
+      stored_canonical = canonical_result(stored->result);
       stored_by = stored->worker_id;
     }
 #else

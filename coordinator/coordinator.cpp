@@ -488,7 +488,6 @@ class Coordinator {
       // the typed fields could carry any double: every one must be finite).
       if (const std::vector<std::string> problems = result_problems(stored.result); !problems.empty())
         return reject_from_holder(worker, job, "job " + std::to_string(job) + ": impossible result: " + problems.front());
-      stored.canonical = canonical_result(stored.result);
     } else {
       // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
       stored.error = r.error.size() <= kMaxErrorText

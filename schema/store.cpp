@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <ostream>
@@ -106,6 +107,39 @@ class Stmt {
   sqlite3* db_;
   sqlite3_stmt* s_ = nullptr;
 };
+
+// The typed result columns, one per JobResult field in for_each_result_field's
+// order (the column is the field's name): "nmac_unequipped, nmac, ...".
+const std::string& result_columns() {
+  static const std::string columns = [] {
+    std::string out;
+    JobResult r;
+    for_each_result_field(r, [&](const char* name, const auto&) { out += (out.empty() ? "" : ", ") + std::string(name); });
+    return out;
+  }();
+  return columns;
+}
+
+// The result a row's typed columns hold, read from column `first` on in
+// result_columns()' order. A REAL column gives back the double it was given
+// (schema_v8.sql); NULL is what SQLite keeps of a NaN.
+JobResult result_from_row(const Stmt& row, int first) {
+  JobResult r;
+  int column = first;
+  for_each_result_field(r, [&](const char*, auto& value) {
+    using T = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<T, Outcome>)
+      value = outcome_from_name(row.text(column));
+    else if constexpr (std::is_same_v<T, bool>)
+      value = row.i64(column) != 0;
+    else if constexpr (std::is_same_v<T, int>)
+      value = static_cast<int>(row.i64(column));
+    else
+      value = row.null(column) ? std::numeric_limits<double>::quiet_NaN() : row.f64(column);
+    ++column;
+  });
+  return r;
+}
 
 // (condition_id, logic_id): one group of a campaign's totals.
 using GroupKey = std::pair<std::int64_t, std::int64_t>;
@@ -371,6 +405,7 @@ void Store::init_schema() {
     exec(detail::kSchemaV5Sql);
     rewrite_checks();
     exec(detail::kSchemaV7Sql);
+    drop_result_text();
   });
   if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
@@ -391,6 +426,7 @@ void Store::migrate_older() {
     }
     if (version < 6) rewrite_checks();
     if (version < 7) exec(detail::kSchemaV7Sql);
+    if (version < 8) drop_result_text();
   });
   migrated_ = version < kSchemaVersion;
 }
@@ -408,6 +444,40 @@ void Store::rewrite_checks() {
   if (!left.null(0))
     throw StoreError(path_ + ": schema upgrade to version 6: the CHECK constraints of " + left.text(0) +
                      " are not the ones this cafarm made (edited outside cafarm?); the store is unchanged");
+}
+
+void Store::drop_result_text() {
+  // Only if nothing is lost: every success has an outcome and every failure
+  // none (the new CHECK), and every stored text is the one its typed columns
+  // give, so every digest stays what it was (schema_v8.sql).
+  const std::string unchanged = "; the store is unchanged (this cafarm cannot upgrade it; the cafarm that made it still reads it)";
+  Stmt split(db_,
+             "SELECT count(*), min(campaign_id), min(job) FROM results WHERE (error IS NULL) <> (outcome IS NOT NULL)");
+  split.step();
+  if (split.i64(0) > 0)
+    throw StoreError(path_ + ": schema upgrade to version 8: " + std::to_string(split.i64(0)) +
+                     " result row(s) with an outcome and an error, or neither (first: campaign " +
+                     std::to_string(split.i64(1)) + ", job " + std::to_string(split.i64(2)) + ")" + unchanged);
+  Stmt rows(db_, ("SELECT campaign_id, job, canonical, " + result_columns() + " FROM results WHERE error IS NULL").c_str());
+  while (rows.step()) {
+    const std::string made = canonical_result(result_from_row(rows, 3));
+    if (made != rows.text(2))
+      throw StoreError(path_ + ": schema upgrade to version 8: the stored result text of campaign " +
+                       std::to_string(rows.i64(0)) + ", job " + std::to_string(rows.i64(1)) + " (" + rows.text(2) +
+                       ") is not the one its typed columns give (" + made + ")" + unchanged);
+  }
+  Stmt before(db_, "PRAGMA schema_version");
+  before.step();
+  const std::int64_t schema_version = before.i64(0);
+  exec(detail::kSchemaV8Sql);
+  exec(("PRAGMA schema_version = " + std::to_string(schema_version + 1)).c_str());
+  Stmt left(db_, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'results' AND "
+                 "instr(sql, 'CHECK ((error IS NULL) = (outcome IS NOT NULL))') = 0");
+  left.step();
+  if (left.i64(0) > 0)
+    throw StoreError(path_ + ": schema upgrade to version 8: the CHECK constraint of results is not the one this "
+                     "cafarm made (edited outside cafarm?)" + unchanged);
+  exec("ALTER TABLE results DROP COLUMN canonical; PRAGMA user_version = 8");
 }
 
 void Store::fill_resolved_parameters() {
@@ -744,10 +814,10 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       }
     }
     if (!batch.results.empty()) {
-      // Columns 1-7, then one per JobResult field (for_each_result_field: the column is the field's name).
+      // Columns 1-6, then one per JobResult field (for_each_result_field: the column is the field's name).
       static const std::string insert_sql = [] {
-        std::string columns = "campaign_id, job, worker_id, elapsed_s, finished_at, error, canonical";
-        std::string values = "?, ?, ?, ?, ?, ?, ?";
+        std::string columns = "campaign_id, job, worker_id, elapsed_s, finished_at, error";
+        std::string values = "?, ?, ?, ?, ?, ?";
         JobResult r;
         for_each_result_field(r, [&](const char* name, const auto&) {
           columns += std::string(", ") + name;
@@ -774,8 +844,8 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       for (const StoredResult& r : batch.results) {
         ins.bind(1, id).bind(2, r.job).bind(3, r.worker_id).bind(4, r.elapsed_s).bind(5, now);
         if (r.ok) {
-          ins.bind_null(6).bind(7, r.canonical);
-          int column = 8;
+          ins.bind_null(6);
+          int column = 7;
           for_each_result_field(r.result, [&](const char*, const auto& value) {
             if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Outcome>)
               ins.bind(column++, std::string(outcome_name(value)));
@@ -1169,14 +1239,14 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
 std::string Store::digest(std::int64_t id) const {
   ResultsDigest digest;
   for (const std::string& line : campaign(id).sweep.digest_parameter_lines()) digest.add_parameter_line(line);
-  Stmt s(db_, "SELECT job, canonical, error FROM results WHERE campaign_id = ? ORDER BY job");
+  Stmt s(db_, ("SELECT job, error, " + result_columns() + " FROM results WHERE campaign_id = ? ORDER BY job").c_str());
   s.bind(1, id);
   while (s.step()) {
     const auto job = static_cast<std::uint64_t>(s.i64(0));
-    if (s.null(2))
-      digest.add(job, s.text(1));
+    if (s.null(1))
+      digest.add(job, result_from_row(s, 2));
     else
-      digest.add(job, "error: " + s.text(2));
+      digest.add(job, "error: " + s.text(1));
   }
   return digest.hex();
 }
@@ -1273,18 +1343,19 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
 }
 
 std::optional<StoredResult> Store::stored_result(std::int64_t id, std::uint64_t job) const {
-  Stmt s(db_, "SELECT worker_id, elapsed_s, canonical, error FROM results WHERE campaign_id = ? AND job = ?");
+  Stmt s(db_, ("SELECT worker_id, elapsed_s, error, " + result_columns() + " FROM results WHERE campaign_id = ? AND job = ?")
+                  .c_str());
   s.bind(1, id).bind(2, static_cast<std::int64_t>(job));
   if (!s.step()) return std::nullopt;
   StoredResult r;
   r.job = job;
   r.worker_id = s.text(0);
   r.elapsed_s = s.f64(1);
-  r.ok = s.null(3);
+  r.ok = s.null(2);
   if (r.ok) {
-    r.canonical = s.text(2);
+    r.result = result_from_row(s, 3);
   } else {
-    r.error = s.text(3);
+    r.error = s.text(2);
   }
   return r;
 }

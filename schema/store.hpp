@@ -28,7 +28,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 7;
+inline constexpr int kSchemaVersion = 8;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 // The page size of a new store [bytes] (an existing one keeps its own).
 inline constexpr int kPageSizeBytes = 16384;
@@ -91,9 +91,8 @@ struct StoredResult {
   std::string worker_id;
   double elapsed_s = 0.0;
   bool ok = false;
-  JobResult result;       // when ok
-  std::string canonical;  // canonical_result(result) when ok
-  std::string error;      // when !ok
+  JobResult result;   // when ok (its canonical text is canonical_result(result))
+  std::string error;  // when !ok
 };
 
 struct Assignment {
@@ -226,7 +225,8 @@ class Store {
   Progress progress(std::int64_t id) const;
   std::vector<WorkerRow> workers() const;
   std::vector<FailedJob> failed_jobs(std::int64_t id, std::size_t limit) const;
-  // SHA-256 over "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order.
+  // SHA-256 over "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order,
+  // the canonical text made from each row's typed columns (schema_v8.sql).
   std::string digest(std::int64_t id) const;
   // What is missing or wrong in a campaign's rows (a store edited or damaged
   // outside cafarm): job rows against the campaign, recorded jobs without a
@@ -234,8 +234,8 @@ class Store {
   // their flags (Table 4.1), values out of their range, totals that disagree
   // with the results. Empty when consistent.
   std::vector<std::string> inconsistencies(std::int64_t id) const;
-  // The stored result of one job (worker, elapsed, canonical text or error), or nothing when not stored yet.
-  // `result` is left default: the canonical text is what identifies a result.
+  // The stored result of one job (worker, elapsed, the result from its typed
+  // columns or the error), or nothing when not stored yet.
   std::optional<StoredResult> stored_result(std::int64_t id, std::uint64_t job) const;
   // Rows of the view `metrics` for the campaign, in sweep order.
   std::vector<nlohmann::json> metrics(std::int64_t id) const;
@@ -265,6 +265,7 @@ class Store {
   // schema_v6.sql: the CHECK constraints without IN lists, checked, and the
   // schema_version bumped so every connection reloads the tables' text.
   void rewrite_checks();
+  void drop_result_text();
   // Fills logics.kind/parameters_json and conditions.parameters_json of the
   // campaigns made before schema version 5, from their stored sweeps.
   void fill_resolved_parameters();

@@ -27,13 +27,11 @@ Outcome classify_outcome(bool necessary_alert, bool alert, bool nmac) {
   return nmac ? Outcome::in : Outcome::fa;
 }
 
-namespace {
 Outcome outcome_from_name(const std::string& name) {
   for (Outcome o : {Outcome::cr, Outcome::cd, Outcome::fa, Outcome::md, Outcome::in, Outcome::la})
     if (name == outcome_name(o)) return o;
   throw std::invalid_argument("outcome '" + name + "': allowed CR, CD, FA, MD, IN, LA");
 }
-}  // namespace
 
 const params::Registry<ConditionSpec>& condition_registry() {
   using namespace params;

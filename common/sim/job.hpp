@@ -83,6 +83,7 @@ struct JobSpec {
 // The outcome categories of Table 4.1.
 enum class Outcome : std::uint8_t { cr, cd, fa, md, in, la };
 const char* outcome_name(Outcome outcome);  // "CR", "CD", ...
+Outcome outcome_from_name(const std::string& name);  // its inverse; std::invalid_argument for another text
 
 // Table 4.1 from the three basic events: necessary alert (the unequipped run
 // has an NMAC), alert issued, NMAC in the equipped run. Two combinations

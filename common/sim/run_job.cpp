@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include "encounter/encounter_model.hpp"
 #include "logic/baseline/baseline_logic.hpp"
@@ -215,6 +216,12 @@ JobResult run_job(const JobSpec& spec, JobTrace* trace) {
     if (const std::vector<std::string> problems = result_problems(result); !problems.empty())
       throw std::runtime_error("plug-in logic '" + spec.logic + "' (" + spec.plugin->path +
                                ") gave an impossible result: " + problems.front());
+  // No negative zero (x + 0.0 is x for every other double): the store keeps
+  // results in REAL columns, which give -0.0 back as 0.0, and makes the
+  // canonical text the digest hashes from them (schema_v8.sql).
+  for_each_result_field(result, [](const char*, auto& value) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>) value += 0.0;
+  });
   return result;
 }
 

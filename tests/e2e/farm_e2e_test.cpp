@@ -181,7 +181,7 @@ TEST_F(FarmE2E, TraceOfAStoredJobOfEveryOutcomeClassReproducesItAndAnAlteredResu
 
   sqlite3* h = nullptr;
   ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(h, "UPDATE results SET canonical = replace(canonical, '\"conflicts\":', '\"conflicts\":9') WHERE job = 7",
+  ASSERT_EQ(sqlite3_exec(h, "UPDATE results SET conflicts = conflicts + 9 WHERE job = 7",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(h);

@@ -55,9 +55,13 @@ echo "installed report: $work/report.html"
 cmake -S "$source/examples/out-of-tree" -B "$work/oot" -DCMAKE_PREFIX_PATH="$work/moved" > "$work/oot.log" 2>&1 &&
   cmake --build "$work/oot" >> "$work/oot.log" 2>&1 || { cat "$work/oot.log"; fail "building against the installed package"; }
 mine=$(CAFARM_DATA_DIR="$work/moved/share/cafarm" "$work/oot/one_job" 5 CAS-30-500)
-stored=$("$cafarm" query --db "$work/campaign.db" "SELECT canonical FROM results WHERE job = 5" | tail -n 1)
-# The CSV field is quoted (the canonical text holds commas and quotes).
-[ "\"${mine//\"/\"\"}\"" = "$stored" ] || fail "out-of-tree result $mine, stored $stored"
+# The stored result of job 5 (its typed columns, schema_v8.sql), as `trace` reads it back and checks
+# it against its own run: the out-of-tree program's result must be that one, value for value.
+"$cafarm" trace --db "$work/campaign.db" --job 5 --format json --output "$work/job5.json" 2> "$work/trace5.err" ||
+  { cat "$work/trace5.err"; fail "cafarm trace --db of job 5"; }
+grep -q "identical to the stored result" "$work/trace5.err" || { cat "$work/trace5.err"; fail "trace did not compare job 5 with the store"; }
+python3 -c 'import json, sys; sys.exit(json.loads(sys.argv[1]) != json.load(open(sys.argv[2]))["result"])' "$mine" "$work/job5.json" ||
+  fail "out-of-tree result $mine differs from the stored result of job 5 ($work/job5.json)"
 echo "out-of-tree program: job 5 = stored result"
 
 if CAFARM_DATA_DIR="$work/nowhere" "$cafarm" simulate --encounters 1 > "$work/bad.out" 2> "$work/bad.err"; then

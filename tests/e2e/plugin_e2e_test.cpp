@@ -14,6 +14,7 @@
 #include "evaluation/digest.hpp"
 #include "logic/plugin/plugin_logic.hpp"
 #include "sim/job.hpp"
+#include "store.hpp"
 
 namespace cafarm::e2e {
 namespace {
@@ -116,18 +117,13 @@ TEST_F(PluginE2E, ASegfaultingPluginFailsItsJobsAfterThreeCrashesAndTheRestCompl
         << error;
   // Every other job: done, with the in-process result.
   const std::vector<std::string> jobs = column(db, "SELECT job FROM results WHERE error IS NULL ORDER BY job");
-  const std::vector<std::string> texts = column(db, "SELECT canonical FROM results WHERE error IS NULL ORDER BY job");
   ASSERT_EQ(jobs.size(), 18u);
-  ASSERT_EQ(texts.size(), 18u);
-  for (std::size_t k = 0; k < jobs.size(); ++k) {
-    // The CSV field is quoted (the canonical text holds commas and quotes): unquote it.
-    const std::string& field = texts[k];
-    std::string text;
-    for (std::size_t i = 1; i + 1 < field.size(); ++i) {
-      text.push_back(field[i]);
-      if (field[i] == '"') ++i;  // "" stands for one quote
-    }
-    EXPECT_EQ(text, expected[jobs[k]]) << "job " << jobs[k];
+  const store::Store stored(db, store::Store::Mode::read_only);
+  const std::int64_t id = *stored.latest_campaign();
+  for (const std::string& job : jobs) {
+    const auto r = stored.stored_result(id, std::stoull(job));
+    ASSERT_TRUE(r.has_value() && r->ok) << "job " << job;
+    EXPECT_EQ(canonical_result(r->result), expected[job]) << "job " << job;
   }
   const Outcome status = cmd({"status", "--db", db});
   EXPECT_NE(status.out.find("was lost 3 times"), std::string::npos) << status.out;

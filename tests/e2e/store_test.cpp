@@ -8,8 +8,10 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <random>
@@ -92,7 +94,6 @@ TEST_F(StoreTest, MetricsViewEqualsTheLibraryMetricsAndResultsAreRecordedOnce) {
     } else {
       r.ok = true;
       r.result = fake_result(g);
-      r.canonical = canonical_result(r.result);
       counts[job / sweep_.encounter_count].add(r.result);
       expected_digest.add(job, r.result);
     }
@@ -195,9 +196,33 @@ void exec_sql(const std::string& path, const std::string& sql) {
 // Takes a store back to an older schema version, as that cafarm left it:
 // what each later upgrade added is removed, results and jobs stay.
 void downgrade(const std::string& path, int version) {
-  // Version 6 had no campaign parts (schema_v7.sql).
-  std::string sql = "ALTER TABLE campaigns DROP COLUMN part; ALTER TABLE campaigns DROP COLUMN parts; "
-                    "PRAGMA user_version = 6;";
+  // Version 7 kept each result's canonical text beside its typed columns
+  // (schema_v8.sql dropped it), and told a success by it.
+  std::vector<std::pair<std::int64_t, std::uint64_t>> successes;
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &h), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(h, "SELECT campaign_id, job FROM results WHERE error IS NULL", -1, &st, nullptr),
+              SQLITE_OK);
+    while (sqlite3_step(st) == SQLITE_ROW)
+      successes.emplace_back(sqlite3_column_int64(st, 0), static_cast<std::uint64_t>(sqlite3_column_int64(st, 1)));
+    sqlite3_finalize(st);
+    sqlite3_close(h);
+  }
+  std::string sql = "ALTER TABLE results ADD COLUMN canonical TEXT;";
+  {
+    const Store current(path, Store::Mode::read_only);
+    for (const auto& [id, job] : successes)
+      sql += "UPDATE results SET canonical = '" + canonical_result(current.stored_result(id, job)->result) +
+             "' WHERE campaign_id = " + std::to_string(id) + " AND job = " + std::to_string(job) + ";";
+  }
+  sql += "PRAGMA writable_schema = ON; UPDATE sqlite_master SET sql = replace(sql, "
+         "'CHECK ((error IS NULL) = (outcome IS NOT NULL))', 'CHECK ((error IS NULL) = (canonical IS NOT NULL))') "
+         "WHERE type = 'table' AND name = 'results'; PRAGMA writable_schema = OFF; PRAGMA user_version = 7;";
+  if (version <= 6)
+    // Version 6 had no campaign parts (schema_v7.sql).
+    sql += "ALTER TABLE campaigns DROP COLUMN part; ALTER TABLE campaigns DROP COLUMN parts; PRAGMA user_version = 6;";
   if (version <= 5) {
     // Version 5's CHECK constraints with IN lists (schema_v6.sql rewrote them), written back as
     // schema_v6.sql writes them forward; a new connection reads the tables' text again.
@@ -273,7 +298,6 @@ class StoreV2Test : public StoreTest {
         r.result.first_alert_tcpa_s = r.result.alert ? 20.0 * unit(g) : 0.0;
         r.result.first_alert_range_h_m = r.result.alert ? 1000.0 * unit(g) : 0.0;
         r.result.first_alert_range_v_m = r.result.alert ? 500.0 * unit(g) : 0.0;
-        r.canonical = canonical_result(r.result);
         counts[job / sweep_.encounter_count].add(r.result);
       }
       batch.results.push_back(r);
@@ -478,7 +502,6 @@ class StoreV4Test : public StoreTest {
     r.result.first_alert_tcpa_s = r.result.alert ? 20.0 * unit(g) : 0.0;
     r.result.first_alert_range_h_m = r.result.alert ? 1000.0 * unit(g) : 0.0;
     r.result.first_alert_range_v_m = r.result.alert ? 500.0 * unit(g) : 0.0;
-    r.canonical = canonical_result(r.result);
     return r;
   }
   // Writes the results of `jobs` in batches of `batch_size`, in the order given.
@@ -767,7 +790,7 @@ TEST_F(StoreV4Test, ChecksWithoutInListsAdmitWhatTheyAdmittedBefore) {
   for (const std::string& statement :
        {std::string("UPDATE jobs SET state = ?, worker_id = ? WHERE campaign_id = ? AND job = ?"),
         std::string("INSERT OR IGNORE INTO results (campaign_id, job, worker_id, elapsed_s, finished_at, error, "
-                    "canonical, outcome) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")}) {
+                    "outcome) VALUES (?, ?, ?, ?, ?, ?, ?)")}) {
     const Rows program = rows_of(h, "EXPLAIN " + statement);
     for (const auto& op : program) EXPECT_NE(op[1].text, "OpenEphemeral") << statement;
   }
@@ -780,7 +803,7 @@ TEST_F(StoreV4Test, ChecksWithoutInListsAdmitWhatTheyAdmittedBefore) {
 // afresh), and the store ends exactly as with SQLite's own checkpoints.
 TEST_F(StoreV4Test, BackgroundCheckpointsKeepTheWalBoundedAndTheStoreTheSame) {
   Sweep big = sweep_;
-  big.encounter_count = 5000;  // 20,000 jobs, about 18 MB of results
+  big.encounter_count = 5000;  // 20,000 jobs, about 4 MB of results and their job rows
   std::vector<std::uint64_t> jobs(big.job_count());
   std::iota(jobs.begin(), jobs.end(), 0);
   const auto failed = [](std::uint64_t j) { return j % 97 == 0; };
@@ -816,9 +839,9 @@ TEST_F(StoreV4Test, BackgroundCheckpointsKeepTheWalBoundedAndTheStoreTheSame) {
     EXPECT_TRUE(store.inconsistencies(id).empty());
   }
   // Bounded: the bytes past which a commit waits, plus the largest transaction
-  // (400 results: about 400 kB of pages, each with its frame header).
+  // (400 results: under 400 kB of pages, each with its frame header).
   EXPECT_LT(largest_wal, static_cast<std::uintmax_t>(kMaxWalBytes + 1024 * 1024));
-  EXPECT_GT(std::filesystem::file_size(path_), 10u * 1024 * 1024) << "the results were copied into the database";
+  EXPECT_GT(std::filesystem::file_size(path_), 3u * kMaxWalBytes) << "the results were copied into the database";
   Store read_only(path_, Store::Mode::read_only);
   EXPECT_EQ(read_only.digest(id), digest_plain);
 }
@@ -898,7 +921,6 @@ class StorePartsTest : public StoreTest {
     } else {
       r.ok = true;
       r.result = fake_result(g);
-      r.canonical = canonical_result(r.result);
     }
     return r;
   }
@@ -1143,6 +1165,132 @@ TEST_F(StoreTest, AVersion6StoreIsUpgradedToWholeCampaigns) {
   EXPECT_FALSE(upgraded.campaign(1).part.has_value());
   EXPECT_EQ(upgraded.digest(1), digest_before);
   EXPECT_TRUE(upgraded.inconsistencies(1).empty());
+}
+
+// Schema 8 (issue 14): no stored result text. A version-7 store, which kept
+// each result's canonical text beside its typed columns, is upgraded with the
+// same digest, the same stored results and the same views; the text column is gone.
+TEST_F(StoreV4Test, AVersion7StoreLosesItsStoredResultTextAndKeepsItsDigest) {
+  std::string digest_before;
+  std::vector<std::optional<StoredResult>> before;
+  std::vector<nlohmann::json> metrics_before;
+  {
+    Store store(path_, Store::Mode::create);
+    const std::int64_t id = store.create_campaign(sweep_, {});
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    std::mt19937_64 g(8);
+    write_results(store, id, jobs, 50, [](std::uint64_t j) { return j % 13 == 0; }, g);
+    digest_before = store.digest(id);
+    metrics_before = store.metrics(id);
+    for (std::uint64_t job : jobs) before.push_back(store.stored_result(id, job));
+  }
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 7));
+  auto has_text_column = [&] {
+    sqlite3* h = nullptr;
+    EXPECT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    const Rows rows = rows_of(h, "SELECT count(*) FROM pragma_table_info('results') WHERE name = 'canonical'");
+    sqlite3_close(h);
+    return rows.at(0).at(0).integer == 1;
+  };
+  ASSERT_TRUE(has_text_column());
+  expect_refused_read_only(path_, 7);
+  Store upgraded(path_, Store::Mode::read_write);
+  EXPECT_TRUE(upgraded.migrated());
+  EXPECT_FALSE(has_text_column());
+  EXPECT_EQ(upgraded.digest(1), digest_before);
+  EXPECT_EQ(upgraded.metrics(1), metrics_before);
+  EXPECT_TRUE(upgraded.inconsistencies(1).empty());
+  for (std::uint64_t job = 0; job < before.size(); ++job) {
+    const auto now = upgraded.stored_result(1, job);
+    ASSERT_TRUE(now.has_value() && before[job].has_value()) << job;
+    EXPECT_EQ(now->ok, before[job]->ok) << job;
+    EXPECT_EQ(now->error, before[job]->error) << job;
+    if (now->ok) {
+      EXPECT_EQ(canonical_result(now->result), canonical_result(before[job]->result)) << job;
+    }
+  }
+}
+
+// The upgrade drops the text only when the typed columns give it back: a
+// version-7 row whose text disagrees with its columns stops the upgrade,
+// naming the job and both texts, and leaves the store as it was.
+TEST_F(StoreV4Test, AVersion7StoreWhoseTextDisagreesWithItsColumnsIsNotUpgraded) {
+  {
+    Store store(path_, Store::Mode::create);
+    const std::int64_t id = store.create_campaign(sweep_, {});
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    std::mt19937_64 g(9);
+    write_results(store, id, jobs, 50, [](std::uint64_t) { return false; }, g);
+  }
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 7));
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE results SET canonical = replace(canonical, '\"conflicts\":', "
+                                          "'\"conflicts\":9') WHERE job = 5"));
+  const auto snapshot = [&] {
+    sqlite3* h = nullptr;
+    EXPECT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    Rows rows = rows_of(h, "SELECT sql FROM sqlite_master WHERE name = 'results'");
+    for (auto& row : rows_of(h, "SELECT * FROM results ORDER BY job")) rows.push_back(row);
+    for (auto& row : rows_of(h, "PRAGMA user_version")) rows.push_back(row);
+    sqlite3_close(h);
+    return rows;
+  };
+  const Rows before = snapshot();
+  try {
+    Store upgraded(path_, Store::Mode::read_write);
+    ADD_FAILURE() << "a store whose text disagrees with its columns was upgraded";
+  } catch (const StoreError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("schema upgrade to version 8"), std::string::npos) << what;
+    EXPECT_NE(what.find("campaign 1, job 5"), std::string::npos) << what;
+    EXPECT_NE(what.find("the store is unchanged"), std::string::npos) << what;
+  }
+  expect_same_rows(snapshot(), before, 0.0, "the store after the refused upgrade");
+}
+
+// Every double a result can carry comes back from its REAL column bit for
+// bit, NaN as NULL and infinities included, so the digest made from the
+// columns is the one made from the results as sent; all but -0.0, which
+// SQLite gives back as 0.0 (schema_v8.sql), and which run_job therefore
+// never gives.
+TEST_F(StoreTest, ATypedResultComesBackBitForBitAndANegativeZeroAsZero) {
+  Store store(path_, Store::Mode::create);
+  const std::int64_t id = store.create_campaign(sweep_, {});
+  const std::vector<double> values = {0.1, 1.0 / 3.0, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
+                                      -123456.78901234567, 3.0, 1e22, std::numeric_limits<double>::infinity(),
+                                      std::numeric_limits<double>::quiet_NaN(), -0.0};
+  WriteBatch batch;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    StoredResult r;
+    r.job = k;
+    r.worker_id = "w";
+    r.ok = true;
+    r.result.alert = true;
+    r.result.conflicts = 1;
+    r.result.outcome = Outcome::fa;
+    r.result.first_alert_tcpa_s = values[k];
+    r.result.min_horizontal_m = values[k] > 0 ? values[k] : 1.5;
+    batch.results.push_back(r);
+  }
+  store.write(id, batch);
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const auto back = store.stored_result(id, k);
+    ASSERT_TRUE(back.has_value() && back->ok) << k;
+    const double got = back->result.first_alert_tcpa_s;
+    if (std::isnan(values[k])) {
+      EXPECT_TRUE(std::isnan(got)) << k;
+    } else if (values[k] == 0.0) {
+      EXPECT_EQ(got, 0.0);
+      EXPECT_FALSE(std::signbit(got)) << "SQLite keeps -0.0 as the integer 0";
+    } else {
+      EXPECT_EQ(std::memcmp(&got, &values[k], sizeof got), 0) << k << ": " << values[k] << " came back as " << got;
+      EXPECT_EQ(back->result.min_horizontal_m, batch.results[k].result.min_horizontal_m) << k;
+    }
+    if (values[k] != 0.0) {
+      EXPECT_EQ(canonical_result(back->result), canonical_result(batch.results[k].result)) << k;
+    }
+  }
 }
 
 }  // namespace
