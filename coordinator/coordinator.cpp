@@ -110,7 +110,11 @@ class Coordinator {
     auto last_progress = Clock::now() - std::chrono::hours(1);
     while (done_ < total_) {
       if (options_.stop != nullptr && options_.stop->load()) break;
-      endpoint_.wait(0.05);
+      // Up to 50 ms, and no later than the end of the settle wait: the first
+      // jobs go out the moment it ends (the whole 50 ms wait that could run
+      // past it was 38 ms of a 0.68 s campaign of cheap jobs; issue 14 item 1).
+      const double to_settle = options_.settle_s - since(start);
+      endpoint_.wait(to_settle > 0.0 ? std::min(0.05, to_settle) : 0.05);
       // Results before statuses: a worker that flushed its results and then
       // left (SIGTERM) had them in our reader before its departure, so they
       // count under its lease before the departure takes the lease back.

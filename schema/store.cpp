@@ -257,7 +257,12 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
   const bool exists = file_exists(path, &size);
   if (!exists && mode != Mode::create) throw StoreError(path + ": no such database file");
   const bool fresh = mode == Mode::create && (!exists || size == 0);
-  int flags = mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+  // No per-call connection mutex (SQLite's "multi-thread" mode for this
+  // connection): a Store is used by one thread at a time (the coordinator
+  // hands it to its StoreWriter and takes it back with drain()), and the
+  // mutex SQLite otherwise takes and releases around every call was 16 % of
+  // the writer thread's time (issue 14, perf of farm_throughput).
+  int flags = (mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE) | SQLITE_OPEN_NOMUTEX;
   if (fresh) flags |= SQLITE_OPEN_CREATE;
   if (!fresh) {
     // Refuse what is not an SQLite file before SQLite touches it.
