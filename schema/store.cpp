@@ -253,6 +253,10 @@ std::string random_token() {
 }  // namespace
 
 Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
+  // No memory statistics: with them SQLite takes a global mutex around every
+  // allocation (6 % of the coordinator's writer thread, perf of farm_throughput).
+  // Only possible before SQLite is first used in the process; later it is refused, harmlessly.
+  [[maybe_unused]] static const int no_memory_statistics = sqlite3_config(SQLITE_CONFIG_MEMSTATUS, 0);
   off_t size = 0;
   const bool exists = file_exists(path, &size);
   if (!exists && mode != Mode::create) throw StoreError(path + ": no such database file");
