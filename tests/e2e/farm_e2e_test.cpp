@@ -403,6 +403,42 @@ TEST_F(FarmE2E, ACampaignRunAsPartsByTwoCoordinatorsMergesIntoTheInProcessDigest
   EXPECT_EQ(value(path("whole.db"), "SELECT count(*) FROM campaigns"), 1);
 }
 
+// The parts of a campaign at two sites that share nothing but the sweep file:
+// each a standalone `cafarm coordinator --part K/N` with a worker of its own
+// on its own DDS domain, merged into the in-process digest. A bad --part is
+// refused before any store exists.
+TEST_F(FarmE2E, StandaloneCoordinatorsOfTwoPartsOnTheirOwnDomainsMergeIntoTheInProcessDigest) {
+  const std::string s = sweep("site-parts", 40, "\"CAS-30-500\", \"none\"");
+  const std::string expected = sim_digest(s);
+  const Outcome bad = cmd({"coordinator", s, "--db", path("bad.db"), "--part", "2/1"}, true);
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.err.find("--part: '2/1'"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(path("bad.db")));
+  // The second site's domain: outside the 1..200 the other tests' domains come from.
+  const std::string site2_domain = std::to_string(201 + std::stoi(domain_) % 30);
+  const std::vector<std::pair<std::string, std::string>> sites = {{"1/2", domain_}, {"2/2", site2_domain}};
+  std::vector<Process*> coordinators;
+  for (const auto& [part, domain] : sites) {
+    const std::string tag = "site" + part.substr(0, 1);
+    background_.push_back(spawn({CAFARM_BIN, "coordinator", s, "--db", path(tag + ".db"), "--part", part, "--domain",
+                                 domain, "--progress", "log"},
+                                dir_, tag + "-coordinator"));
+    coordinators.push_back(&background_.back());
+    background_.push_back(spawn({CAFARM_BIN, "worker", "--domain", domain, "--idle-exit", "5"}, dir_, tag + "-worker"));
+  }
+  for (Process* c : coordinators) ASSERT_EQ(wait_exit(*c, 150.0), 0) << c->err();
+  EXPECT_NE(coordinators[1]->err().find("part 2/2"), std::string::npos) << coordinators[1]->err();
+  for (const std::string& db : {path("site1.db"), path("site2.db")}) {
+    expect_exactly_one_result_per_job(db, 40);
+    EXPECT_EQ(value(db, "SELECT count(*) FROM workers"), 1) << db << ": each site's own worker only";
+  }
+  const Outcome merged = cmd({"merge", "--db", path("whole.db"), path("site1.db"), path("site2.db")});
+  ASSERT_EQ(merged.status, 0) << merged.err;
+  EXPECT_EQ(digest(path("whole.db")), expected);
+  expect_exactly_one_result_per_job(path("whole.db"), 80);
+  EXPECT_EQ(value(path("whole.db"), "SELECT count(*) FROM workers"), 2);
+}
+
 // Two standalone coordinators on the shared farm and one worker: the worker
 // announces the campaign it works for (WorkerStatus::campaign), and the
 // second coordinator hands it nothing until the first is done with it.
