@@ -1179,8 +1179,14 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
       Stmt results(from, "SELECT * FROM results WHERE campaign_id = ? ORDER BY job");
       results.bind(1, part_id);
       copy_rows(results, db_, "results", id);
-      // A worker seen by several parts keeps its latest row (its counts are its process's, not a part's).
-      Stmt workers(from, "SELECT * FROM workers");
+      // The workers that ran a job of the part (the workers table is the
+      // file's, not a campaign's: another campaign's workers stay out). A
+      // worker seen by several parts keeps its latest row (its counts are its
+      // process's, not a part's).
+      Stmt workers(from,
+                   "SELECT * FROM workers WHERE worker_id IN (SELECT worker_id FROM results WHERE campaign_id = ?1 "
+                   "UNION SELECT worker_id FROM jobs WHERE campaign_id = ?1 AND worker_id IS NOT NULL)");
+      workers.bind(1, part_id);
       copy_rows(workers, db_, "workers", id,
                 "ON CONFLICT (worker_id) DO UPDATE SET host = excluded.host, pid = excluded.pid, state = excluded.state, "
                 "first_seen = min(first_seen, excluded.first_seen), last_seen = excluded.last_seen, "

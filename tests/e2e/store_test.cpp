@@ -933,9 +933,11 @@ class StorePartsTest : public StoreTest {
       batch.assignments.push_back({job, result_of(job).worker_id});
       batch.results.push_back(result_of(job));
     }
-    for (int w = 0; w < 3; ++w) {
+    // w0..w2 ran the jobs; "bystander" (say, a worker of another campaign in
+    // the same file) ran none of them.
+    for (int w = 0; w < 4; ++w) {
       WorkerRow row;
-      row.worker_id = "w" + std::to_string(w);
+      row.worker_id = w < 3 ? "w" + std::to_string(w) : "bystander";
       row.host = "h";
       row.state = "left";
       row.jobs_done = static_cast<std::uint64_t>(id * 10 + w);
@@ -1016,7 +1018,8 @@ TEST_F(StorePartsTest, PartsHoldTheirEncountersOfEveryGroupAndMergeIntoTheWholeC
           EXPECT_EQ(rows[r][key], value) << key;
       }
     }
-    // Each worker once, with the row of the part that heard it last (the counts are its process's).
+    // Each worker that ran a job of a part once, with the row of the part that
+    // heard it last (the counts are its process's); not the bystander.
     const auto workers = merged.workers();
     EXPECT_EQ(workers.size(), 3u);
     for (const WorkerRow& w : workers) EXPECT_EQ(w.jobs_done % 10, static_cast<std::uint64_t>(w.worker_id[1] - '0'));
