@@ -730,9 +730,20 @@ void add_farm_commands(CLI::App& app) {
     auto db = std::make_shared<std::string>();
     auto inputs = std::make_shared<std::vector<std::string>>();
     cmd->add_option("--db", *db, "store to add the merged campaign to (created if missing)")->required();
-    cmd->add_option("parts", *inputs, "the parts' stores (every campaign part in them is merged: one sweep's)")
+    cmd->add_option("parts", *inputs,
+                    "the parts' stores: FILE (every campaign part in it is merged: one sweep's) or FILE:ID (only "
+                    "its campaign ID, for a file that holds a part twice)")
         ->required()
-        ->check(CLI::ExistingFile);
+        ->check(CLI::Validator(
+            [](std::string& entry) {
+              try {
+                store::parse_part_store(entry);
+                return std::string();
+              } catch (const store::StoreError& e) {
+                return std::string(e.what());
+              }
+            },
+            "FILE or FILE:ID", "part store"));
     cmd->callback([=] {
       const bool existed = std::filesystem::exists(*db);
       store::MergeSummary m;

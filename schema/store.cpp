@@ -1108,6 +1108,19 @@ void copy_rows(Stmt& select, sqlite3* to, const std::string& table, std::int64_t
 
 }  // namespace
 
+std::pair<std::string, std::optional<std::int64_t>> parse_part_store(const std::string& entry) {
+  // A file by that name wins, so a path that itself ends in ":<digits>" still works.
+  if (std::filesystem::exists(entry)) return {entry, std::nullopt};
+  const std::size_t colon = entry.rfind(':');
+  if (colon != std::string::npos && colon > 0 && colon + 1 < entry.size() && entry.size() - colon <= 19 &&
+      std::all_of(entry.begin() + static_cast<std::ptrdiff_t>(colon) + 1, entry.end(),
+                  [](char ch) { return ch >= '0' && ch <= '9'; })) {
+    const std::string path = entry.substr(0, colon);
+    if (std::filesystem::exists(path)) return {path, std::stoll(entry.substr(colon + 1))};
+  }
+  throw StoreError(entry + ": no such store (give a file, or FILE:ID for one campaign of it)");
+}
+
 MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, const EncounterSampler& sampler) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   if (part_paths.empty()) throw StoreError("merge: no part store given");
@@ -1118,7 +1131,8 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
   };
   std::vector<std::unique_ptr<Store>> stores;  // open read-only until the merge is written
   std::vector<Part> parts;
-  for (const std::string& path : part_paths) {
+  for (const std::string& entry : part_paths) {
+    const auto [path, only] = parse_part_store(entry);
     std::error_code ec;
     if (std::filesystem::equivalent(path, path_, ec))
       throw StoreError(path + ": is the store merged into (--db); give the parts' stores only");
@@ -1129,6 +1143,15 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
       while (s.step()) ids.push_back(s.i64(0));
     }
     if (ids.empty()) throw StoreError(path + ": holds no campaign part (made by `cafarm run --part K/N`)");
+    if (only) {
+      if (std::find(ids.begin(), ids.end(), *only) == ids.end()) {
+        std::string held;
+        for (const std::int64_t id : ids) held += (held.empty() ? "" : ", ") + std::to_string(id);
+        throw StoreError(entry + ": campaign " + std::to_string(*only) + " is not a campaign part of " + path +
+                         " (its parts are campaigns " + held + ")");
+      }
+      ids = {*only};
+    }
     for (const std::int64_t part_id : ids) {
       CampaignInfo c = store->campaign(part_id);
       const std::string where = path + " campaign " + std::to_string(c.id) + " (part " + c.part->text() + ")";
@@ -1156,7 +1179,8 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
       throw StoreError(where(p) + ": made by cafarm " + c.cafarm_version + ", " + where(parts.front()) + " by " +
                        first.cafarm_version + " (cafarm_version): results of two versions are not one campaign");
     if (const auto [it, fresh] = by_index.emplace(c.part->index, &p); !fresh)
-      throw StoreError("part " + c.part->text() + " is in both " + where(*it->second) + " and " + where(p));
+      throw StoreError("part " + c.part->text() + " is in both " + where(*it->second) + " and " + where(p) +
+                       ": give the one to merge as FILE:ID");
   }
 
   MergeSummary summary;

@@ -14,6 +14,7 @@
 #include <iosfwd>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -154,6 +155,11 @@ struct FailedJob {
 
 class BackgroundCheckpoints;
 
+// A `cafarm merge` input: "FILE" (every campaign part in it) or "FILE:ID"
+// (only campaign ID); a file named exactly as given wins. Throws StoreError
+// naming the entry when neither exists.
+std::pair<std::string, std::optional<std::int64_t>> parse_part_store(const std::string& entry);
+
 class Store {
  public:
   enum class Mode {
@@ -180,7 +186,9 @@ class Store {
                                std::optional<CampaignPart> part = std::nullopt);
   // `cafarm merge`: one new whole campaign in this store from the part
   // campaigns (CampaignPart) in the stores `part_paths`, opened read-only
-  // and left unchanged. Every part campaign found must be of one sweep
+  // and left unchanged. An entry is a file (every campaign part in it) or
+  // "FILE:ID" (only its campaign ID: a file that holds a part twice, say a
+  // part run again into the same file). Every part campaign found must be of one sweep
   // (sweep_json, count N, the cafarm that made it), each part number at most
   // once, consistent (inconsistencies()) and not being coordinated (a live
   // lock). The merged campaign has every part's jobs as they are recorded

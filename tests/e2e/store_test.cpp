@@ -1121,7 +1121,7 @@ TEST_F(StorePartsTest, PartsThatAreNotOfOneSplitOfOneSweepAreRefusedAndTheStoreI
   refused({p1, part_path("whole")}, "holds no campaign part");
   refused({p1, part_path("live")}, "is being coordinated");
   refused({p1, path_}, "is the store merged into");
-  refused({p1, part_path("absent")}, "no such database file");
+  refused({p1, part_path("absent")}, "no such store (give a file, or FILE:ID");
   refused({}, "no part store given");
   // A part store damaged by hand: a result without its job's state.
   {
@@ -1131,6 +1131,53 @@ TEST_F(StorePartsTest, PartsThatAreNotOfOneSplitOfOneSweepAreRefusedAndTheStoreI
     sqlite3_close(h);
   }
   refused({p1, p2}, "inconsistent");
+}
+
+// A file that holds a part twice (part 1/2 run again into the same file) is
+// refused whole, with the hint; FILE:ID picks one campaign of it, and the
+// merge is the whole campaign's. An ID that is not a part of the file is named.
+TEST_F(StorePartsTest, FileColonIdPicksOneCampaignOfAFileThatHoldsAPartTwice) {
+  std::string whole_digest;
+  {
+    Store whole(path_, Store::Mode::create);
+    const std::int64_t id = whole.create_campaign(sweep_, {});
+    record_all(whole, id);
+    whole_digest = whole.digest(id);
+  }
+  const std::string doubled = part_store("doubled", sweep_, {1, 2});
+  {
+    Store again(doubled, Store::Mode::read_write);
+    record_all(again, again.create_campaign(sweep_, {}, std::nullopt, CampaignPart{1, 2}));
+  }
+  const std::string p2 = part_store("p2", sweep_, {2, 2});
+  made_.push_back("merged");
+  Store out(part_path("merged"), Store::Mode::create);
+  try {
+    out.merge_parts({doubled, p2}, {});
+    ADD_FAILURE() << "a file holding part 1/2 twice was merged whole";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("part 1/2 is in both " + doubled + " campaign 1 and " + doubled + " campaign 2"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("FILE:ID"), std::string::npos) << e.what();
+  }
+  try {
+    out.merge_parts({doubled + ":3", p2}, {});
+    ADD_FAILURE() << "campaign 3 of a file with campaigns 1 and 2 was merged";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("campaign 3 is not a campaign part of " + doubled + " (its parts are campaigns 1, 2)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(out.latest_campaign().has_value());
+  const MergeSummary m = out.merge_parts({p2, doubled + ":2"}, {});
+  EXPECT_EQ(m.recorded, m.jobs);
+  EXPECT_EQ(out.digest(m.campaign_id), whole_digest);
+  EXPECT_TRUE(out.inconsistencies(m.campaign_id).empty());
+  EXPECT_EQ(parse_part_store(doubled + ":12").second, std::optional<std::int64_t>(12));
+  EXPECT_EQ(parse_part_store(doubled).second, std::nullopt);
+  EXPECT_THROW(parse_part_store(doubled + ":x"), StoreError);
+  EXPECT_THROW(parse_part_store(doubled + ":"), StoreError);
 }
 
 TEST_F(StorePartsTest, RunFindsOnlyTheSameUnfinishedPartAndRowsOfAnotherPartAreInconsistent) {
