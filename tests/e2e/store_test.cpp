@@ -947,6 +947,13 @@ class StorePartsTest : public StoreTest {
     store.write(id, batch);
     store.mark_finished(id);
   }
+  // The digest of the sweep recorded as one whole campaign (in path_).
+  std::string whole_campaign_digest() {
+    Store whole(path_, Store::Mode::create);
+    const std::int64_t id = whole.create_campaign(sweep_, {});
+    record_all(whole, id);
+    return whole.digest(id);
+  }
   // A store holding part `part` of `sweep`, recorded completely.
   std::string part_store(const std::string& name, const Sweep& sweep, CampaignPart part, bool record = true) {
     made_.push_back(name);
@@ -1027,13 +1034,7 @@ TEST_F(StorePartsTest, PartsHoldTheirEncountersOfEveryGroupAndMergeIntoTheWholeC
 }
 
 TEST_F(StorePartsTest, AMissingPartLeavesItsJobsPendingForResumeAndTheRestEqualsTheWhole) {
-  std::string whole_digest;
-  {
-    Store whole(path_, Store::Mode::create);
-    const std::int64_t id = whole.create_campaign(sweep_, {});
-    record_all(whole, id);
-    whole_digest = whole.digest(id);
-  }
+  const std::string whole_digest = whole_campaign_digest();
   const std::string p1 = part_store("p1", sweep_, {1, 3});
   const std::string p3 = part_store("p3", sweep_, {3, 3});
   // Part 2 was started but its coordinator stopped: leased jobs, no results (not merged here).
@@ -1137,13 +1138,7 @@ TEST_F(StorePartsTest, PartsThatAreNotOfOneSplitOfOneSweepAreRefusedAndTheStoreI
 // refused whole, with the hint; FILE:ID picks one campaign of it, and the
 // merge is the whole campaign's. An ID that is not a part of the file is named.
 TEST_F(StorePartsTest, FileColonIdPicksOneCampaignOfAFileThatHoldsAPartTwice) {
-  std::string whole_digest;
-  {
-    Store whole(path_, Store::Mode::create);
-    const std::int64_t id = whole.create_campaign(sweep_, {});
-    record_all(whole, id);
-    whole_digest = whole.digest(id);
-  }
+  const std::string whole_digest = whole_campaign_digest();
   const std::string doubled = part_store("doubled", sweep_, {1, 2});
   {
     Store again(doubled, Store::Mode::read_write);
