@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "coordinator.hpp"
+#include "core/build_info.hpp"
 #include "evaluation/subsets.hpp"
 #include "core/data_dir.hpp"
 #include "store.hpp"
@@ -838,7 +839,7 @@ void add_farm_commands(CLI::App& app) {
           run_report_script(args);
         }
         if (!html->empty()) {
-          const nlohmann::json provenance = {{"version", CAFARM_VERSION}, {"commit", CAFARM_GIT_COMMIT},
+          const nlohmann::json provenance = {{"version", cafarm_version()}, {"commit", cafarm_git_commit()},
                                              {"digest", complete ? nlohmann::json(s.digest(id)) : nlohmann::json()}};
           std::vector<std::string> args = {"html", "--out", *html, "--provenance", provenance.dump()};
           args.insert(args.end(), common.begin(), common.end());

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "core/build_info.hpp"
 #include "core/data_dir.hpp"
 #ifdef CAFARM_WITH_FARM
 #include "farm_commands.hpp"
@@ -20,7 +21,7 @@ int main(int argc, char** argv) {
       "(ICAO standard encounter model, Jetstream 31 host, surveillance and tracking, baseline\n"
       "and planning logics; thesis reproduction). See README.md and docs/."};
   app.set_version_flag("--version", [] {
-    std::string v = "cafarm " CAFARM_VERSION " (git " CAFARM_GIT_COMMIT ")";
+    std::string v = "cafarm " + cafarm::cafarm_build();
     try {
       const cafarm::DataLocation& d = cafarm::data_location();
       v += "\ndata: " + d.data_dir + " (" + d.found_by + ")";

@@ -25,6 +25,9 @@ target_link_libraries(cafarm_sim PRIVATE ${CMAKE_DL_LIBS})
 # Run-time files (core/data_dir.hpp): the source tree's, for binaries in this build tree only.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/data_dir.cpp PROPERTIES COMPILE_DEFINITIONS
   "CAFARM_SOURCE_DATA_DIR=\"${CMAKE_SOURCE_DIR}/data\";CAFARM_SOURCE_DDS_DIR=\"${CMAKE_SOURCE_DIR}/deploy/dds\";CAFARM_SOURCE_TOOLS_DIR=\"${CMAKE_SOURCE_DIR}/tools\";CAFARM_BUILD_BIN_DIR=\"${CMAKE_RUNTIME_OUTPUT_DIRECTORY}\";CAFARM_CONFIGURED_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/cafarm\"")
+# The build's identity (core/build_info.hpp), for this file alone.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/build_info.cpp PROPERTIES COMPILE_DEFINITIONS
+  "CAFARM_VERSION=\"${PROJECT_VERSION}\";CAFARM_GIT_COMMIT=\"${CAFARM_GIT_COMMIT}\"")
 # Planner solvers (common/planner/): Ipopt through pkg-config (its cflags carry
 # -DHAVE_CSTDDEF) and NLopt's CMake package.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)

@@ -17,6 +17,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "core/build_info.hpp"
 #include "core/duration_text.hpp"
 #include "evaluation/digest.hpp"
 
@@ -104,6 +105,11 @@ class Coordinator {
                               std::to_string(campaign_.job_count) + " jobs"
                         : std::to_string(total_) + " jobs") +
         ", " + std::to_string(done_) + " already recorded");
+    if (done_ > 0 && !campaign_.cafarm_version.empty() && campaign_.cafarm_version != cafarm_build())
+      log("warning: campaign " + std::to_string(id_) + " was made by cafarm " + campaign_.cafarm_version +
+          " and this coordinator is cafarm " + cafarm_build() + ": the results recorded from now on come from " +
+          "another build than the " + std::to_string(done_) + " already recorded, so its digest will be neither " +
+          "build's alone (resume it with the cafarm that made it to keep one build)");
     auto last_flush = Clock::now();
     auto last_lease_check = Clock::now();
     auto last_heartbeat = Clock::now();
@@ -204,6 +210,14 @@ class Coordinator {
           if (ignored_.insert(id).second)
             log("worker " + id + " speaks protocol " + std::to_string(e.status.protocol) + ", expected " +
                 std::to_string(bus::kProtocolVersion) + ": ignored");
+          continue;
+        }
+        if (e.status.build != cafarm_build()) {
+          // A result is a function of its spec and of the code that ran it:
+          // another build's would not be this campaign's (nor its digest).
+          if (ignored_.insert(id).second)
+            log("worker " + id + " runs cafarm " + e.status.build + ", this coordinator cafarm " + cafarm_build() +
+                ": ignored (a campaign's results come from one build; start workers of this build)");
           continue;
         }
         WorkerInfo& w = workers_[id];

@@ -56,14 +56,19 @@ dds_duration_t to_duration(double seconds) {
   return static_cast<dds_duration_t>(std::llround(std::max(0.0, seconds) * 1e9));
 }
 
-void copy_id(char (&dst)[64], const std::string& src, const char* field) {
-  if (src.size() > kMaxIdLength)
-    throw DdsError(std::string("DDS: ") + field + " '" + src + "' is longer than 63 characters");
+// A bounded string<N - 1> of farm.idl (string<63> ids, string<127> build).
+template <std::size_t N>
+void copy_id(char (&dst)[N], const std::string& src, const char* field) {
+  if (src.size() > N - 1)
+    throw DdsError(std::string("DDS: ") + field + " '" + src + "' is longer than " + std::to_string(N - 1) + " characters");
   std::memset(dst, 0, sizeof dst);
   std::memcpy(dst, src.data(), src.size());
 }
 
-std::string from_id(const char (&src)[64]) { return std::string(src, strnlen(src, sizeof src)); }
+template <std::size_t N>
+std::string from_id(const char (&src)[N]) {
+  return std::string(src, strnlen(src, sizeof src));
+}
 char* c_str(const std::string& s) { return const_cast<char*>(s.c_str()); }
 std::string from_c(const char* s) { return s == nullptr ? std::string() : std::string(s); }
 
@@ -187,6 +192,7 @@ void fill(cafarm_bus_WorkerStatus& c, const WorkerStatus& s) {
   copy_id(c.host, s.host.substr(0, kMaxIdLength), "host");
   c.pid = s.pid;
   c.protocol = s.protocol;
+  copy_id(c.build, s.build, "build");
   c.capacity = s.capacity;
   c.jobs_done = s.jobs_done;
   c.jobs_failed = s.jobs_failed;
@@ -201,6 +207,7 @@ WorkerStatus convert(const cafarm_bus_WorkerStatus& c) {
   s.host = from_id(c.host);
   s.pid = c.pid;
   s.protocol = c.protocol;
+  s.build = from_id(c.build);
   s.capacity = c.capacity;
   s.jobs_done = c.jobs_done;
   s.jobs_failed = c.jobs_failed;

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/build_info.hpp"
 #include "sim/job.hpp"
 
 namespace cafarm::bus {
@@ -23,7 +24,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline constexpr std::int32_t kProtocolVersion = 4;  // = PROTOCOL_VERSION in farm.idl
+inline constexpr std::int32_t kProtocolVersion = 5;  // = PROTOCOL_VERSION in farm.idl
 
 enum class WorkerState : std::uint8_t { idle = 0, busy = 1, stopping = 2 };
 
@@ -32,6 +33,7 @@ struct WorkerStatus {
   std::string host;
   std::int32_t pid = 0;
   std::int32_t protocol = kProtocolVersion;
+  std::string build = cafarm_build();  // the worker's cafarm build (farm.idl: at most 127 characters)
   std::uint32_t capacity = 0;   // jobs the worker can queue now
   std::uint64_t jobs_done = 0;
   std::uint64_t jobs_failed = 0;

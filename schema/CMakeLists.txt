@@ -22,5 +22,3 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/schema_sql.hpp.in ${CMAKE_CURRENT_BIN
 add_library(cafarm_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp)
 target_include_directories(cafarm_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(cafarm_store PUBLIC cafarm_sim SQLite::SQLite3)
-# campaigns.cafarm_version (schema_v3.sql): the cafarm that created a campaign.
-target_compile_definitions(cafarm_store PRIVATE CAFARM_VERSION="${PROJECT_VERSION}" CAFARM_GIT_COMMIT="${CAFARM_GIT_COMMIT}")

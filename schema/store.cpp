@@ -24,20 +24,12 @@
 #include <type_traits>
 #include <unordered_map>
 
+#include "core/build_info.hpp"
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
 #include "schema_sql.hpp"
 
 namespace cafarm::store {
-
-#ifndef CAFARM_VERSION
-#define CAFARM_VERSION "unknown"
-#endif
-#ifndef CAFARM_GIT_COMMIT
-#define CAFARM_GIT_COMMIT "unknown"
-#endif
-// campaigns.cafarm_version: as `cafarm --version` prints it.
-constexpr const char* kCafarmVersionText = CAFARM_VERSION " (git " CAFARM_GIT_COMMIT ")";
 
 namespace {
 
@@ -541,7 +533,7 @@ std::int64_t Store::insert_campaign(const Sweep& sweep, const EncounterSampler& 
     c.bind(1, sweep.name).bind(2, random_token()).bind(3, sweep_to_json(sweep)).bind(4, sweep.seed);
     c.bind(5, sweep.encounter_count).bind(6, sweep.job_count()).bind(7, sweep.step_s);
     if (local_workers) c.bind(8, static_cast<std::int64_t>(*local_workers));
-    c.bind(9, std::string(kCafarmVersionText));
+    c.bind(9, cafarm_build());  // campaigns.cafarm_version: as `cafarm --version` prints it
     if (part) c.bind(10, part->index).bind(11, part->count);
     c.run();
     id = sqlite3_last_insert_rowid(db_);

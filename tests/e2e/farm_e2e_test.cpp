@@ -190,6 +190,38 @@ TEST_F(FarmE2E, TraceOfAStoredJobOfEveryOutcomeClassReproducesItAndAnAlteredResu
   EXPECT_NE(altered.err.find("does not reproduce its stored result"), std::string::npos) << altered.err;
 }
 
+// A result is a function of its spec and of the code that ran it: a worker
+// of another cafarm build (WorkerStatus.build, protocol 5) gets no job, the
+// coordinator says why, and the campaign completes on the worker of its own
+// build with the in-process digest.
+TEST_F(FarmE2E, AWorkerOfAnotherBuildGetsNoJobAndTheCampaignEndsWithTheInProcessDigest) {
+  const std::string s = sweep("other-build", 40, "\"CAS-30-500\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("other-build.db");
+  bus::BusOptions options;
+  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  const std::string other_build = "0.0.1 (git 000000000000)";
+  bus::WorkerEndpoint stranger("other-build-worker", options);
+  bus::WorkerStatus status;
+  status.worker_id = "other-build-worker";
+  status.host = "elsewhere";
+  status.pid = 4242;
+  status.capacity = 1024;
+  status.build = other_build;
+  stranger.publish_status(status);
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  // Only once the coordinator has said why it leaves the stranger alone does a worker of its own build start.
+  const std::string said = "runs cafarm " + other_build;
+  ASSERT_TRUE(eventually([&] { return coordinator.err().find(said) != std::string::npos; }, 30.0)) << coordinator.err();
+  start({"worker", "--idle-exit", "5"}, "worker");
+  ASSERT_EQ(wait_exit(coordinator, 120.0), 0) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("a campaign's results come from one build"), std::string::npos) << coordinator.err();
+  EXPECT_EQ(digest(db), expected);
+  EXPECT_TRUE(stranger.wait_jobs(0.5).empty()) << "a worker of another build was handed jobs";
+  EXPECT_EQ(value(db, "SELECT count(*) FROM workers WHERE worker_id = 'other-build-worker'"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM workers"), 1);
+}
+
 // A worker host whose data is missing refuses to join instead of taking jobs
 // and failing them: the campaign completes on the healthy worker, nothing failed.
 TEST_F(FarmE2E, AWorkerWithoutItsDataRefusesToJoinAndTheCampaignCompletesOnTheHealthyOne) {
