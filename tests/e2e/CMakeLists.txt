@@ -36,9 +36,10 @@ add_test(NAME Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEvery
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_scripts_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
 
-# GCC 12's -Wrestrict false positive on inlined std::string concatenation (GCC bug 105329) in this file.
+# GCC 12's -Wrestrict false positive on inlined std::string concatenation (GCC bug 105329) in these
+# files: where it fires moves with what the compiler inlines (a test added elsewhere in the file moved it).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(plugin_e2e_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
+  set_source_files_properties(plugin_e2e_test.cpp farm_e2e_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
 endif()
 
 # examples/plugins/vertical-only built out of tree against an installed cafarm

@@ -80,6 +80,22 @@ class FarmE2E : public ::testing::Test {
     return args;
   }
 
+  // The bus of this test's DDS domain, for endpoints made in the test itself.
+  bus::BusOptions test_bus() const {
+    bus::BusOptions options;
+    options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+    return options;
+  }
+  // What a worker made in the test announces (this build's, room for 1024 jobs).
+  static bus::WorkerStatus announced(const std::string& worker_id, const std::string& host, std::int32_t pid) {
+    bus::WorkerStatus status;
+    status.worker_id = worker_id;
+    status.host = host;
+    status.pid = pid;
+    status.capacity = 1024;
+    return status;
+  }
+
   Process& start(std::vector<std::string> args, const std::string& tag) {
     background_.push_back(spawn(cafarm(std::move(args), true), dir_, tag));
     return background_.back();
@@ -198,15 +214,10 @@ TEST_F(FarmE2E, AWorkerOfAnotherBuildGetsNoJobAndTheCampaignEndsWithTheInProcess
   const std::string s = sweep("other-build", 40, "\"CAS-30-500\"");
   const std::string expected = sim_digest(s);
   const std::string db = path("other-build.db");
-  bus::BusOptions options;
-  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  const bus::BusOptions options = test_bus();
   const std::string other_build = "0.0.1 (git 000000000000)";
   bus::WorkerEndpoint stranger("other-build-worker", options);
-  bus::WorkerStatus status;
-  status.worker_id = "other-build-worker";
-  status.host = "elsewhere";
-  status.pid = 4242;
-  status.capacity = 1024;
+  bus::WorkerStatus status = announced("other-build-worker", "elsewhere", 4242);
   status.build = other_build;
   stranger.publish_status(status);
   Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
@@ -525,8 +536,7 @@ INSTANTIATE_TEST_SUITE_P(Seconds, CoordinatorStall, ::testing::Values(2, 5, 12))
 // partition (a stranger playing coordinator) gets an error result naming the
 // limit, and the worker lives on to run a real campaign.
 TEST_F(FarmE2E, AnOversizedJobGetsAnErrorResultAndTheWorkerSurvives) {
-  bus::BusOptions options;
-  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  const bus::BusOptions options = test_bus();
   Process& worker = start({"worker", "--id", "target-worker"}, "worker");
   bus::CoordinatorEndpoint rogue(options);
   ASSERT_TRUE(eventually([&] {
@@ -567,18 +577,12 @@ TEST_F(FarmE2E, AnOversizedJobGetsAnErrorResultAndTheWorkerSurvives) {
 TEST_F(FarmE2E, SilentWorkersCannotHoldTheCampaign) {
   const std::string s = sweep("silent", 200, "\"CAS-30-500\"");
   const std::string db = path("silent.db");
-  bus::BusOptions options;
-  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  const bus::BusOptions options = test_bus();
   std::vector<std::unique_ptr<bus::WorkerEndpoint>> rogues;
   for (int i = 0; i < 12; ++i) {
     const std::string rid = "silent-" + std::to_string(i);
     rogues.push_back(std::make_unique<bus::WorkerEndpoint>(rid, options));
-    bus::WorkerStatus st;
-    st.worker_id = rid;
-    st.host = "rogue";
-    st.pid = 1000 + i;
-    st.capacity = 1024;
-    rogues.back()->publish_status(st);
+    rogues.back()->publish_status(announced(rid, "rogue", 1000 + i));
   }
   Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
   Process& honest = start({"worker", "--id", "honest-worker"}, "honest");
@@ -803,8 +807,7 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   const std::string s = sweep("rogue", 30, "\"none\"");
   const std::string expected = sim_digest(s);
   const std::string db = path("rogue.db");
-  bus::BusOptions options;
-  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  const bus::BusOptions options = test_bus();
   // Three rogue workers (each gets one job on probation), each answering with one forgery:
   // 0 another campaign's token; 1 another encounter's spec; 2 the right job with an
   // impossible result (issue 13: a CR with an NMAC and an alert, -5 conflicts, availability 7.5).
@@ -812,11 +815,7 @@ TEST_F(FarmE2E, MismatchedResultsAreRejectedAndTheJobsReissued) {
   std::vector<bus::WorkerStatus> statuses;
   for (int k = 0; k < 3; ++k) {
     rogues.push_back(std::make_unique<bus::WorkerEndpoint>("rogue-worker-" + std::to_string(k), options));
-    bus::WorkerStatus status;
-    status.worker_id = "rogue-worker-" + std::to_string(k);
-    status.host = "test";
-    status.pid = getpid();
-    status.capacity = 1024;
+    const bus::WorkerStatus status = announced("rogue-worker-" + std::to_string(k), "test", getpid());
     rogues.back()->publish_status(status);
     statuses.push_back(status);
   }
@@ -882,8 +881,7 @@ TEST_F(FarmE2E, ForgedResultsRacingEveryJobAreNotStored) {
   const std::string s = sweep("race", 40, "\"none\"");
   const std::string expected = sim_digest(s);
   const std::string db = path("race.db");
-  bus::BusOptions options;
-  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  const bus::BusOptions options = test_bus();
   JobBatchSpy spy(options.domain);
   bus::WorkerEndpoint rogue("rogue-racer", options);  // never announced: it only answers other workers' jobs
   constexpr double kForgedElapsedS = 12345.0;         // marks a forged result in results.elapsed_s
@@ -1040,8 +1038,7 @@ TEST_F(FarmE2E, AWorkerIdentityCannotAnswerForAnother) {
   const std::string s = sweep("impersonation", 12, "\"none\"");
   const std::string expected = sim_digest(s);
   const std::string db = path("impersonation.db");
-  bus::BusOptions options;
-  options.domain = static_cast<std::uint32_t>(std::stoi(domain_));
+  bus::BusOptions options = test_bus();
   options.security = bus::load_security(certs + "/worker2");
   bus::WorkerEndpoint forger("worker2.forger", options);
   bus::BusOptions claiming = options;  // worker2's certificate claiming worker1's partition
@@ -1089,12 +1086,7 @@ TEST_F(FarmE2E, AWorkerIdentityCannotAnswerForAnother) {
             answer.results.push_back(r);
           }
           forger.publish_results(answer);
-          bus::WorkerStatus status;  // the same worker id "restarted" elsewhere
-          status.worker_id = answer.worker_id;
-          status.host = "forger";
-          status.pid = getpid();
-          status.capacity = 1024;
-          forger.publish_status(status);
+          forger.publish_status(announced(answer.worker_id, "forger", getpid()));  // the same worker id "restarted" elsewhere
           ++forged_batches;
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
