@@ -79,9 +79,12 @@ inline TrackAndFlightPath track_and_flight_path(double v_north, double v_east, d
 // kAttitude false, track, flight_path and track_rate are left zero: the NLP's
 // rows need none of them and its L3 cost only their values, which it takes
 // from track_and_flight_path (the same bits), so the derivatives of two
-// atan2 and a division per point are not carried.
+// atan2 and a division per point are not carried. Without
+// `flight_path_rate`, that is left zero too (the NLP has no flight-path-rate
+// rows unless PlannerParams turns them on).
 template <class S, bool kAttitude = true>
-FlatState<S> inverse_dynamics(const S (&v)[3], const S (&a)[3], const S (&j)[3], const ModelConstants& k) {
+FlatState<S> inverse_dynamics(const S (&v)[3], const S (&a)[3], const S (&j)[3], const ModelConstants& k,
+                              bool flight_path_rate = true) {
   using std::atan2;
   using std::sqrt;
   using D = detail::TimeDual<S>;
@@ -107,7 +110,7 @@ FlatState<S> inverse_dynamics(const S (&v)[3], const S (&a)[3], const S (&j)[3],
     s.track = s.flight_path = s.track_rate = S(0.0);
   }
   s.speed_rate = (horiz_dot.v + v[2] * a[2]) / vv.v;
-  s.flight_path_rate = (v[2] * horiz_dot.v - a[2] * h2.v) / (vv2.v * h.v);
+  s.flight_path_rate = flight_path_rate ? S((v[2] * horiz_dot.v - a[2] * h2.v) / (vv2.v * h.v)) : S(0.0);
   const S n2 = x.v * x.v + y.v * y.v;
   s.bank = atan2(y.v, x.v);
   s.bank_rate = (y.d * x.v - y.v * x.d) / n2;

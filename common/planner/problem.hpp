@@ -274,7 +274,7 @@ S PlanningProblem::evaluate(const S* zbar, S* c, S* cost_terms) const {
     const double t = t_[i];
     S p[3], v[3], a[3], j[3];
     for (int k = 0; k < 3; ++k) poly_evaluate_into(coef[k], t, p[k], v[k], a[k], j[k]);
-    const FlatState<S> fs = inverse_dynamics<S, false>(v, a, j, model_);
+    const FlatState<S> fs = inverse_dynamics<S, false>(v, a, j, model_, P.flight_path_rate_max_rad_s > 0.0);
     S* ci = c + kConstraintsPerPoint * i;
     ci[kThrottleMax] = detail::rel_max(fs.throttle, P.throttle_max);
     ci[kThrottleMin] = detail::rel_min(fs.throttle, P.throttle_min);
