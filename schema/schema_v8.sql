@@ -12,12 +12,13 @@
 -- is kept as inf or NULL and written "null" again.
 --
 -- A success is now told from a failure by its outcome (every result has one,
--- every failure has none) instead of by its text. Store::migrate_older
+-- every failure has none) instead of by its text. Store::drop_result_text
 -- checks, before this runs on a store with results, that every row's stored
 -- text is the one its columns give and that every row meets the new CHECK;
 -- otherwise the store is left unchanged. The CHECK's text is edited as
--- schema_v6.sql edits its CHECKs (SQLite cannot ALTER a CHECK, and cannot
--- drop a column a CHECK names), then the column is dropped.
+-- schema_v6.sql edits its CHECKs (Store::edit_table_text; SQLite cannot
+-- ALTER a CHECK, and cannot drop a column a CHECK names), then the column is
+-- dropped.
 PRAGMA writable_schema = ON;
 UPDATE sqlite_master
    SET sql = replace(sql, 'CHECK ((error IS NULL) = (canonical IS NOT NULL))',

@@ -432,12 +432,21 @@ void Store::migrate_older() {
   migrated_ = version < kSchemaVersion;
 }
 
-void Store::rewrite_checks() {
+void Store::edit_table_text(const char* sql) {
+  // SQLite's documented way to change what it cannot ALTER when every row
+  // already satisfies the change (lang_altertable.html, "Making Other Kinds
+  // Of Table Schema Changes"): `sql` edits sqlite_master under
+  // writable_schema, then schema_version + 1 makes every connection read the
+  // new text.
   Stmt before(db_, "PRAGMA schema_version");
   before.step();
   const std::int64_t schema_version = before.i64(0);
-  exec(detail::kSchemaV6Sql);
+  exec(sql);
   exec(("PRAGMA schema_version = " + std::to_string(schema_version + 1)).c_str());
+}
+
+void Store::rewrite_checks() {
+  edit_table_text(detail::kSchemaV6Sql);
   Stmt left(db_,
             "SELECT group_concat(name, ', ') FROM sqlite_master WHERE type = 'table' AND "
             "name IN ('jobs', 'results', 'workers') AND instr(sql, ' IN (''') > 0");
@@ -467,11 +476,7 @@ void Store::drop_result_text() {
                        std::to_string(rows.i64(0)) + ", job " + std::to_string(rows.i64(1)) + " (" + rows.text(2) +
                        ") is not the one its typed columns give (" + made + ")" + unchanged);
   }
-  Stmt before(db_, "PRAGMA schema_version");
-  before.step();
-  const std::int64_t schema_version = before.i64(0);
-  exec(detail::kSchemaV8Sql);
-  exec(("PRAGMA schema_version = " + std::to_string(schema_version + 1)).c_str());
+  edit_table_text(detail::kSchemaV8Sql);
   Stmt left(db_, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'results' AND "
                  "instr(sql, 'CHECK ((error IS NULL) = (outcome IS NOT NULL))') = 0");
   left.step();
@@ -815,16 +820,13 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
       }
     }
     if (!batch.results.empty()) {
-      // Columns 1-6, then one per JobResult field (for_each_result_field: the column is the field's name).
+      // Columns 1-6, then the typed result columns (result_columns(), for_each_result_field's order).
       static const std::string insert_sql = [] {
-        std::string columns = "campaign_id, job, worker_id, elapsed_s, finished_at, error";
         std::string values = "?, ?, ?, ?, ?, ?";
         JobResult r;
-        for_each_result_field(r, [&](const char* name, const auto&) {
-          columns += std::string(", ") + name;
-          values += ", ?";
-        });
-        return "INSERT OR IGNORE INTO results (" + columns + ") VALUES (" + values + ")";
+        for_each_result_field(r, [&](const char*, const auto&) { values += ", ?"; });
+        return "INSERT OR IGNORE INTO results (campaign_id, job, worker_id, elapsed_s, finished_at, error, " +
+               result_columns() + ") VALUES (" + values + ")";
       }();
       Stmt ins(db_, insert_sql.c_str());
       // A result's group for the totals, from its job number (JobNumbering).

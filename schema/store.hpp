@@ -272,6 +272,7 @@ class Store {
   void migrate_older();
   // schema_v6.sql: the CHECK constraints without IN lists, checked, and the
   // schema_version bumped so every connection reloads the tables' text.
+  void edit_table_text(const char* sql);
   void rewrite_checks();
   void drop_result_text();
   // Fills logics.kind/parameters_json and conditions.parameters_json of the
