@@ -183,16 +183,18 @@ std::string run_own_sqp(GradientEvaluator& ev, const std::vector<int>& rows, Vec
     for (int k = 0; k < m; ++k) c[k] = c_full[rows[k]] * 0.01;
     ev.count_value_evaluation(c_full);
   };
+  fn.constraints = m;
   fn.value_and_gradient = [&](const Eigen::VectorXd& z, double& f, Eigen::VectorXd& g, Eigen::VectorXd& c,
-                              RowMatrix& jac) {
+                              Eigen::Ref<RowMatrix> neg_jac) {
     ev.evaluate(z.data());
     f = ev.smooth_cost;
     g = ev.grad;
-    c.resize(m);
-    jac.resize(m, kNumVariables);
+    // Rows of kNumVariables known at compile time: Eigen copies them in whole packets.
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kNumVariables, Eigen::RowMajor>, 0, Eigen::OuterStride<>> out(
+        neg_jac.data(), m, kNumVariables, Eigen::OuterStride<>(neg_jac.outerStride()));
     for (int k = 0; k < m; ++k) {
       c[k] = ev.c[rows[k]] * 0.01;
-      jac.row(k) = ev.jac_row(rows[k]) * 0.01;
+      out.row(k) = ev.jac_row(rows[k]) * -0.01;  // -(J 0.01), the same bits
     }
   };
   SqpOptions opt;

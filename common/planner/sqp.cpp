@@ -10,10 +10,26 @@ namespace {
 // Powell's (1978) damping: keep s'y >= kPowellDamping s'Bs so B stays positive definite.
 constexpr double kPowellDamping = 0.2;
 
+// An iterate. Its QP rows are [-J; I; -I]: the negated constraint Jacobian,
+// then the box (lower - x <= d, d <= upper - x), so the QP of this point takes
+// them as they are and the Jacobian is written once, by the evaluation.
 struct Point {
   Eigen::VectorXd x, grad, c;
-  RowMatrix jac;
+  RowMatrix qp_rows;
   double f = 0.0;
+
+  // The Jacobian block is written by every evaluation with derivatives
+  // before the rows are used, so only the box is initialised.
+  void allocate(int n, int m) {
+    qp_rows.resize(m + 2 * n, n);
+    qp_rows.bottomRows(2 * n).setZero();
+    for (int i = 0; i < n; ++i) {
+      qp_rows(m + i, i) = 1.0;
+      qp_rows(m + n + i, i) = -1.0;
+    }
+  }
+  auto neg_jac() { return qp_rows.topRows(c.size()); }
+  auto neg_jac() const { return qp_rows.topRows(c.size()); }
 };
 
 double max_violation(const Eigen::VectorXd& c) { return c.size() == 0 ? 0.0 : std::max(0.0, c.maxCoeff()); }
@@ -23,42 +39,39 @@ double merit(double f, const Eigen::VectorXd& c, const Eigen::VectorXd& rho) {
 }
 
 // The QP subproblem in the ">=" form of dense_qp.hpp. Rows: -J d >= c (the
-// linearised c + J d <= 0), then the box lower - x <= d <= upper - x. With
-// elastic, a last variable t >= 0 relaxes every linearised row: c + J d <= t.
+// linearised c + J d <= 0), then the box lower - x <= d <= upper - x: the
+// point's own rows. With elastic, a last variable t >= 0 relaxes every
+// linearised row (c + J d <= t), in rows built here.
 QpResult solve_subproblem(const Point& p, const Eigen::MatrixXd& B, const Eigen::VectorXd& lower,
-                          const Eigen::VectorXd& upper, bool elastic, const SqpOptions& opt, RowMatrix& rows,
+                          const Eigen::VectorXd& upper, bool elastic, const SqpOptions& opt, RowMatrix& elastic_rows,
                           Eigen::VectorXd& rhs) {
   const int n = static_cast<int>(p.x.size());
   const int m = static_cast<int>(p.c.size());
   const int nv = elastic ? n + 1 : n;
   const int nr = m + 2 * n + (elastic ? 1 : 0);
-  // Every entry is written below: the Jacobian block, zeros elsewhere (a whole
-  // setZero of the ~350 x 15 rows cost more than the copy itself).
-  rows.resize(nr, nv);
   rhs.resize(nr);
-  rows.topLeftCorner(m, n) = -p.jac;
-  if (elastic) rows.col(n).head(m).setOnes();
-  rows.bottomRows(nr - m).setZero();
   rhs.head(m) = p.c;
   for (int i = 0; i < n; ++i) {
-    rows(m + i, i) = 1.0;
     rhs[m + i] = lower[i] - p.x[i];
-    rows(m + n + i, i) = -1.0;
     rhs[m + n + i] = p.x[i] - upper[i];
   }
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nv, nv);
   G.topLeftCorner(n, n) = B;
   Eigen::VectorXd a = Eigen::VectorXd::Zero(nv);
   a.head(n) = p.grad;
-  if (elastic) {
-    rows(nr - 1, n) = 1.0;  // t >= 0
-    rhs[nr - 1] = 0.0;
-    G(n, n) = 1.0;
-    a[n] = opt.elastic_weight;
-  }
   QpOptions qo;
   qo.lazy_slack = opt.lazy_slack;
-  return solve_dense_qp(G, a, rows, rhs, qo);
+  if (!elastic) return solve_dense_qp(G, a, p.qp_rows, rhs, qo);
+  elastic_rows.resize(nr, nv);
+  elastic_rows.leftCols(n).topRows(nr - 1) = p.qp_rows;
+  elastic_rows.col(n).head(m).setOnes();
+  elastic_rows.col(n).tail(nr - m).setZero();
+  elastic_rows.row(nr - 1).setZero();
+  elastic_rows(nr - 1, n) = 1.0;  // t >= 0
+  rhs[nr - 1] = 0.0;
+  G(n, n) = 1.0;
+  a[n] = opt.elastic_weight;
+  return solve_dense_qp(G, a, elastic_rows, rhs, qo);
 }
 
 }  // namespace
@@ -67,16 +80,19 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
                     const Eigen::VectorXd& upper, const SqpOptions& opt) {
   const int n = static_cast<int>(x0.size());
   SqpResult out;
+  const int m = fn.constraints;
   auto full = [&](Point& p) {
-    fn.value_and_gradient(p.x, p.f, p.grad, p.c, p.jac);
+    p.c.resize(m);
+    fn.value_and_gradient(p.x, p.f, p.grad, p.c, p.neg_jac());
     ++out.evaluations;
     ++out.gradient_evaluations;
   };
 
-  Point cur;
+  Point cur, next;
+  cur.allocate(n, m);
+  next.allocate(n, m);
   cur.x = x0.cwiseMax(lower).cwiseMin(upper);
   full(cur);
-  const int m = static_cast<int>(cur.c.size());
 
   // Best point so far: the lowest-cost feasible one, else the least violating.
   bool has_feasible = false;
@@ -118,18 +134,17 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
   bool b_is_identity = true;
   Eigen::VectorXd rho = Eigen::VectorXd::Zero(m);
   bool elastic = false;
-  RowMatrix qp_rows;
-  Eigen::VectorXd qp_rhs, trial_c(m);
-  Point next;
+  RowMatrix elastic_rows;
+  Eigen::VectorXd qp_rhs;
   out.status = "evaluation budget spent";
 
   while (out.evaluations < opt.max_evaluations) {
     QpResult qp;
     if (!elastic) {
-      qp = solve_subproblem(cur, B, lower, upper, false, opt, qp_rows, qp_rhs);
+      qp = solve_subproblem(cur, B, lower, upper, false, opt, elastic_rows, qp_rhs);
       if (qp.infeasible) elastic = true;
     }
-    if (elastic) qp = solve_subproblem(cur, B, lower, upper, true, opt, qp_rows, qp_rhs);
+    if (elastic) qp = solve_subproblem(cur, B, lower, upper, true, opt, elastic_rows, qp_rhs);
     ++out.iterations;
     if (!qp.solved) {
       if (b_is_identity) {
@@ -146,7 +161,8 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
 
     for (int k = 0; k < m; ++k) rho[k] = std::max(lambda[k], 0.5 * (rho[k] + lambda[k]));
     const double phi0 = merit(cur.f, cur.c, rho);
-    const Eigen::VectorXd linear = cur.c + cur.jac * d;
+    // c + J d, as c - (-J) d: negation is exact, so the same bits.
+    const Eigen::VectorXd linear = cur.c - cur.neg_jac() * d;
     const double slope = cur.grad.dot(d) + rho.dot(linear.cwiseMax(0.0) - cur.c.cwiseMax(0.0));
     if (d.cwiseAbs().maxCoeff() <= opt.step_tolerance) {  // a KKT point of the (elastic) subproblem
       out.status = max_violation(cur.c) <= opt.feasibility_tolerance ? "converged (zero step)"
@@ -199,7 +215,7 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
     const Eigen::VectorXd s = next.x - cur.x;
     Eigen::VectorXd y = next.grad - cur.grad;
     for (int k = 0; k < m; ++k)
-      if (lambda[k] > 0.0) y += lambda[k] * (next.jac.row(k) - cur.jac.row(k)).transpose();
+      if (lambda[k] > 0.0) y -= lambda[k] * (next.qp_rows.row(k) - cur.qp_rows.row(k)).transpose();  // += lambda (J' - J)
     if (b_is_identity && opt.scale_initial_hessian) {  // Shanno-Phua: B = (y'y / s'y) I
       const double sy0 = s.dot(y);
       if (sy0 > 1e-16) B *= y.squaredNorm() / sy0;

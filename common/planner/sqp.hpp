@@ -19,10 +19,14 @@
 namespace cafarm::planner {
 
 struct SqpFunctions {
-  // Cost and constraint rows (c <= 0 satisfied) at x.
+  int constraints = 0;  // m, the rows of c
+  // Cost and constraint rows (c <= 0 satisfied) at x; c is resized to m.
   std::function<void(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& c)> value;
-  // The same with the cost gradient and the constraint Jacobian (rows x n).
-  std::function<void(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& grad, Eigen::VectorXd& c, RowMatrix& jac)>
+  // The same with the cost gradient and the constraint Jacobian J, written
+  // negated into neg_jac (m x n, sized by the SQP): -J d >= c is the QP's
+  // row block as it takes it (dense_qp.hpp), so the Jacobian is written once.
+  std::function<void(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& grad, Eigen::VectorXd& c,
+                     Eigen::Ref<RowMatrix> neg_jac)>
       value_and_gradient;
 };
 

@@ -148,14 +148,14 @@ SqpFunctions hs_like() {
     c[0] = x[0] * x[0] - x[1];
     c[1] = x[0] + x[1] - 2.0;
   };
+  fn.constraints = 2;
   fn.value = eval;
   fn.value_and_gradient = [eval](const Eigen::VectorXd& x, double& f, Eigen::VectorXd& g, Eigen::VectorXd& c,
-                                 RowMatrix& jac) {
+                                 Eigen::Ref<RowMatrix> neg_jac) {
     eval(x, f, c);
     g.resize(2);
     g << 2.0 * (x[0] - 2.0), 2.0 * (x[1] - 1.0);
-    jac.resize(2, 2);
-    jac << 2.0 * x[0], -1.0, 1.0, 1.0;
+    neg_jac << -2.0 * x[0], 1.0, -1.0, -1.0;  // -J
   };
   return fn;
 }
@@ -203,13 +203,13 @@ TEST(Sqp, InconsistentLinearisationFallsBackToTheLeastViolatingStep) {
     c.resize(2);
     c << x[0] - 1.0, 2.0 - x[0];
   };
+  fn.constraints = 2;
   fn.value = eval;
   fn.value_and_gradient = [eval](const Eigen::VectorXd& x, double& f, Eigen::VectorXd& g, Eigen::VectorXd& c,
-                                 RowMatrix& jac) {
+                                 Eigen::Ref<RowMatrix> neg_jac) {
     eval(x, f, c);
     g = Eigen::VectorXd::Constant(1, 0.02 * x[0]);
-    jac.resize(2, 1);
-    jac << 1.0, -1.0;
+    neg_jac << -1.0, 1.0;  // -J
   };
   SqpOptions opt;
   opt.max_evaluations = 50;
