@@ -24,12 +24,6 @@ add_compile_options(-ffp-contract=off)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 include(GNUInstallDirs)
-# The commit a binary was built from (`cafarm --version`, each campaign).
-execute_process(COMMAND git -C ${CMAKE_SOURCE_DIR} rev-parse --short=12 HEAD OUTPUT_VARIABLE CAFARM_GIT_COMMIT
-                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT CAFARM_GIT_COMMIT)
-  set(CAFARM_GIT_COMMIT unknown)
-endif()
 
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
       "and planning logics; thesis reproduction). See README.md and docs/."};
   app.set_version_flag("--version", [] {
     std::string v = "cafarm " + cafarm::cafarm_build();
+    v += "\ncompiled by " + std::string(cafarm::cafarm_compiler()) + " with " + cafarm::cafarm_code_flags();
     try {
       const cafarm::DataLocation& d = cafarm::data_location();
       v += "\ndata: " + d.data_dir + " (" + d.found_by + ")";

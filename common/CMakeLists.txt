@@ -25,9 +25,29 @@ target_link_libraries(cafarm_sim PRIVATE ${CMAKE_DL_LIBS})
 # Run-time files (core/data_dir.hpp): the source tree's, for binaries in this build tree only.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/data_dir.cpp PROPERTIES COMPILE_DEFINITIONS
   "CAFARM_SOURCE_DATA_DIR=\"${CMAKE_SOURCE_DIR}/data\";CAFARM_SOURCE_DDS_DIR=\"${CMAKE_SOURCE_DIR}/deploy/dds\";CAFARM_SOURCE_TOOLS_DIR=\"${CMAKE_SOURCE_DIR}/tools\";CAFARM_BUILD_BIN_DIR=\"${CMAKE_RUNTIME_OUTPUT_DIRECTORY}\";CAFARM_CONFIGURED_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/cafarm\"")
-# The build's identity (core/build_info.hpp), for this file alone.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/build_info.cpp PROPERTIES COMPILE_DEFINITIONS
-  "CAFARM_VERSION=\"${PROJECT_VERSION}\";CAFARM_GIT_COMMIT=\"${CAFARM_GIT_COMMIT}\"")
+# The build's identity (core/build_info.hpp), for this file alone: the
+# version; the compiler and the flags that decide the arithmetic (their text,
+# and the first 8 hex digits of its SHA-256 in the build id); and the commit,
+# written at build time by cmake/build_id.cmake into a generated header, so an
+# incremental build after a new commit or an edit says so.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" CAFARM_BUILD_TYPE_UPPER)
+get_directory_property(CAFARM_DIRECTORY_OPTIONS COMPILE_OPTIONS)
+list(FILTER CAFARM_DIRECTORY_OPTIONS EXCLUDE REGEX "^-W")  # warnings change no code
+string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${CAFARM_BUILD_TYPE_UPPER}} ${CAFARM_DIRECTORY_OPTIONS}" CAFARM_CODE_FLAGS)
+string(REPLACE ";" " " CAFARM_CODE_FLAGS "${CAFARM_CODE_FLAGS}")
+string(REPLACE "\"" "'" CAFARM_CODE_FLAGS "${CAFARM_CODE_FLAGS}")
+set(CAFARM_CODE_FLAGS "${CAFARM_CODE_FLAGS}, Eigen ${Eigen3_VERSION}")  # header-only: compiled in
+string(SHA256 CAFARM_FLAGS_HASH "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CAFARM_CODE_FLAGS}")
+string(SUBSTRING "${CAFARM_FLAGS_HASH}" 0 8 CAFARM_FLAGS_HASH)
+set(CAFARM_BUILD_ID_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/cafarm_build_id.h)
+add_custom_target(cafarm_build_id
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${CAFARM_BUILD_ID_HEADER}
+          -P ${CMAKE_SOURCE_DIR}/cmake/build_id.cmake
+  BYPRODUCTS ${CAFARM_BUILD_ID_HEADER})
+add_dependencies(cafarm_sim cafarm_build_id)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/build_info.cpp PROPERTIES
+  INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated
+  COMPILE_DEFINITIONS "CAFARM_VERSION=\"${PROJECT_VERSION}\";CAFARM_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\";CAFARM_CODE_FLAGS=\"${CAFARM_CODE_FLAGS}\";CAFARM_FLAGS_HASH=\"${CAFARM_FLAGS_HASH}\"")
 # Planner solvers (common/planner/): Ipopt through pkg-config (its cflags carry
 # -DHAVE_CSTDDEF) and NLopt's CMake package.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)

@@ -26,6 +26,10 @@ endif()
 # The analysis tools' own tests (Python's unittest, Debian's /usr/bin/python3).
 add_test(NAME tools.deliberative_stats COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/deliberative_stats_test.py)
 set_tests_properties(tools.deliberative_stats PROPERTIES LABELS unit)
+# The build id script (cmake/build_id.cmake) on a throw-away git repository.
+add_test(NAME tools.build_id COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/tools/build_id_test.sh
+                                    ${CMAKE_SOURCE_DIR}/cmake/build_id.cmake)
+set_tests_properties(tools.build_id PROPERTIES LABELS unit)
 
 # Test plug-ins (tests/plugins/test_logic_plugin.c, in C11), one normal build
 # and two broken ones; header_c99.c compile-tests cafarm/logic_plugin.h as strict C99.

@@ -482,7 +482,8 @@ def provenance_table(campaign, provenance):
          ("NULL (campaign unfinished)" if not c["finished_at"] else "not computed here (cafarm report --html does)")),
         ("started", c["created_at"]), ("finished", c["finished_at"]),
         ("created by", f"cafarm {c['cafarm_version']}" if c.get("cafarm_version") else "NULL (a campaign made before schema 3)"),
-        ("report written by", f"cafarm {provenance.get('version', 'unknown')} (git {provenance.get('commit', 'unknown')})"),
+        ("report written by", f"cafarm {provenance['build']}" if "build" in provenance else
+         f"cafarm {provenance.get('version', 'unknown')} (git {provenance.get('commit', 'unknown')})"),
         ("results rejected / duplicates", f"{c['rejected']} / {c['duplicates']}"),
     ]
     rows = "".join(f'<tr><th class="text">{html.escape(k)}</th>{cell(v, "text wrap")}</tr>' for k, v in items)

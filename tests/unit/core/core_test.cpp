@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <regex>
 #include <set>
 
 #include <Eigen/Dense>
 
+#include "core/build_info.hpp"
 #include "core/duration_text.hpp"
 #include "core/frames.hpp"
 #include "core/isa.hpp"
@@ -133,3 +135,20 @@ TEST(DurationText, ReadsInTheLargestUnitAndRefusesNonsense) {
 
 }  // namespace
 }  // namespace cafarm
+
+// The build id names the version, the commit, the compiler and a hash of the
+// flags, so builds that give other bits (another compiler, -march) differ.
+TEST(BuildInfo, TheBuildNamesVersionCommitCompilerAndFlags) {
+  const std::string build = cafarm::cafarm_build();
+  const std::regex form(R"(\S+ \(git (unknown|[0-9a-f]{12}(\+dirty\.[0-9a-f]{8})?), .+, flags [0-9a-f]{8}\))");
+  EXPECT_TRUE(std::regex_match(build, form)) << build;
+  EXPECT_EQ(build.rfind(std::string(cafarm::cafarm_version()) + " (git " + cafarm::cafarm_git_commit() + ", " +
+                            cafarm::cafarm_compiler() + ", flags ",
+                        0),
+            0u)
+      << build;
+  // Warning options change no code and are left out of the flags.
+  EXPECT_EQ(std::string(cafarm::cafarm_code_flags()).find("-W"), std::string::npos) << cafarm::cafarm_code_flags();
+  EXPECT_NE(std::string(cafarm::cafarm_code_flags()).find("-ffp-contract=off"), std::string::npos)
+      << cafarm::cafarm_code_flags();
+}
