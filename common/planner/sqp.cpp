@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace cafarm::planner {
 
@@ -81,9 +83,16 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
   const int n = static_cast<int>(x0.size());
   SqpResult out;
   const int m = fn.constraints;
+  // The rows must be the m the QP's rows were sized for.
+  auto check_rows = [m](const Eigen::VectorXd& c, const char* function) {
+    if (c.size() != m)
+      throw std::invalid_argument(std::string("solve_sqp: ") + function + "() gave " + std::to_string(c.size()) +
+                                  " constraint rows, SqpFunctions::constraints says " + std::to_string(m));
+  };
   auto full = [&](Point& p) {
     p.c.resize(m);
     fn.value_and_gradient(p.x, p.f, p.grad, p.c, p.neg_jac());
+    check_rows(p.c, "value_and_gradient");
     ++out.evaluations;
     ++out.gradient_evaluations;
   };
@@ -180,6 +189,7 @@ SqpResult solve_sqp(const SqpFunctions& fn, const Eigen::VectorXd& x0, const Eig
         have_gradient = true;
       } else {
         fn.value(next.x, next.f, next.c);
+        check_rows(next.c, "value");
         ++out.evaluations;
         have_gradient = false;
       }

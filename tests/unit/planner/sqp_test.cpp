@@ -5,6 +5,8 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include "planner/dense_qp.hpp"
 #include "planner/sqp.hpp"
@@ -217,6 +219,29 @@ TEST(Sqp, InconsistentLinearisationFallsBackToTheLeastViolatingStep) {
                                 Eigen::VectorXd::Constant(1, 10.0), opt);
   EXPECT_NEAR(r.x[0], 1.5, 1e-3);
   EXPECT_NEAR(r.max_violation, 0.5, 1e-3);
+}
+
+TEST(Sqp, RowsOtherThanDeclaredAreRefusedNamingBothCounts) {
+  SqpFunctions fn;
+  fn.constraints = 3;  // the functions below give 2
+  fn.value = [](const Eigen::VectorXd& x, double& f, Eigen::VectorXd& c) {
+    f = x.squaredNorm();
+    c = Eigen::VectorXd::Constant(2, -1.0);
+  };
+  fn.value_and_gradient = [](const Eigen::VectorXd& x, double& f, Eigen::VectorXd& g, Eigen::VectorXd& c,
+                             Eigen::Ref<RowMatrix> neg_jac) {
+    f = x.squaredNorm();
+    g = 2.0 * x;
+    c = Eigen::VectorXd::Constant(2, -1.0);
+    neg_jac.setZero();
+  };
+  try {
+    solve_sqp(fn, Eigen::Vector2d(-3.0, 4.0), Eigen::Vector2d(-5.0, -5.0), Eigen::Vector2d(5.0, 5.0));
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("value_and_gradient() gave 2 constraint rows"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("constraints says 3"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Sqp, IsDeterministic) {
