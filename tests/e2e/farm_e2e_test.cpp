@@ -335,7 +335,12 @@ TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
     const CliRun browser = shell("chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 "
                                  "--window-size=1280,1600 --screenshot=" + shot + " file://" + html_file);
     ASSERT_EQ(browser.exit_code, 0) << browser.out;
-    EXPECT_EQ(browser.out.find("CONSOLE"), std::string::npos) << c.name << ": console messages:\n" << browser.out;
+    // No console message from the report. Chromium's own pages (source
+    // chrome://...) may log under load ("Slow network is detected"); those are not the report's.
+    std::istringstream log(browser.out);
+    for (std::string line; std::getline(log, line);)
+      if (line.find(":CONSOLE") != std::string::npos && line.find("source: chrome://") == std::string::npos)
+        ADD_FAILURE() << c.name << ": console message: " << line;
     // Non-blank: the screenshot has more than one colour.
     const CliRun pixels = shell("/usr/bin/python3 -c \"import matplotlib.image as m, sys; a = m.imread(sys.argv[1]); "
                                 "print(float(a[..., :3].std()))\" " + shot);
