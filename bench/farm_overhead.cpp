@@ -3,13 +3,16 @@
 // Prints both wall times and the ratio (target: farm at most 5% slower), and
 // the mean time of one job inside run_job in a worker process against in a
 // thread of the in-process run (where a difference is the job's own cost, not
-// the bus's). The default is the whole standard set (3800 encounters): with
+// the bus's), and the coordinator's own CPU time (which workers on the same
+// cores lose). The default is the whole standard set (3800 encounters): with
 // 400 the reactive campaign lasts 0.08 s and the fixed costs decide.
 //   farm_overhead [encounters=3800] [workers=2] [logics=CAS-30-500]
 // logics: one shorthand name or several separated by commas, in job order
 // (e.g. none,CAS-30-500-TP: a cheap group, then a dear one at the end, the
 // case where batch sizes must follow each group's own cost for the campaign
 // to end without a tail).
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -19,6 +22,16 @@
 #include "farm_support.hpp"
 #include "sim/in_process.hpp"
 #include "store.hpp"
+
+namespace {
+// User and system CPU of this process, all its threads [s] (the forked workers are other processes).
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace cafarm;
@@ -42,7 +55,7 @@ int main(int argc, char** argv) {
   // Farm first (the workers are forked before anything else is created here).
   const auto pids = bench::fork_workers(workers, farm::default_job_runner(), domain);
   const std::string path = bench::temp_db("overhead");
-  double farm_s = 0, farm_job_busy_s = 0, farm_tail_s = 0;
+  double farm_s = 0, farm_job_busy_s = 0, farm_tail_s = 0, coordinator_cpu_s = 0;
   std::string farm_digest;
   {
     store::Store s(path, store::Store::Mode::create);
@@ -50,7 +63,9 @@ int main(int argc, char** argv) {
     farm::CoordinatorOptions o;
     o.bus.domain = domain;
     o.progress = farm::ProgressStyle::none;
+    const double cpu0 = process_cpu_s();
     const farm::CampaignSummary summary = farm::run_coordinator(s, id, o);
+    coordinator_cpu_s = process_cpu_s() - cpu0;
     farm_s = summary.wall_s - o.settle_s;  // the settle wait is a fixed start-up cost, reported apart
     farm_digest = s.digest(id);
     farm_job_busy_s = summary.job_busy_s;
@@ -81,6 +96,12 @@ int main(int argc, char** argv) {
               1e3 * farm_job_busy_s / jobs, 1e3 * in_job_busy_s / jobs, farm_job_busy_s / in_job_busy_s);
   std::printf("farm_overhead: tail (first worker's last result to the end) %.3f s, %.1f %% of the farm's time\n",
               farm_tail_s, 100.0 * farm_tail_s / farm_s);
+  // The coordinator's CPU (its threads: the loop, the store writer, its DDS
+  // participant's; the settle wait's share is small): with W workers on W
+  // cores, time the workers lose to it.
+  std::printf("farm_overhead: coordinator CPU %.3f s (%.1f us per job), %.1f %% of %d core%s over the farm's time\n",
+              coordinator_cpu_s, 1e6 * coordinator_cpu_s / jobs, 100.0 * coordinator_cpu_s / (workers * farm_s),
+              workers, workers == 1 ? "" : "s");
   std::printf("farm_overhead: digests %s\n", farm_digest == in_digest ? "equal" : "DIFFER");
   return farm_digest == in_digest ? 0 : 1;
 }
