@@ -11,8 +11,6 @@
 // (e.g. none,CAS-30-500-TP: a cheap group, then a dear one at the end, the
 // case where batch sizes must follow each group's own cost for the campaign
 // to end without a tail).
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -22,16 +20,6 @@
 #include "farm_support.hpp"
 #include "sim/in_process.hpp"
 #include "store.hpp"
-
-namespace {
-// User and system CPU of this process, all its threads [s] (the forked workers are other processes).
-double process_cpu_s() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace cafarm;
@@ -63,9 +51,9 @@ int main(int argc, char** argv) {
     farm::CoordinatorOptions o;
     o.bus.domain = domain;
     o.progress = farm::ProgressStyle::none;
-    const double cpu0 = process_cpu_s();
+    const double cpu0 = bench::process_cpu_s();
     const farm::CampaignSummary summary = farm::run_coordinator(s, id, o);
-    coordinator_cpu_s = process_cpu_s() - cpu0;
+    coordinator_cpu_s = bench::process_cpu_s() - cpu0;
     farm_s = summary.wall_s - o.settle_s;  // the settle wait is a fixed start-up cost, reported apart
     farm_digest = s.digest(id);
     farm_job_busy_s = summary.job_busy_s;
