@@ -839,7 +839,7 @@ void add_farm_commands(CLI::App& app) {
           run_report_script(args);
         }
         if (!html->empty()) {
-          const nlohmann::json provenance = {{"version", cafarm_version()}, {"commit", cafarm_git_commit()}, {"build", cafarm_build()},
+          const nlohmann::json provenance = {{"build", cafarm_build()},
                                              {"digest", complete ? nlohmann::json(s.digest(id)) : nlohmann::json()}};
           std::vector<std::string> args = {"html", "--out", *html, "--provenance", provenance.dump()};
           args.insert(args.end(), common.begin(), common.end());

@@ -7,7 +7,7 @@ its views (docs/schema.md), draws with matplotlib.
   report.py html    --db F [--campaign N] --out FILE [--provenance JSON] [--planner-cases CSV]
 
 `cafarm report --html FILE` and `cafarm report --figures DIR` run this script
-with the provenance (version, commit, results digest) that cafarm computes.
+with the provenance (the cafarm build, the results digest) that cafarm computes.
 Conditions and logics keep their sweep order; the latest campaign is the
 default. Exit status 1 with a message on stderr when the store or the
 campaign cannot be read.
@@ -482,8 +482,7 @@ def provenance_table(campaign, provenance):
          ("NULL (campaign unfinished)" if not c["finished_at"] else "not computed here (cafarm report --html does)")),
         ("started", c["created_at"]), ("finished", c["finished_at"]),
         ("created by", f"cafarm {c['cafarm_version']}" if c.get("cafarm_version") else "NULL (a campaign made before schema 3)"),
-        ("report written by", f"cafarm {provenance['build']}" if "build" in provenance else
-         f"cafarm {provenance.get('version', 'unknown')} (git {provenance.get('commit', 'unknown')})"),
+        ("report written by", f"cafarm {provenance.get('build', 'unknown')}"),
         ("results rejected / duplicates", f"{c['rejected']} / {c['duplicates']}"),
     ]
     rows = "".join(f'<tr><th class="text">{html.escape(k)}</th>{cell(v, "text wrap")}</tr>' for k, v in items)
@@ -547,7 +546,7 @@ def main(argv):
         if name == "figures":
             p.add_argument("--format", default="png,svg", help="comma-separated: png, svg")
         else:
-            p.add_argument("--provenance", default="{}", help="JSON: version, commit, digest")
+            p.add_argument("--provenance", default="{}", help="JSON: build, digest")
     args = ap.parse_args(argv)
     try:
         subset_of = None
