@@ -2,24 +2,11 @@
 
 // The commit comes from the header cmake/build_id.cmake writes at build time;
 // the rest is set for this file alone by common/CMakeLists.txt, so a new
-// commit recompiles nothing else.
-#if __has_include("cafarm_build_id.h")
+// commit recompiles nothing else. No fallback: a build whose id says
+// "unknown" for a part it could not see would match another such build.
 #include "cafarm_build_id.h"
-#endif
-#ifndef CAFARM_VERSION
-#define CAFARM_VERSION "unknown"
-#endif
-#ifndef CAFARM_GIT_COMMIT
-#define CAFARM_GIT_COMMIT "unknown"
-#endif
-#ifndef CAFARM_COMPILER
-#define CAFARM_COMPILER "unknown"
-#endif
-#ifndef CAFARM_CODE_FLAGS
-#define CAFARM_CODE_FLAGS "unknown"
-#endif
-#ifndef CAFARM_FLAGS_HASH
-#define CAFARM_FLAGS_HASH "unknown"
+#if !defined(CAFARM_VERSION) || !defined(CAFARM_COMPILER) || !defined(CAFARM_CODE_FLAGS) || !defined(CAFARM_FLAGS_HASH)
+#error "core/build_info.cpp is compiled with the definitions common/CMakeLists.txt sets for it"
 #endif
 
 namespace cafarm {
