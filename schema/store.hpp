@@ -270,9 +270,10 @@ class Store {
   void set_wal_mode();
   // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v7.sql), in one transaction.
   void migrate_older();
-  // schema_v6.sql: the CHECK constraints without IN lists, checked, and the
-  // schema_version bumped so every connection reloads the tables' text.
+  // Runs `sql`, an edit of sqlite_master under writable_schema, then bumps
+  // schema_version so every connection reloads the tables' text.
   void edit_table_text(const char* sql);
+  // schema_v6.sql: the CHECK constraints without IN lists, checked.
   void rewrite_checks();
   void drop_result_text();
   // Fills logics.kind/parameters_json and conditions.parameters_json of the
