@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <deque>
 #include <functional>
@@ -1119,6 +1120,227 @@ TEST_F(FarmE2E, AWorkerIdentityCannotAnswerForAnother) {
   EXPECT_EQ(digest(db), expected);
   kill(honest.pid, SIGTERM);
   EXPECT_EQ(wait_exit(honest, 10.0), 0) << "the worker survives";
+}
+
+// --- Every number of every sample checked (issue 26) --------------------------
+
+// The farm of the issue 26 tests, with or without DDS Security: the
+// coordinator's and the honest worker's command lines and the rogue's bus
+// (with security the rogue is the campaign CA's second worker identity,
+// authenticated, speaking for its own ids "worker2.*").
+struct RogueFarm {
+  std::vector<std::string> coordinator, honest;
+  bus::BusOptions rogue_bus;
+  std::string rogue_prefix;  // of the rogue's worker ids
+};
+
+class SampleChecks : public FarmE2E, public ::testing::WithParamInterface<bool> {
+ protected:
+  bool secured() const { return GetParam(); }
+  // Skips the secured variant without openssl (GTEST_SKIP from SetUp).
+  void SetUp() override {
+    FarmE2E::SetUp();
+    if (secured() && !have_openssl()) GTEST_SKIP() << "openssl is not installed; skipped";
+  }
+  RogueFarm farm(const std::string& s, const std::string& db) {
+    RogueFarm f;
+    f.coordinator = {"coordinator", s, "--db", db, "--progress", "log"};
+    f.honest = {"worker", "--id", secured() ? "worker1.honest" : "honest-worker"};
+    f.rogue_bus = test_bus();
+    f.rogue_prefix = "bad-";
+    if (secured()) {
+      const std::string certs = path("certs");
+      EXPECT_TRUE(make_identities(certs, "worker1 worker2"));
+      for (auto* args : {&f.coordinator, &f.honest}) args->push_back("--security");
+      f.coordinator.push_back(certs + "/coordinator");
+      f.honest.push_back(certs + "/worker1");
+      f.rogue_bus.security = bus::load_security(certs + "/worker2");
+      f.rogue_prefix = "worker2.bad-";
+    }
+    return f;
+  }
+};
+
+// Item 1: status samples whose busy time is NaN, infinite or negative, whose
+// job counters disagree or whose state is no state, from announced workers
+// (with security, an authenticated identity of the campaign's CA): each is
+// refused and counted, none reaches the store, the coordinator lives on and
+// the campaign ends with the in-process digest. (A NaN busy time stopped the
+// coordinator on the store's NOT NULL, rc 1, with 0 results.)
+TEST_P(SampleChecks, StatusSamplesWithBadNumbersAreRefusedAndTheCampaignCompletes) {
+  const std::string s = sweep("bad-status", 30, "\"none\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("bad-status.db");
+  const RogueFarm f = farm(s, db);
+  std::vector<std::unique_ptr<bus::WorkerEndpoint>> rogues;
+  auto announce = [&](const std::string& name, const std::function<void(bus::WorkerStatus&)>& spoil) {
+    const std::string id = f.rogue_prefix + name;
+    rogues.push_back(std::make_unique<bus::WorkerEndpoint>(id, f.rogue_bus));
+    bus::WorkerStatus status = announced(id, bus::this_host_name(), 4000 + static_cast<int>(rogues.size()));
+    spoil(status);
+    rogues.back()->publish_status(status);
+  };
+  announce("nan", [](bus::WorkerStatus& w) { w.busy_s = std::nan(""); });
+  announce("inf", [](bus::WorkerStatus& w) { w.busy_s = HUGE_VAL; });
+  announce("negative", [](bus::WorkerStatus& w) { w.busy_s = -1e308; });
+  announce("counts", [](bus::WorkerStatus& w) {
+    w.jobs_done = 1;
+    w.jobs_failed = 2;
+  });
+  announce("state", [](bus::WorkerStatus& w) { w.state = static_cast<bus::WorkerState>(7); });
+  Process& coordinator = start(f.coordinator, "coordinator");
+  start(f.honest, "honest");
+  ASSERT_EQ(wait_exit(coordinator, 90.0), 0) << coordinator.err();
+  const std::string log = coordinator.err();
+  for (const char* field : {"nan: busy_s = nan s", "inf: busy_s = inf s", "negative: busy_s = -1e+308 s",
+                            "counts: jobs_failed = 2", "state: state = 7"})
+    EXPECT_NE(log.find("refused a status sample of worker " + f.rogue_prefix + field), std::string::npos)
+        << field << " in:\n" << log;
+  EXPECT_NE(log.find("5 status samples refused"), std::string::npos) << log;
+  EXPECT_EQ(value(db, "SELECT count(*) FROM workers WHERE worker_id LIKE '%bad-%'"), 0);
+  expect_exactly_one_result_per_job(db, 30);
+  EXPECT_EQ(digest(db), expected);
+}
+
+// Item 2: an announced worker (with security, an authenticated identity of
+// the campaign's CA) answers each job it is leased with a plausible result
+// whose time inside run_job is NaN, infinite, -1e308 or longer than its lease
+// has existed, or with an error result without a message: every one is
+// rejected and counted, its job goes back and gets a real answer from the
+// honest worker, and the campaign is finished only with one result per job
+// and the in-process digest. (NaN results were dropped as "duplicates" and
+// the campaign marked finished; inf and -1e308 were stored.)
+TEST_P(SampleChecks, ResultsWithBadTimesAreRejectedAndTheirJobsGetARealAnswer) {
+  const std::string s = sweep("bad-times", 30, "\"none\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("bad-times.db");
+  const RogueFarm f = farm(s, db);
+  const std::string rogue_id = f.rogue_prefix + "answers";
+  bus::WorkerEndpoint rogue(rogue_id, f.rogue_bus);
+  const bus::WorkerStatus status = announced(rogue_id, bus::this_host_name(), 4242);
+  rogue.publish_status(status);
+  Process& coordinator = start(f.coordinator, "coordinator");
+  const std::vector<double> bad_times = {std::nan(""), HUGE_VAL, -1e308, 1e300, 0.0};  // 0.0: with an empty error
+  std::size_t answered = 0;
+  std::vector<std::uint64_t> rogue_jobs;
+  ASSERT_TRUE(eventually([&] {
+    for (const bus::JobBatch& batch : rogue.wait_jobs(0.1)) {
+      bus::ResultBatch answer;
+      answer.worker_id = rogue_id;
+      answer.campaign = batch.campaign;
+      answer.lease_id = batch.lease_id;
+      answer.specs_run = batch.specs;
+      for (const bus::Job& job : batch.jobs) {
+        bus::Result r;
+        r.job_number = job.job_number;
+        r.encounter_index = job.encounter_index;
+        r.spec = job.spec;
+        const double t = bad_times[std::min(answered, bad_times.size() - 1)];
+        r.ok = answered + 1 < bad_times.size();  // the last: an error result without its message
+        r.result = JobResult{};                  // a consistent correct rejection
+        r.elapsed_s = t;
+        answer.results.push_back(r);
+        rogue_jobs.push_back(job.job_number);
+      }
+      rogue.publish_results(answer);
+      ++answered;
+    }
+    return answered >= bad_times.size();
+  }, 60.0)) << coordinator.err();
+  rogue.flush(2.0);
+  rogue.leave(status);
+  start(f.honest, "honest");
+  ASSERT_EQ(wait_exit(coordinator, 90.0), 0) << coordinator.err();
+  const std::string log = coordinator.err();
+  EXPECT_NE(log.find("rejected a result from " + rogue_id + ": job"), std::string::npos) << log;
+  for (const char* needle : {"elapsed_s = nan s: allowed [0, ", "elapsed_s = inf s: allowed [0, ",
+                             "elapsed_s = -1e+308 s: allowed [0, ", "elapsed_s = 1e+300 s: allowed [0, ",
+                             "an error result without its message"})
+    EXPECT_NE(log.find(needle), std::string::npos) << needle << " in:\n" << log;
+  expect_exactly_one_result_per_job(db, 30);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id = '" + rogue_id + "'"), 0);
+  EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE NOT (elapsed_s >= 0 AND elapsed_s < 60)"), 0);
+  EXPECT_GE(value(db, "SELECT rejected FROM campaigns"), static_cast<long long>(bad_times.size()));
+  EXPECT_EQ(value(db, "SELECT duplicates FROM campaigns"), 0);
+  EXPECT_EQ(digest(db), expected);
+}
+
+INSTANTIATE_TEST_SUITE_P(Bus, SampleChecks, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& info) { return info.param ? "Secured" : "Unsecured"; });
+
+// Item 4: a participant playing coordinator sends the two real workers empty
+// job batches of a campaign "hijack" every 0.2 s from before the real
+// coordinator starts, and, once they work for it, batches of "hijack" with a
+// real job: neither changes the campaign a worker works for (the empty ones
+// are ignored, the foreign ones answered with no result, handing their jobs
+// back), and the real campaign completes with the in-process digest. (The
+// empty batches kept the coordinator at 0 of 400 jobs for 60 s.)
+TEST_F(FarmE2E, EmptyAndForeignJobBatchesDoNotTakeWorkersFromTheirCampaign) {
+  const std::string s = sweep("hijacked", 60, "\"none\"");
+  const std::string expected = sim_digest(s);
+  const std::string db = path("hijacked.db");
+  const std::vector<std::string> ids = {"target-1", "target-2"};
+  for (const std::string& id : ids) start({"worker", "--id", id, "--throttle", "0.1"}, id);
+  bus::CoordinatorEndpoint rogue(test_bus());
+  ASSERT_TRUE(eventually([&] {
+    rogue.wait(0.1);
+    rogue.take_status();
+    return rogue.ready_for(ids[0]) && rogue.ready_for(ids[1]);
+  }, 30.0));
+  std::atomic<bool> finished{false};
+  std::atomic<bool> working{false};  // the workers have answered the real campaign
+  std::vector<bus::ResultBatch> answers;
+  std::size_t foreign_sent = 0;
+  std::string rogue_error;
+  std::thread hijacker([&] {
+    try {
+      JobSpec spec;
+      spec.logic = "none";
+      while (!finished.load()) {
+        for (const std::string& id : ids) {
+          bus::JobBatch batch;
+          batch.worker_id = id;
+          batch.campaign = "hijack";
+          batch.lease_id = 99;
+          if (working.load()) {
+            batch.specs.push_back(nlohmann::json(spec).dump());
+            batch.jobs.push_back({0, 3, 0});
+            ++foreign_sent;
+          }
+          rogue.send_jobs(batch);
+        }
+        rogue.wait(0.2);
+        for (auto& b : rogue.take_results()) answers.push_back(std::move(b));
+        rogue.take_status();
+      }
+    } catch (const std::exception& e) {
+      rogue_error = e.what();
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // the empty batches reach the free workers first
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  const bool started = eventually([&] { return value(db, "SELECT count(*) FROM results") >= 4; }, 30.0);
+  working = true;
+  const int status = started ? wait_exit(coordinator, 60.0) : -1;
+  finished = true;
+  hijacker.join();
+  ASSERT_EQ(rogue_error, "");
+  ASSERT_TRUE(started) << "the empty batches kept the workers from the campaign:\n" << coordinator.err();
+  ASSERT_EQ(status, 0) << coordinator.err();
+  EXPECT_GT(foreign_sent, 0u);
+  for (const bus::ResultBatch& b : answers)
+    EXPECT_TRUE(b.results.empty()) << b.worker_id << " ran a job of the foreign campaign " << b.campaign;
+  expect_exactly_one_result_per_job(db, 60);
+  EXPECT_EQ(digest(db), expected);
+  for (const std::string& id : ids) {
+    Process* w = nullptr;
+    for (Process& p : background_)
+      if (p.err_path.find("/" + id + "-") != std::string::npos) w = &p;
+    ASSERT_NE(w, nullptr);
+    EXPECT_NE(w->err().find("ignored a job batch of campaign hijack: it has no job"), std::string::npos) << w->err();
+    EXPECT_NE(w->err().find("refused a job batch of campaign hijack: this worker works for campaign "), std::string::npos)
+        << w->err();
+  }
 }
 
 // A small finished store to refuse things against.
