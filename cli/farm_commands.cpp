@@ -30,6 +30,7 @@
 #include "core/build_info.hpp"
 #include "evaluation/subsets.hpp"
 #include "core/data_dir.hpp"
+#include "core/validation.hpp"
 #include "store.hpp"
 #include "sweep/sweep.hpp"
 #include "worker.hpp"
@@ -145,10 +146,20 @@ struct BusFlags {
 
 struct CoordinatorFlags {
   double lease_s = 600.0;
+  double job_timeout_s = 0.0;  // 0: scaled from each group's cost (CoordinatorOptions::job_timeout_s)
   std::string progress = "auto";
   void add(CLI::App* app) {
     app->add_option("--lease", lease_s, "re-issue a job not answered this long after hand-out [s]")
         ->check(CLI::Range(0.5, 1e7));
+    const farm::CoordinatorOptions defaults;
+    app->add_option("--job-timeout", job_timeout_s,
+                    "the longest a job may run: its worker then answers it \"timed out\" and stops itself (`run` "
+                    "starts another), and after " + std::to_string(defaults.max_attempts) +
+                    " attempts the job is recorded as failed [s] (default: " +
+                    number_text(defaults.job_timeout_cost_factor) + " x its (condition, logic)'s mean job time, at least " +
+                    number_text(defaults.min_job_timeout_s) + " s; " + number_text(defaults.unmeasured_job_timeout_s) +
+                    " s before the first is measured)")
+        ->check(CLI::Range(bus::kMinJobTimeLimitS, bus::kMaxJobTimeLimitS));
     app->add_option("--progress", progress, "progress display: auto (updating line on a terminal), line, log, none")
         ->check(CLI::IsMember({"auto", "line", "log", "none"}));
   }
@@ -156,6 +167,7 @@ struct CoordinatorFlags {
     farm::CoordinatorOptions o;
     o.bus = bus.options();
     o.lease_s = lease_s;
+    o.job_timeout_s = job_timeout_s;
     o.progress = progress == "line"  ? farm::ProgressStyle::tty
                  : progress == "log" ? farm::ProgressStyle::log
                  : progress == "none" ? farm::ProgressStyle::none
@@ -261,6 +273,15 @@ class LocalWorkers {
         if (waitpid(slot.pid, &status, WNOHANG) != slot.pid) continue;
         const pid_t dead = slot.pid;
         slot.pid = -1;
+        if (WIFEXITED(status) && WEXITSTATUS(status) == farm::kExitJobTimedOut) {
+          // It answered its job "timed out" and ended itself (worker.hpp): replaced at once.
+          slot.restart = true;
+          slot.restart_at = Clock::now();
+          if (++restarts_ <= 20 || restarts_ % 100 == 0)
+            std::cerr << "cafarm: local worker (pid " << dead << ") stopped itself: a job passed its time limit; "
+                      << "starting another" << std::endl;
+          continue;
+        }
         if (!WIFSIGNALED(status)) {
           // Ctrl-C reaches the workers too: their clean exit then is no news.
           if (!g_stop.load())
@@ -397,7 +418,7 @@ void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions
   const farm::CampaignSummary summary = farm::run_coordinator(s, id, options);
   std::cerr << "cafarm: campaign " << id << ": " << summary.done << "/" << summary.jobs << " jobs recorded ("
             << summary.failed << " failed), " << summary.duplicates << " duplicates ignored, " << summary.rejected
-            << " results rejected, " << summary.reissued << " re-issued, " << fixed_text(summary.wall_s, 1) << " s"
+            << " results rejected, " << summary.status_refused << " status samples refused, " << summary.reissued << " re-issued, " << fixed_text(summary.wall_s, 1) << " s"
             << (summary.tail_s > 0 ? " (tail " + fixed_text(summary.tail_s, 2) + " s: the first worker done to the end)"
                                    : std::string())
             << std::endl;
@@ -405,6 +426,11 @@ void coordinate(store::Store& s, std::int64_t id, const farm::CoordinatorOptions
     std::cerr << "cafarm: interrupted before the campaign finished; continue with: cafarm resume --db " << s.path()
               << std::endl;
     throw CLI::RuntimeError(kExitInterrupted);
+  }
+  if (!summary.store_problems.empty()) {
+    std::string message = "campaign " + std::to_string(id) + " is not finished: every job was counted, but the store has";
+    for (const std::string& p : summary.store_problems) message += "\n  " + p;
+    throw std::runtime_error(message + "\ncontinue with: cafarm resume --db " + s.path() + " --campaign " + std::to_string(id));
   }
   if (!summary.complete)
     throw std::runtime_error("stopped before the campaign finished; continue with: cafarm resume --db " + s.path());
@@ -655,9 +681,16 @@ void add_farm_commands(CLI::App& app) {
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::CampaignInfo c = s.campaign(id);
       const store::Progress p = s.progress(id);
+      // Finished only when every job is done with its result or failed with its reason,
+      // whatever finished_at says (a store written before issue 26 may say otherwise).
+      const std::vector<std::string> unfinished = c.finished ? s.completion_problems(id) : std::vector<std::string>{};
       std::cout << "campaign " << id << " '" << c.name << "' created " << c.created_at
                 << (c.cafarm_version.empty() ? std::string() : " by cafarm " + c.cafarm_version) << ": "
-                << (c.finished ? "finished" : "not finished") << "\n";
+                << (!c.finished ? "not finished" : unfinished.empty() ? "finished" : "marked finished, but not finished")
+                << "\n";
+      for (const std::string& problem : unfinished) std::cout << "  " << problem << "\n";
+      if (!unfinished.empty())
+        std::cout << "continue with: cafarm resume --db " << *db << " --campaign " << id << "\n";
       if (c.part)
         std::cout << "part " << c.part->text() << " of its sweep: " << c.part->encounters_text(c.sweep.encounter_count)
                   << " of every (condition, logic), "

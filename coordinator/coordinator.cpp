@@ -19,7 +19,9 @@
 
 #include "core/build_info.hpp"
 #include "core/duration_text.hpp"
+#include "core/validation.hpp"
 #include "evaluation/digest.hpp"
+#include "samples.hpp"
 
 namespace cafarm::farm {
 
@@ -154,7 +156,16 @@ class Coordinator {
     }
     flush();
     writer_.drain();
-    const bool complete = done_ >= total_;
+    // The counters are this process's view; the store's own rows decide (issue 26,
+    // item 2: results lost in the store while every job was counted done).
+    std::vector<std::string> store_problems;
+    if (done_ >= total_) {
+      store_problems = store_.completion_problems(id_);
+      if (!store_problems.empty())
+        log("campaign " + std::to_string(id_) + " not marked finished: every job is counted, but its store has " +
+            joined_messages(store_problems));
+    }
+    const bool complete = done_ >= total_ && store_problems.empty();
     if (complete) store_.mark_finished(id_);
     if (style_ != ProgressStyle::none) print_progress(true);
     const store::CampaignInfo info = store_.campaign(id_);
@@ -165,6 +176,8 @@ class Coordinator {
     s.failed = failed_;
     s.duplicates = info.duplicates;
     s.rejected = info.rejected;
+    s.status_refused = status_refused_;
+    s.store_problems = std::move(store_problems);
     s.reissued = reissued_;
     s.wall_s = since(start);
     s.job_busy_s = cost_.observed_busy_s();
@@ -218,6 +231,13 @@ class Coordinator {
           if (ignored_.insert(id).second)
             log("worker " + id + " runs cafarm " + e.status.build + ", this coordinator cafarm " + cafarm_build() +
                 ": ignored (a campaign's results come from one build; start workers of this build)");
+          continue;
+        }
+        // Every number checked before it touches a decision or the store (issue 26, item 1:
+        // a NaN busy_s stopped the coordinator on the workers table's NOT NULL).
+        if (const std::vector<std::string> problems = bus::status_problems(e.status); !problems.empty()) {
+          if (++status_refused_ <= 20)
+            log("refused a status sample of worker " + id + ": " + joined_messages(problems));
           continue;
         }
         WorkerInfo& w = workers_[id];
@@ -309,10 +329,8 @@ class Coordinator {
     if (failed_on > 0) stored.error += ", and it failed on " + std::to_string(failed_on) + " other worker(s)";
     if (attempts < options_.max_attempts) {
       // Re-issued (take_back requeues it); recorded with this reason if no
-      // worker that may run it turns up within kRejoinGraceS.
+      // worker that may run it turns up within kRejoinGraceS (record_unrunnable_failures).
       last_failure_[job] = std::move(stored);
-      rejoin_grace_until_[job] = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                    std::chrono::duration<double>(kRejoinGraceS));
       return;
     }
     leases_.release(job);
@@ -352,6 +370,20 @@ class Coordinator {
     if (!cost) return options_.lease_s;
     // The --lease maximum wins over the floor (a user asking for 2 s gets 2 s).
     return std::min(options_.lease_s, std::max(options_.lease_cost_factor * *cost, options_.min_lease_s));
+  }
+
+  // The longest a job of `group` may run on a worker (JobBatch::job_time_limit_s):
+  // --job-timeout when given, else job_timeout_cost_factor x the group's observed
+  // mean cost, at least min_job_timeout_s; unmeasured_job_timeout_s before the group's
+  // first result. A worker whose job passes it answers "timed out" and stops itself.
+  double job_time_limit_s(std::uint64_t group) const {
+    double limit = options_.job_timeout_s;
+    if (limit <= 0.0) {
+      const std::optional<double> cost = cost_.observed_s(group);
+      limit = cost ? std::max(options_.min_job_timeout_s, options_.job_timeout_cost_factor * *cost)
+                   : options_.unmeasured_job_timeout_s;
+    }
+    return std::clamp(limit, bus::kMinJobTimeLimitS, bus::kMaxJobTimeLimitS);
   }
 
   static store::WorkerRow row(const bus::WorkerStatus& s, const char* state) {
@@ -495,6 +527,12 @@ class Coordinator {
       return reject_from_holder(worker, job, "job " + std::to_string(job) + " ran encounter " +
                                                  std::to_string(r.encounter_index) + ", expected " +
                                                  std::to_string(encounter));
+    // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46; the
+    // typed fields could carry any double: every one must be finite), or a job time it cannot have
+    // taken (issue 26, item 2: NaN, inf and -1e308 were stored or lost). Its job goes back.
+    if (const std::vector<std::string> problems = bus::result_sample_problems(r, since(leases_.find(job)->leased_at));
+        !problems.empty())
+      return reject_from_holder(worker, job, "job " + std::to_string(job) + ": impossible result: " + joined_messages(problems));
     store::StoredResult stored;
     stored.job = job;
     stored.worker_id = worker;
@@ -502,10 +540,6 @@ class Coordinator {
     stored.ok = r.ok;
     if (r.ok) {
       stored.result = r.result;
-      // A result no simulation can give (issue 13: a forged CR with an NMAC fed E(ava) = 46;
-      // the typed fields could carry any double: every one must be finite).
-      if (const std::vector<std::string> problems = result_problems(stored.result); !problems.empty())
-        return reject_from_holder(worker, job, "job " + std::to_string(job) + ": impossible result: " + problems.front());
     } else {
       // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
       stored.error = r.error.size() <= kMaxErrorText
@@ -521,14 +555,21 @@ class Coordinator {
       tried.insert(worker);
       // Its lost workers count as attempts too (lost_holder).
       const std::size_t attempts = tried.size() + (lost_holders_.count(job) ? lost_holders_[job] : 0);
-      const bool another = attempts < options_.max_attempts && eligible_worker_for(job);
+      const bool again = attempts < options_.max_attempts;
+      const bool another = again && eligible_worker_for(job);
       if (failed_logged_ < 20) {
         ++failed_logged_;
         log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(attempts) + " of " +
-            std::to_string(options_.max_attempts) + "): " + r.error + (another ? "; re-issuing it to another worker" : ""));
+            std::to_string(options_.max_attempts) + "): " + r.error +
+            (another ? "; re-issuing it to another worker"
+             : again ? "; re-issuing it if a worker that may run it joins within " +
+                           std::to_string(static_cast<int>(kRejoinGraceS)) + " s"
+                     : ""));
       }
       quarantine_if_failing(worker);
-      if (another) {
+      if (again) {
+        // None may run it now: a replacement (a worker that stopped itself at a job's time
+        // limit, restarted by `run` or its service) gets kRejoinGraceS to join (record_unrunnable_failures).
         states_[job] = kPending;
         retry_.push_back(job);
         pending_write_.requeued.push_back(job);
@@ -552,26 +593,40 @@ class Coordinator {
     states_[job] = kDone;
     ++done_;
     if (!r.ok) ++failed_;
-    cost_.observe(job, r.elapsed_s);
+    // A failure's time says nothing of its group's cost (a timed-out job's is its limit,
+    // which would raise the next limit): only results are observed.
+    if (r.ok)
+      cost_.observe(job, r.elapsed_s);
+    else
+      cost_.forget(job);
     pending_write_.results.push_back(std::move(stored));
   }
 
   // A re-issued failed job that no live worker may run any more (the others
   // left, failed it too or were quarantined) is recorded with its last error
-  // instead of waiting for ever.
+  // after kRejoinGraceS of that, instead of waiting for ever.
   void record_unrunnable_failures() {
     for (auto it = last_failure_.begin(); it != last_failure_.end();) {
       const std::uint64_t job = it->first;
       if (states_[job] != kPending || eligible_worker_for(job)) {
+        rejoin_grace_until_.erase(job);
         ++it;
         continue;
       }
-      // A crashed worker's replacement (a restarted local worker or service) gets time to join.
-      if (const auto grace = rejoin_grace_until_.find(job);
-          grace != rejoin_grace_until_.end() && Clock::now() < grace->second) {
+      // From the moment none may run it, a crashed or timed-out worker's replacement
+      // (a restarted local worker or service, under a new id) gets time to join.
+      const auto grace = rejoin_grace_until_.find(job);
+      if (grace == rejoin_grace_until_.end()) {
+        rejoin_grace_until_[job] =
+            Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kRejoinGraceS));
         ++it;
         continue;
       }
+      if (Clock::now() < grace->second) {
+        ++it;
+        continue;
+      }
+      rejoin_grace_until_.erase(grace);
       store::StoredResult stored = std::move(it->second);
       it = last_failure_.erase(it);
       stored.error += " (no other worker could run it)";
@@ -623,6 +678,11 @@ class Coordinator {
     }
     log(std::to_string(n) + " jobs recorded as failed: " + why);
     all_quarantined_since_.reset();
+  }
+
+  // Has `worker` answered a job of this campaign (then it is off probation)?
+  bool answered(const std::string& worker) const {
+    return successes_of_.count(worker) > 0 || failures_of_.count(worker) > 0;
   }
 
   // May `worker` run `job`? Not if it failed it before, nor while quarantined.
@@ -707,7 +767,7 @@ class Coordinator {
         WorkerInfo& w = workers_[id];
         // On probation until it has answered: one batch of one job (issue 13: 50 silent
         // "workers" held 339 of 400 jobs).
-        const bool proven = successes_of_.count(id) > 0 || failures_of_.count(id) > 0;
+        const bool proven = answered(id);
         if (!w.alive || w.batches.size() >= (proven ? options_.batches_in_flight : 1u)) continue;
         if (!endpoint_.ready_for(id)) continue;  // its job reader is not matched yet
         const std::uint64_t limit = proven ? std::min<std::uint64_t>(size, w.status.capacity) : 1;
@@ -743,11 +803,13 @@ class Coordinator {
           if (isolated_.count(job) > 0) break;
         }
         if (batch.jobs.empty()) continue;  // nothing this worker may run (another may)
+        batch.job_time_limit_s = 0.0;
+        for (std::uint64_t group : batch_groups) batch.job_time_limit_s = std::max(batch.job_time_limit_s, job_time_limit_s(group));
         const auto now = Clock::now();
         std::set<std::uint64_t>& outstanding = w.batches[batch.lease_id];
         for (const bus::Job& j : batch.jobs) {
           states_[j.job_number] = kLeased;
-          leases_.hand_out(j.job_number, Lease{id, batch.lease_id, now});
+          leases_.hand_out(j.job_number, Lease{id, batch.lease_id, now, batch.job_time_limit_s});
           outstanding.insert(j.job_number);
           pending_write_.assignments.push_back({j.job_number, id});
         }
@@ -769,7 +831,11 @@ class Coordinator {
       queued_s[id] = total;
     }
     for (const auto& [job, lease] : leases_) {
-      const double limit = std::min(options_.lease_s, lease_for(job) + queued_s[lease.worker_id]);
+      double limit = std::min(options_.lease_s, lease_for(job) + queued_s[lease.worker_id]);
+      // A worker off probation stops a job at its time limit and answers it "timed out":
+      // that answer must find the lease still held, so the timeout counts as an attempt.
+      if (answered(lease.worker_id))
+        limit = std::max(limit, lease.time_limit_s + queued_s[lease.worker_id] + kTimedOutAnswerS);
       if (std::chrono::duration<double>(now - lease.leased_at).count() > limit) expired.push_back(job);
     }
     if (expired.empty()) return;
@@ -831,10 +897,12 @@ class Coordinator {
   store::CampaignInfo campaign_;
   JobCostModel cost_;
   std::map<std::uint64_t, std::uint32_t> lost_holders_;  // job -> times its worker was lost holding it alone
-  // A job whose worker was lost waits this long for an eligible worker before
-  // it is recorded as failed for want of one (a restarted worker has a new id
-  // and announces itself within a few seconds) [s].
+  // A job that failed or whose worker was lost, and that no live worker may
+  // run, waits this long for one before it is recorded as failed for want of
+  // one (a restarted worker has a new id and announces itself within a few seconds) [s].
   static constexpr double kRejoinGraceS = 10.0;
+  // How long after a job's time limit its worker's "timed out" answer may take to arrive [s].
+  static constexpr double kTimedOutAnswerS = 5.0;
   std::unordered_map<std::uint64_t, Clock::time_point> rejoin_grace_until_;
   std::map<std::string, std::string> last_error_of_;  // worker -> the error of its last failed job
   std::optional<Clock::time_point> all_quarantined_since_;  // record_jobs_nobody_may_run
@@ -859,6 +927,7 @@ class Coordinator {
   StoreWriter writer_{store_, id_};  // from here on the store is written through it (drain() before other calls)
   std::uint64_t done_ = 0, done_at_start_ = 0, failed_ = 0, reissued_ = 0, duplicates_ = 0;
   std::uint64_t rejected_logged_ = 0, foreign_logged_ = 0, failed_logged_ = 0, impostors_logged_ = 0;
+  std::uint64_t status_refused_ = 0;  // status samples with a bad number (bus::status_problems)
   bool hinted_ = false;
   bool warned_unsecured_hosts_ = false;  // the unsecured-farm-across-hosts warning, once
   std::vector<std::string> group_specs_;  // group_spec(): empty until first needed

@@ -10,6 +10,7 @@
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include "bus.hpp"
 #include "store.hpp"
@@ -26,6 +27,16 @@ struct CoordinatorOptions {
   double lease_s = 600.0;
   double min_lease_s = 10.0;
   double lease_cost_factor = 50.0;
+  // The longest a job may run on a worker (JobBatch::job_time_limit_s; issue 26,
+  // item 5): job_timeout_s when above 0 (--job-timeout), else
+  // job_timeout_cost_factor x its (condition, logic)'s observed mean cost, at
+  // least min_job_timeout_s, and unmeasured_job_timeout_s before that group's
+  // first result [s]. A worker whose job passes it answers "timed out after N s"
+  // and stops itself (`run` replaces it); that is an attempt (max_attempts).
+  double job_timeout_s = 0.0;
+  double min_job_timeout_s = 60.0;
+  double job_timeout_cost_factor = 100.0;
+  double unmeasured_job_timeout_s = 600.0;
   // A worker id whose process (pid, host) changes again within this long is ignored until it settles [s].
   double restart_flap_s = 5.0;
   double settle_s = 0.5;             // after start, collect replayed status/results this long before assigning [s]
@@ -56,6 +67,10 @@ struct CampaignSummary {
   std::int64_t campaign_id = 0;
   std::uint64_t jobs = 0, done = 0, failed = 0;
   std::uint64_t duplicates = 0, rejected = 0, reissued = 0;
+  std::uint64_t status_refused = 0;  // status samples refused for a bad number (bus::status_problems)
+  // Why a campaign whose every job is counted is not finished: its store
+  // breaks the invariant (store::Store::completion_problems); empty otherwise.
+  std::vector<std::string> store_problems;
   double wall_s = 0.0;
   // Sum of the workers' wall time inside run_job for the jobs recorded by this
   // run [s] (ResultBatch elapsed_s): the job cost as the workers saw it.

@@ -19,6 +19,7 @@ struct Lease {
   std::string worker_id;
   std::uint64_t lease_id = 0;
   std::chrono::steady_clock::time_point leased_at;
+  double time_limit_s = 0.0;  // its batch's JobBatch::job_time_limit_s [s]
 };
 
 class LeaseTable {

@@ -406,6 +406,7 @@ std::vector<JobBatch> WorkerEndpoint::wait_jobs(double timeout_s) {
     b.worker_id = from_id(c.worker_id);
     b.campaign = from_id(c.campaign);
     b.lease_id = c.lease_id;
+    b.job_time_limit_s = c.job_time_limit_s;
     b.specs = from_c(c.specs);
     b.jobs.reserve(c.jobs._length);
     for (uint32_t k = 0; k < c.jobs._length; ++k) {
@@ -585,6 +586,7 @@ void CoordinatorEndpoint::send_jobs(const JobBatch& batch) {
   copy_id(c.worker_id, batch.worker_id, "worker id");
   copy_id(c.campaign, batch.campaign, "campaign token");
   c.lease_id = batch.lease_id;
+  c.job_time_limit_s = batch.job_time_limit_s;
   std::vector<char*> specs;
   c.specs = string_sequence(batch.specs, specs);
   c.jobs._maximum = c.jobs._length = static_cast<uint32_t>(jobs.size());

@@ -24,7 +24,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline constexpr std::int32_t kProtocolVersion = 5;  // = PROTOCOL_VERSION in farm.idl
+inline constexpr std::int32_t kProtocolVersion = 6;  // = PROTOCOL_VERSION in farm.idl
 
 enum class WorkerState : std::uint8_t { idle = 0, busy = 1, stopping = 2 };
 
@@ -48,10 +48,18 @@ struct Job {
   std::uint32_t spec = 0;             // index into JobBatch::specs
 };
 
+// What a job batch may ask as each job's time limit [s] (JobBatch::job_time_limit_s):
+// at least 1 s, so no sender can make a worker give up a job of ordinary
+// length (a worker stops itself at the limit: worker.hpp), at most 7 days.
+inline constexpr double kMinJobTimeLimitS = 1.0;
+inline constexpr double kMaxJobTimeLimitS = 604800.0;
+
 struct JobBatch {
   std::string worker_id;
   std::string campaign;
   std::uint64_t lease_id = 0;  // the lease of its jobs (farm.idl): results must carry it back
+  // No job of the batch may run longer [s] (farm.idl; CoordinatorOptions::job_timeout_s).
+  double job_time_limit_s = kMaxJobTimeLimitS;
   // JobSpec JSON of each (condition, logic) group, encounter_index 0 (farm.idl).
   std::vector<std::string> specs;
   std::vector<Job> jobs;

@@ -242,6 +242,22 @@ std::string random_token() {
   return s.str();
 }
 
+// Jobs recorded as done or failed without their result row (completion_problems, inconsistencies).
+constexpr const char* kRecordedWithoutResultSql =
+    "SELECT count(*), min(j.job) FROM jobs j LEFT JOIN results r ON r.campaign_id = j.campaign_id AND r.job = j.job "
+    "WHERE j.campaign_id = ? AND j.state IN ('done', 'failed') AND r.job IS NULL";
+constexpr const char* kRecordedWithoutResult = "job(s) recorded as done or failed have no result";
+
+// One check of a campaign's rows: `sql` (campaign id bound to ?) counts the
+// rows at fault and names the first job; a count above 0 adds
+// "<count> <what> (first: job <job>)" to `out`.
+void count_rows(sqlite3* db, std::int64_t id, std::vector<std::string>& out, const char* sql, const std::string& what) {
+  Stmt s(db, sql);
+  s.bind(1, id);
+  if (s.step() && s.i64(0) > 0)
+    out.push_back(std::to_string(s.i64(0)) + " " + what + " (first: job " + std::to_string(s.i64(1)) + ")");
+}
+
 }  // namespace
 
 Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
@@ -614,7 +630,11 @@ std::optional<std::int64_t> Store::latest_campaign() const {
 }
 
 std::optional<std::int64_t> Store::latest_unfinished_campaign() const {
-  Stmt s(db_, "SELECT max(campaign_id) FROM campaigns WHERE finished_at IS NULL");
+  // Also one marked finished with jobs neither done nor failed (completion_problems: a store
+  // written before issue 26 could be marked finished with results lost).
+  Stmt s(db_,
+         "SELECT max(campaign_id) FROM campaigns AS c WHERE finished_at IS NULL OR EXISTS (SELECT 1 FROM jobs AS j "
+         "WHERE j.campaign_id = c.campaign_id AND j.state NOT IN ('done', 'failed'))");
   if (!s.step() || s.null(0)) return std::nullopt;
   return s.i64(0);
 }
@@ -825,8 +845,10 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
         std::string values = "?, ?, ?, ?, ?, ?";
         JobResult r;
         for_each_result_field(r, [&](const char*, const auto&) { values += ", ?"; });
-        return "INSERT OR IGNORE INTO results (campaign_id, job, worker_id, elapsed_s, finished_at, error, " +
-               result_columns() + ") VALUES (" + values + ")";
+        // Only a second result of a job is ignored (a duplicate): a value a column refuses (a NaN
+        // for NOT NULL, issue 26) fails the write loudly instead of passing for a duplicate.
+        return "INSERT INTO results (campaign_id, job, worker_id, elapsed_s, finished_at, error, " + result_columns() +
+               ") VALUES (" + values + ") ON CONFLICT (campaign_id, job) DO NOTHING";
       }();
       Stmt ins(db_, insert_sql.c_str());
       // A result's group for the totals, from its job number (JobNumbering).
@@ -998,6 +1020,18 @@ BackgroundCheckpoints::~BackgroundCheckpoints() {
 std::string BackgroundCheckpoints::error() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->error;
+}
+
+std::vector<std::string> Store::completion_problems(std::int64_t id) const {
+  std::vector<std::string> out;
+  count_rows(db_, id, out, "SELECT count(*), min(job) FROM jobs WHERE campaign_id = ? AND state NOT IN ('done', 'failed')",
+             "job(s) neither done nor failed");
+  count_rows(db_, id, out, kRecordedWithoutResultSql, kRecordedWithoutResult);
+  count_rows(db_, id, out,
+             "SELECT count(*), min(j.job) FROM jobs j JOIN results r ON r.campaign_id = j.campaign_id AND r.job = j.job "
+             "WHERE j.campaign_id = ? AND j.state = 'failed' AND coalesce(r.error, '') = ''",
+             "failed job(s) without a reason");
+  return out;
 }
 
 void Store::mark_finished(std::int64_t id) {
@@ -1288,12 +1322,7 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
   const CampaignInfo c = campaign(id);
   std::vector<std::string> out;
   // Each check: how many rows and the first job, in one statement.
-  auto check = [&](const char* sql, const std::string& what) {
-    Stmt s(db_, sql);
-    s.bind(1, id);
-    if (s.step() && s.i64(0) > 0)
-      out.push_back(std::to_string(s.i64(0)) + " " + what + " (first: job " + std::to_string(s.i64(1)) + ")");
-  };
+  auto check = [&](const char* sql, const std::string& what) { count_rows(db_, id, out, sql, what); };
   {
     Stmt n(db_, "SELECT count(*) FROM jobs WHERE campaign_id = ?");
     n.bind(1, id);
@@ -1315,9 +1344,7 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
                     (c.part ? " part " + c.part->text() : std::string()) + " (first: job " +
                     std::to_string(outside.i64(1)) + ")");
   }
-  check("SELECT count(*), min(j.job) FROM jobs j LEFT JOIN results r ON r.campaign_id = j.campaign_id AND r.job = j.job "
-        "WHERE j.campaign_id = ? AND j.state IN ('done', 'failed') AND r.job IS NULL",
-        "job(s) recorded as done or failed have no result");
+  check(kRecordedWithoutResultSql, kRecordedWithoutResult);
   check("SELECT count(*), min(r.job) FROM results r LEFT JOIN jobs j ON j.campaign_id = r.campaign_id AND j.job = r.job "
         "WHERE r.campaign_id = ? AND (j.job IS NULL OR (r.error IS NULL AND j.state <> 'done') "
         "OR (r.error IS NOT NULL AND j.state <> 'failed'))",

@@ -223,12 +223,16 @@ class Store {
   // taken out of the totals) and the jobs are pending again (the campaign
   // unfinished); returns how many.
   std::uint64_t retry_failed(std::int64_t id);
-  // Writes one batch in one transaction. Results are inserted with OR IGNORE
-  // and each new one is added to its group's totals (result_totals,
-  // emergency_totals); returns the number that were already present (also
-  // added to the duplicates).
+  // Writes one batch in one transaction. A result of a job that has one is
+  // ignored (ON CONFLICT DO NOTHING; any other refused value throws), each new
+  // one is added to its group's totals (result_totals, emergency_totals);
+  // returns the number that were already present (also added to the duplicates).
   std::uint64_t write(std::int64_t id, const WriteBatch& batch);
   void mark_finished(std::int64_t id);
+  // Why the campaign is not finished by its rows, whatever its counters say
+  // (issue 26): jobs neither done nor failed, done or failed jobs without their
+  // result row, failed jobs without a reason. Empty when every job is answered.
+  std::vector<std::string> completion_problems(std::int64_t id) const;
 
   Progress progress(std::int64_t id) const;
   std::vector<WorkerRow> workers() const;

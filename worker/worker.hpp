@@ -3,7 +3,9 @@
 // on the status topic, runs the job batches addressed to it one job at a time
 // (Ipopt in the planner is not thread-safe: one worker process per core), and
 // publishes one result batch per job batch. It holds no campaign state: killing
-// it loses only the jobs in hand, which the coordinator re-issues.
+// it loses only the jobs in hand, which the coordinator re-issues. A job that
+// passes its batch's time limit is answered "timed out" and ends the process
+// (its thread cannot be stopped): Worker::run exits with kExitJobTimedOut.
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -37,11 +39,17 @@ struct WorkerOptions {
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by a SIGTERM handler) to stop like request_stop()
 };
 
+// The exit status of a worker process that stopped itself because a job
+// passed its time limit (as timeout(1)'s): `run` starts another in its place.
+inline constexpr int kExitJobTimedOut = 124;
+
 class Worker {
  public:
   Worker(WorkerOptions options, JobRunner runner);
   // Serves until request_stop() (or idle_exit_s), then disposes its status,
   // waits for its results to be acknowledged and leaves the domain. Returns 0.
+  // A job past its batch's time limit is answered "timed out after N s", the
+  // worker leaves the domain and the process exits (_exit) with kExitJobTimedOut.
   int run();
   // Thread-safe; the job in hand is finished first.
   void request_stop();
@@ -69,6 +77,20 @@ struct BatchSpec {
   std::string echo;             // what ResultBatch::specs_run says it ran
 };
 BatchSpec read_batch_spec(const std::string& text);
+
+// What a worker does with a job batch before it runs anything (issue 26,
+// item 4): ignore one with a bad number or no job (bus::job_batch_problems),
+// refuse one of another campaign than the one it works for (answered without
+// results, so its sender takes the jobs back at once), else run it. Only a
+// batch with a job that can run binds the worker to its campaign.
+struct BatchIntake {
+  enum class Action { ignore, refuse, run };
+  Action action = Action::run;
+  std::string why;               // ignore, refuse: what the worker says
+  std::vector<BatchSpec> specs;  // run: each of the batch's specs as read
+  bool binds = false;            // run: the worker works for the batch's campaign from now
+};
+BatchIntake take_batch(const bus::JobBatch& batch, const std::string& bound_campaign);
 
 // Runs one job of a batch through the runner (its spec: specs[job.spec] with
 // job.encounter_index); a std::exception, or a spec that cannot run, becomes

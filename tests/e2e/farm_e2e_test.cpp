@@ -97,6 +97,28 @@ class FarmE2E : public ::testing::Test {
     return status;
   }
 
+  // A forger's answer to `batch` under `worker_id` and `lease_id`: for every
+  // job, a consistent correct rejection (JobResult{}) taking `elapsed_s`.
+  static bus::ResultBatch answer_to(const bus::JobBatch& batch, const std::string& worker_id, std::uint64_t lease_id,
+                                    double elapsed_s) {
+    bus::ResultBatch answer;
+    answer.worker_id = worker_id;
+    answer.campaign = batch.campaign;
+    answer.lease_id = lease_id;
+    answer.specs_run = batch.specs;
+    for (const bus::Job& job : batch.jobs) {
+      bus::Result r;
+      r.job_number = job.job_number;
+      r.encounter_index = job.encounter_index;
+      r.spec = job.spec;
+      r.ok = true;
+      r.result = JobResult{};
+      r.elapsed_s = elapsed_s;
+      answer.results.push_back(r);
+    }
+    return answer;
+  }
+
   Process& start(std::vector<std::string> args, const std::string& tag) {
     background_.push_back(spawn(cafarm(std::move(args), true), dir_, tag));
     return background_.back();
@@ -898,22 +920,7 @@ TEST_F(FarmE2E, ForgedResultsRacingEveryJobAreNotStored) {
   std::thread racer([&] {
     try {
       auto forge = [&](const bus::JobBatch& batch, const std::string& worker_id, std::uint64_t lease_id) {
-        bus::ResultBatch answer;
-        answer.worker_id = worker_id;
-        answer.campaign = batch.campaign;
-        answer.lease_id = lease_id;
-        answer.specs_run = batch.specs;
-        for (const bus::Job& job : batch.jobs) {
-          bus::Result r;
-          r.job_number = job.job_number;
-          r.encounter_index = job.encounter_index;
-          r.spec = job.spec;
-          r.ok = true;
-          r.result = JobResult{};  // a consistent correct rejection
-          r.elapsed_s = kForgedElapsedS;
-          answer.results.push_back(r);
-        }
-        rogue.publish_results(answer);
+        rogue.publish_results(answer_to(batch, worker_id, lease_id, kForgedElapsedS));
       };
       while (!finished.load()) {
         for (const bus::JobBatch& batch : spy.take(0.05)) {
@@ -1222,26 +1229,12 @@ TEST_P(SampleChecks, ResultsWithBadTimesAreRejectedAndTheirJobsGetARealAnswer) {
   Process& coordinator = start(f.coordinator, "coordinator");
   const std::vector<double> bad_times = {std::nan(""), HUGE_VAL, -1e308, 1e300, 0.0};  // 0.0: with an empty error
   std::size_t answered = 0;
-  std::vector<std::uint64_t> rogue_jobs;
   ASSERT_TRUE(eventually([&] {
     for (const bus::JobBatch& batch : rogue.wait_jobs(0.1)) {
-      bus::ResultBatch answer;
-      answer.worker_id = rogue_id;
-      answer.campaign = batch.campaign;
-      answer.lease_id = batch.lease_id;
-      answer.specs_run = batch.specs;
-      for (const bus::Job& job : batch.jobs) {
-        bus::Result r;
-        r.job_number = job.job_number;
-        r.encounter_index = job.encounter_index;
-        r.spec = job.spec;
-        const double t = bad_times[std::min(answered, bad_times.size() - 1)];
-        r.ok = answered + 1 < bad_times.size();  // the last: an error result without its message
-        r.result = JobResult{};                  // a consistent correct rejection
-        r.elapsed_s = t;
-        answer.results.push_back(r);
-        rogue_jobs.push_back(job.job_number);
-      }
+      bus::ResultBatch answer =
+          answer_to(batch, rogue_id, batch.lease_id, bad_times[std::min(answered, bad_times.size() - 1)]);
+      if (answered + 1 == bad_times.size())
+        for (bus::Result& r : answer.results) r.ok = false;  // the last: an error result without its message
       rogue.publish_results(answer);
       ++answered;
     }
@@ -1310,7 +1303,8 @@ TEST_F(FarmE2E, EmptyAndForeignJobBatchesDoNotTakeWorkersFromTheirCampaign) {
           rogue.send_jobs(batch);
         }
         rogue.wait(0.2);
-        for (auto& b : rogue.take_results()) answers.push_back(std::move(b));
+        for (auto& b : rogue.take_results())  // it reads the real campaign's results too
+          if (b.campaign == "hijack") answers.push_back(std::move(b));
         rogue.take_status();
       }
     } catch (const std::exception& e) {
@@ -1328,6 +1322,7 @@ TEST_F(FarmE2E, EmptyAndForeignJobBatchesDoNotTakeWorkersFromTheirCampaign) {
   ASSERT_TRUE(started) << "the empty batches kept the workers from the campaign:\n" << coordinator.err();
   ASSERT_EQ(status, 0) << coordinator.err();
   EXPECT_GT(foreign_sent, 0u);
+  EXPECT_FALSE(answers.empty()) << "the foreign batches were not answered";
   for (const bus::ResultBatch& b : answers)
     EXPECT_TRUE(b.results.empty()) << b.worker_id << " ran a job of the foreign campaign " << b.campaign;
   expect_exactly_one_result_per_job(db, 60);

@@ -72,6 +72,42 @@ class PluginE2E : public ::testing::Test {
                      parameters);
     return file;
   }
+  // The jobs of the test plug-in's crash set `crash` (TOML lines), listed in
+  // process with crash_as_error, and every other job's canonical result.
+  struct CrashSet {
+    std::set<std::string> jobs;
+    std::map<std::string, std::string> expected;  // job -> canonical result
+  };
+  CrashSet list_crash_set(const std::string& crash) {
+    const std::string listing = sweep("listing", kPlugin, crash + "crash_as_error = true\n");
+    const Outcome simulated = cmd({"simulate", "--sweep", listing, "--results", path("listing.jsonl"), "--quiet", "--digest"});
+    EXPECT_EQ(simulated.status, 3) << simulated.err;
+    CrashSet set;
+    std::istringstream lines(read_file(path("listing.jsonl")));
+    for (std::string line; std::getline(lines, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      const std::string job = std::to_string(j.at("job").get<int>());
+      if (j.contains("error")) {
+        EXPECT_NE(j["error"].get<std::string>().find("would crash"), std::string::npos) << line;
+        set.jobs.insert(job);
+      } else {
+        set.expected[job] = canonical_result(j.at("result").get<JobResult>());
+      }
+    }
+    return set;
+  }
+  // Every job of `db` outside `set.jobs` is done with its in-process result.
+  void expect_the_rest_done_as_in_process(const std::string& db, const CrashSet& set) {
+    const std::vector<std::string> jobs = column(db, "SELECT job FROM results WHERE error IS NULL ORDER BY job");
+    ASSERT_EQ(jobs.size(), 20 - set.jobs.size());
+    const store::Store stored(db, store::Store::Mode::read_only);
+    const std::int64_t id = *stored.latest_campaign();
+    for (const std::string& job : jobs) {
+      const auto r = stored.stored_result(id, std::stoull(job));
+      ASSERT_TRUE(r.has_value() && r->ok) << "job " << job;
+      EXPECT_EQ(canonical_result(r->result), set.expected.at(job)) << "job " << job;
+    }
+  }
   std::string dir_, domain_;
   std::deque<Process> background_;
 };
@@ -84,23 +120,8 @@ class PluginE2E : public ::testing::Test {
 TEST_F(PluginE2E, ASegfaultingPluginFailsItsJobsAfterThreeCrashesAndTheRestCompletes) {
   const std::string crash = "crash_modulus = 6\ncrash_residue = 1\n";
   // The same plug-in, told to fail where it would crash, lists those jobs in process.
-  const std::string listing = sweep("listing", kPlugin, crash + "crash_as_error = true\n");
-  const Outcome simulated = cmd({"simulate", "--sweep", listing, "--results", path("listing.jsonl"), "--quiet", "--digest"});
-  ASSERT_EQ(simulated.status, 3) << simulated.err;
-  std::set<std::string> crashing;
-  std::map<std::string, std::string> expected;  // job -> canonical result
-  std::istringstream lines(read_file(path("listing.jsonl")));
-  for (std::string line; std::getline(lines, line);) {
-    const nlohmann::json j = nlohmann::json::parse(line);
-    const std::string job = std::to_string(j.at("job").get<int>());
-    if (j.contains("error")) {
-      ASSERT_NE(j["error"].get<std::string>().find("would crash"), std::string::npos) << line;
-      crashing.insert(job);
-    } else {
-      expected[job] = canonical_result(j.at("result").get<JobResult>());
-    }
-  }
-  ASSERT_EQ(crashing.size(), 2u) << "the test plug-in's crash set for seed 11 changed";
+  const CrashSet crashing = list_crash_set(crash);
+  ASSERT_EQ(crashing.jobs.size(), 2u) << "the test plug-in's crash set for seed 11 changed";
 
   const std::string s = sweep("crash", kPlugin, crash);
   const std::string db = path("crash.db");
@@ -109,26 +130,45 @@ TEST_F(PluginE2E, ASegfaultingPluginFailsItsJobsAfterThreeCrashesAndTheRestCompl
   EXPECT_NE(o.err.find("finished with 2 failed job(s) of 20"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("died of signal 11"), std::string::npos) << o.err;
   const std::vector<std::string> failed = column(db, "SELECT job FROM jobs WHERE state = 'failed' ORDER BY job");
-  EXPECT_EQ(std::set<std::string>(failed.begin(), failed.end()), crashing);
+  EXPECT_EQ(std::set<std::string>(failed.begin(), failed.end()), crashing.jobs);
   for (const std::string& error : column(db, "SELECT error FROM results WHERE error IS NOT NULL"))
     EXPECT_NE(error.find("the worker running it was lost 3 times (a crash or a cut link each time): recorded as failed "
                          "after 3 attempts"),
               std::string::npos)
         << error;
   // Every other job: done, with the in-process result.
-  const std::vector<std::string> jobs = column(db, "SELECT job FROM results WHERE error IS NULL ORDER BY job");
-  ASSERT_EQ(jobs.size(), 18u);
-  const store::Store stored(db, store::Store::Mode::read_only);
-  const std::int64_t id = *stored.latest_campaign();
-  for (const std::string& job : jobs) {
-    const auto r = stored.stored_result(id, std::stoull(job));
-    ASSERT_TRUE(r.has_value() && r->ok) << "job " << job;
-    EXPECT_EQ(canonical_result(r->result), expected[job]) << "job " << job;
-  }
+  expect_the_rest_done_as_in_process(db, crashing);
   const Outcome status = cmd({"status", "--db", db});
   EXPECT_NE(status.out.find("was lost 3 times"), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("\"plugin\":{\"parameters\":{\"crash_modulus\":6,\"crash_residue\":1}"), std::string::npos)
       << status.out;
+}
+
+// Issue 26, item 5: a plug-in that never returns on some encounters (at 100 %
+// of a core, as a plug-in's endless loop does). Each such job passes its time
+// limit (--job-timeout 2); its worker answers it "timed out after 2 s" and
+// stops itself, `run` starts another in its place, the job goes to another
+// worker, and after max_attempts (3) it is recorded as failed with that
+// reason; every other job completes with the in-process result, and the
+// campaign ends with exit 3 (finished with failed jobs). (Before: 40 of 200
+// done after 150 s, both workers at 100 %, nothing recorded, until SIGINT.)
+TEST_F(PluginE2E, AJobThatNeverReturnsTimesOutOnThreeWorkersAndIsRecordedAsFailed) {
+  const std::string crash = "crash_modulus = 6\ncrash_residue = 1\n";
+  const CrashSet hanging = list_crash_set(crash);
+  ASSERT_EQ(hanging.jobs.size(), 2u) << "the test plug-in's crash set for seed 11 changed";
+  const std::string s = sweep("hang", kPlugin, crash + "crash_as_hang = true\n");
+  const std::string db = path("hang.db");
+  const Outcome o = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "log", "--job-timeout", "2"}, 170.0);
+  EXPECT_EQ(o.status, 3) << o.err;
+  EXPECT_NE(o.err.find("finished with 2 failed job(s) of 20"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("stopped itself: a job passed its time limit; starting another"), std::string::npos) << o.err;
+  const std::vector<std::string> failed = column(db, "SELECT job FROM jobs WHERE state = 'failed' ORDER BY job");
+  EXPECT_EQ(std::set<std::string>(failed.begin(), failed.end()), hanging.jobs);
+  for (const std::string& error : column(db, "SELECT error FROM results WHERE error IS NOT NULL")) {
+    EXPECT_NE(error.find("timed out after 2 s"), std::string::npos) << error;
+    EXPECT_NE(error.find("(failed on 3 workers: "), std::string::npos) << error;
+  }
+  expect_the_rest_done_as_in_process(db, hanging);
 }
 
 // The coordinator pins the plug-in's SHA-256 in the campaign (every job spec);

@@ -62,6 +62,7 @@ class JobBatchSpy {
         b.worker_id = c->worker_id;
         b.campaign = c->campaign;
         b.lease_id = c->lease_id;
+        b.job_time_limit_s = c->job_time_limit_s;
         for (std::uint32_t k = 0; k < c->specs._length; ++k) b.specs.emplace_back(c->specs._buffer[k]);
         for (std::uint32_t k = 0; k < c->jobs._length; ++k)
           b.jobs.push_back({c->jobs._buffer[k].job_number, c->jobs._buffer[k].encounter_index, c->jobs._buffer[k].spec});

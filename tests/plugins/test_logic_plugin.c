@@ -7,6 +7,7 @@
  *                                       segfaults in the first update of the encounters whose
  *                                       first input hashes to R modulo M (a deterministic subset)
  *   ... with "crash_as_error": true     returns an error there instead ("would crash"), to list them
+ *   ... with "crash_as_hang": true      spins there for ever instead (a job that never returns)
  *   {"bad_mode": true}                  returns mode 7 (out of range)
  *   {"fail_slowly_s": T}                fails its first update after sleeping T seconds (jobs that fail, slowly)
  * Built with -DTEST_PLUGIN_ABI=N it claims ABI version N; with
@@ -25,7 +26,7 @@
 
 struct cafarm_logic {
   double period_s;
-  int crash_as_error, bad_mode;
+  int crash_as_error, crash_as_hang, bad_mode;
   double fail_slowly_s;
   long crash_modulus, crash_residue;
   int updates;
@@ -62,6 +63,7 @@ static cafarm_logic* create(const char* parameters_json) {
   l->crash_modulus = (long)number_of(parameters_json, "crash_modulus", 0);
   l->crash_residue = (long)number_of(parameters_json, "crash_residue", 0);
   l->crash_as_error = flag_of(parameters_json, "crash_as_error");
+  l->crash_as_hang = flag_of(parameters_json, "crash_as_hang");
   l->bad_mode = flag_of(parameters_json, "bad_mode");
   l->fail_slowly_s = number_of(parameters_json, "fail_slowly_s", 0.0);
   return l;
@@ -82,6 +84,10 @@ static int update(cafarm_logic* l, const cafarm_logic_input* in, cafarm_logic_ou
     if (l->crash_as_error) {
       snprintf(l->error, sizeof l->error, "would crash");
       return 1;
+    }
+    if (l->crash_as_hang) {
+      volatile unsigned long spins = 0;
+      for (;;) ++spins; /* the deliberate endless loop, at 100 % of a core */
     }
     volatile int* nowhere = NULL;
     *nowhere = 1; /* the deliberate segfault */
