@@ -149,7 +149,9 @@ struct CoordinatorFlags {
   double job_timeout_s = 0.0;  // 0: scaled from each group's cost (CoordinatorOptions::job_timeout_s)
   std::string progress = "auto";
   void add(CLI::App* app) {
-    app->add_option("--lease", lease_s, "re-issue a job not answered this long after hand-out [s]")
+    app->add_option("--lease", lease_s,
+                    "re-issue a job not answered this long after hand-out [s] (the jobs of a worker that has answered "
+                    "in the campaign wait at least their time limit, --job-timeout, and 5 s more: it stops a job there)")
         ->check(CLI::Range(0.5, 1e7));
     const farm::CoordinatorOptions defaults;
     app->add_option("--job-timeout", job_timeout_s,
