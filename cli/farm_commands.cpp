@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -30,6 +31,8 @@
 #include "core/build_info.hpp"
 #include "evaluation/subsets.hpp"
 #include "core/data_dir.hpp"
+#include "core/printable.hpp"
+#include "logic/plugin/plugin_logic.hpp"
 #include "store.hpp"
 #include "sweep/sweep.hpp"
 #include "worker.hpp"
@@ -173,8 +176,13 @@ struct CoordinatorFlags {
 // A worker that exits with a status (its start-up check failed) is not.
 class LocalWorkers {
  public:
-  LocalWorkers(int count, const BusFlags& bus) : parent_(getpid()) {
+  // `plugin_dirs`: the directories of the campaign's plug-ins, the only ones its workers load from.
+  LocalWorkers(int count, const BusFlags& bus, const std::vector<std::string>& plugin_dirs) : parent_(getpid()) {
     args_ = {"cafarm", "worker", "--quiet", "--liveliness", std::to_string(bus.liveliness_s)};
+    for (const std::string& dir : plugin_dirs) {
+      args_.push_back("--plugin-dir");
+      args_.push_back(dir);
+    }
     if (bus.domain >= 0) {
       args_.push_back("--domain");
       args_.push_back(std::to_string(bus.domain));
@@ -425,16 +433,16 @@ store::EncounterSampler encounter_sampler_or_warn() {
 // An unfinished campaign of the same sweep is resumed, not run twice, unless asked.
 std::int64_t new_campaign(store::Store& s, const Sweep& sweep, std::optional<int> local_workers, bool force_new,
                           std::optional<CampaignPart> part) {
-  if (const auto open = s.unfinished_campaign_of(sweep, part); open && !force_new) {
-    const store::Progress p = s.progress(*open);
-    throw std::runtime_error(s.path() + " already holds campaign " + std::to_string(*open) + " of this sweep" +
-                             (part ? " (part " + part->text() + ")" : std::string()) + ", unfinished (" +
-                             std::to_string(p.done + p.failed) + " of " + std::to_string(p.total) +
-                             " jobs): continue it with `cafarm resume --db " + s.path() +
+  std::int64_t id = 0;
+  try {
+    id = s.create_campaign(sweep, encounter_sampler_or_warn(), local_workers, part, !force_new);
+  } catch (const store::UnfinishedCampaignError& e) {
+    const store::Progress p = s.progress(e.campaign);
+    throw std::runtime_error(std::string(e.what()) + " (" + std::to_string(p.done + p.failed) + " of " +
+                             std::to_string(p.total) + " jobs): continue it with `cafarm resume --db " + s.path() +
                              "`, or start another with --new-campaign");
   }
-  const std::int64_t id = s.create_campaign(sweep, encounter_sampler_or_warn(), local_workers, part);
-  std::cerr << "cafarm: campaign " << id << " '" << sweep.name << "': " << sweep.encounter_count << " encounters x "
+  std::cerr << "cafarm: campaign " << id << " '" << printable(sweep.name) << "': " << sweep.encounter_count << " encounters x "
             << sweep.conditions.size() << " conditions x " << sweep.logics.size() << " logics = " << sweep.job_count()
             << " jobs" << std::endl;
   if (part)
@@ -455,6 +463,21 @@ std::optional<CampaignPart> read_part(const std::string& text, const Sweep& swee
   return parse_campaign_part(text, sweep.encounter_count, "--part");
 }
 
+// The folders of a sweep's plug-ins (each file's own, symbolic links
+// followed, as a worker resolves them): what `run` and `resume` let their
+// local workers load from.
+std::vector<std::string> plugin_directories(const Sweep& sweep) {
+  std::vector<std::string> dirs;
+  for (const auto& [name, plugin] : sweep.plugins) {
+    std::error_code error;
+    std::filesystem::path file = std::filesystem::canonical(plugin.path, error);
+    if (error) file = plugin.path;  // gone since the sweep was loaded: the worker's own check names it
+    const std::string dir = file.parent_path().string();
+    if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+  }
+  return dirs;
+}
+
 // run and resume: coordinate with `local_workers` worker processes of this
 // binary beside the coordinator (0: only the workers already on the domain),
 // stop them when the campaign is done, then print the metric table.
@@ -465,7 +488,7 @@ void coordinate_and_report(store::Store& s, std::int64_t id, int local_workers, 
   BusFlags bus = shared_bus;
   if (local_workers > 0 && bus.farm.empty()) bus.farm = "run-" + s.campaign(id).token;
   {
-    LocalWorkers local(local_workers, bus);
+    LocalWorkers local(local_workers, bus, plugin_directories(s.campaign(id).sweep));
     coordinate(s, id, coord.options(bus));
   }
   print_report(s, id, false);
@@ -561,7 +584,14 @@ void add_farm_commands(CLI::App& app) {
                     "characters)");
     cmd->add_option("--idle-exit", *idle_exit, "exit after this many seconds without a job (0: never)")->check(CLI::Range(0.0, 1e9));
     cmd->add_flag("--quiet", *quiet, "no start/stop lines on stderr");
+    auto plugin_dirs = std::make_shared<std::vector<std::string>>();
+    cmd->add_option("--plugin-dir", *plugin_dirs,
+                    "a directory this worker may load plug-in logics from (repeatable; a job naming a plug-in file "
+                    "anywhere else, symbolic links and .. resolved, fails; none given: no plug-in; docs/plugins.md)")
+        ->type_name("DIR")
+        ->allow_extra_args(false);
     cmd->callback([=] {
+      restrict_plugin_directories(*plugin_dirs);
       farm::WorkerOptions o;
       o.bus = bus->options();
       if (!id->empty())
@@ -655,7 +685,7 @@ void add_farm_commands(CLI::App& app) {
       const std::int64_t id = pick_campaign(s, *campaign, false);
       const store::CampaignInfo c = s.campaign(id);
       const store::Progress p = s.progress(id);
-      std::cout << "campaign " << id << " '" << c.name << "' created " << c.created_at
+      std::cout << "campaign " << id << " '" << printable(c.name) << "' created " << c.created_at
                 << (c.cafarm_version.empty() ? std::string() : " by cafarm " + c.cafarm_version) << ": "
                 << (c.finished ? "finished" : "not finished") << "\n";
       if (c.part)
@@ -666,7 +696,7 @@ void add_farm_commands(CLI::App& app) {
       const auto lock = s.coordinator_lock(id);
       const bool live = lock && lock->live();
       if (live) {
-        std::cout << "coordinator: " << lock->host << " pid " << lock->pid << " (heard from " << std::fixed
+        std::cout << "coordinator: " << printable(lock->host) << " pid " << lock->pid << " (heard from " << std::fixed
                   << std::setprecision(1) << lock->heartbeat_age_s << " s ago)\n";
         std::cout.unsetf(std::ios::fixed);
       } else if (!c.finished) {
@@ -687,13 +717,14 @@ void add_farm_commands(CLI::App& app) {
         // A worker is only as current as the coordinator that heard it: without one, or unheard for a lease, it is gone.
         const bool active_state = w.state == "idle" || w.state == "busy";
         const std::string state = active_state && (!live || now - w.last_seen > 60.0) ? "gone (was " + w.state + ")" : w.state;
-        std::cout << "  " << w.worker_id << "  host " << w.host << "  pid " << w.pid << "  " << state << "  jobs "
+        std::cout << "  " << printable(w.worker_id) << "  host " << printable(w.host) << "  pid " << w.pid << "  " << state << "  jobs "
                   << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << fixed_text(w.busy_s, 1) << " s\n";
       }
       const auto failed = s.failed_jobs(id, 50);
       std::cout << "failed jobs: " << p.failed << (p.failed > failed.size() ? " (first 50 shown)" : "") << "\n";
       for (const auto& f : failed)
-        std::cout << "  job " << f.job << " on " << f.worker_id << ": " << f.error << "\n    spec " << f.spec_json << "\n";
+        std::cout << "  job " << f.job << " on " << printable(f.worker_id) << ": " << printable(f.error) << "\n    spec "
+                  << printable(f.spec_json) << "\n";
     });
   }
   // ---------------------------------------------------------------- query
@@ -757,7 +788,7 @@ void add_farm_commands(CLI::App& app) {
           for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(*db + suffix);
         throw;
       }
-      std::cerr << "cafarm: merged into campaign " << m.campaign_id << " '" << m.name << "' of " << *db << ":\n";
+      std::cerr << "cafarm: merged into campaign " << m.campaign_id << " '" << printable(m.name) << "' of " << *db << ":\n";
       for (const std::string& part : m.merged) std::cerr << "  part " << part << "\n";
       std::cerr << "cafarm: " << m.recorded << " of " << m.jobs << " jobs recorded";
       if (!m.missing.empty()) {

@@ -31,6 +31,11 @@ void ProgressLine::finish(std::uint64_t total) {
   print(total, total, true);
 }
 
+void ProgressLine::message(const std::string& text) {
+  std::fprintf(stderr, "%s%s\n", tty_ && printed_ && !quiet_ ? "\r\033[K" : "", text.c_str());
+  std::fflush(stderr);
+}
+
 void ProgressLine::print(std::uint64_t done, std::uint64_t total, bool last) {
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;

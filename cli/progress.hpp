@@ -19,6 +19,9 @@ class ProgressLine {
   void update(std::uint64_t done, std::uint64_t total);
   // The last line (done == total), always printed unless quiet.
   void finish(std::uint64_t total);
+  // A line of its own on stderr (even with quiet): on a terminal the progress
+  // line is cleared first and drawn again by the next update.
+  void message(const std::string& text);
 
  private:
   void print(std::uint64_t done, std::uint64_t total, bool last);

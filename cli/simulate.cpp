@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "progress.hpp"
 #include "core/data_dir.hpp"
+#include "core/printable.hpp"
 #include "evaluation/subsets.hpp"
 #include "logic/logic_factory.hpp"
 #include "sim/in_process.hpp"
@@ -20,7 +21,18 @@
 
 namespace cafarm::cli {
 
-void print_error(const std::string& message) { std::cerr << "cafarm: error: " << message << "\n"; }
+void print_error(const std::string& message) {
+  // Line by line: a message's own line breaks stay, every other control character is escaped.
+  std::string text;
+  for (std::size_t start = 0;;) {
+    const std::size_t end = message.find('\n', start);
+    text += printable(message.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    text += '\n';
+    start = end + 1;
+  }
+  std::cerr << "cafarm: error: " << text << "\n";
+}
 
 namespace {
 
@@ -118,24 +130,19 @@ std::string number_or_null(const nlohmann::json& v) {
 
 // --results: one line per job in job order, {"job", "spec", "result", "route_deviation"} or {"job", "spec", "error"},
 // for analyses the metric table does not give (miss-distance quantiles, first-alert geometry).
-void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("--results: cannot open " + path + " for writing");
-  for (std::uint64_t job = 0; job < outcomes.size(); ++job) {
-    nlohmann::json line = {{"job", job}, {"spec", sweep.job(job)}};
-    if (outcomes[job].error.empty()) {
-      line["result"] = outcomes[job].result;
-      const RouteDeviation& d = outcomes[job].deviation;
-      // How far the avoidance took the host from its route (null without an alert).
-      line["route_deviation"] = d.alert ? nlohmann::json{{"mean_m", d.mean_m}, {"max_m", d.max_m},
-                                                          {"mean_vertical_m", d.mean_vertical_m}}
-                                        : nlohmann::json(nullptr);
-    } else {
-      line["error"] = outcomes[job].error;
-    }
-    out << line.dump() << "\n";
+void write_job_line(std::ofstream& out, const Sweep& sweep, std::uint64_t job, const JobOutcome& outcome) {
+  nlohmann::json line = {{"job", job}, {"spec", sweep.job(job)}};
+  if (outcome.error.empty()) {
+    line["result"] = outcome.result;
+    const RouteDeviation& d = outcome.deviation;
+    // How far the avoidance took the host from its route (null without an alert).
+    line["route_deviation"] = d.alert ? nlohmann::json{{"mean_m", d.mean_m}, {"max_m", d.max_m},
+                                                        {"mean_vertical_m", d.mean_vertical_m}}
+                                      : nlohmann::json(nullptr);
+  } else {
+    line["error"] = outcome.error;
   }
-  if (!out.flush()) throw std::runtime_error("--results: writing " + path + " failed");
+  out << line.dump() << "\n";
 }
 
 int run(const SimulateOptions& o, bool sweep_mode) {
@@ -149,28 +156,47 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   run_options.progress = [&progress](std::uint64_t done, std::uint64_t total) {
     if (done < total) progress.update(done, total);
   };
-  const std::vector<JobOutcome> outcomes = run_sweep_in_process(sweep, run_options);
-  progress.finish(outcomes.size());
-
-  std::uint64_t failed = 0;
-  for (const auto& outcome : outcomes) failed += !outcome.error.empty();
-  for (std::uint64_t job = 0; job < outcomes.size() && failed > 0; ++job)
-    if (!outcomes[job].error.empty()) std::cerr << "cafarm: job " << job << " failed: " << outcomes[job].error << "\n";
-
-  if (!o.results_file.empty()) write_job_lines(sweep, outcomes, o.results_file);
+  std::ofstream results;
+  if (!o.results_file.empty()) {
+    results.open(o.results_file);
+    if (!results) throw std::runtime_error("--results: cannot open " + o.results_file + " for writing");
+  }
+  // Error bars of the sensitivity curves: 4 random subsets (§4.4.2), for the sweep's table.
+  constexpr int kSubsets = 4;
+  OutcomeTally tally(sweep,
+                     sweep_mode && !o.digest ? random_subsets(sweep.seed, sweep.encounter_count, kSubsets)
+                                             : std::vector<int>{},
+                     kSubsets);
+  ManoeuvreCounts host, intruder;
+  std::uint64_t neither = 0;
+  // Each outcome is counted, hashed and written as it comes, in job order: nothing grows with the job count.
+  run_sweep_in_process(sweep, run_options, [&](std::uint64_t job, const JobOutcome& outcome) {
+    tally.add(job, outcome);
+    if (results.is_open()) write_job_line(results, sweep, job, outcome);
+    if (!outcome.error.empty()) {
+      progress.message("cafarm: job " + std::to_string(job) + " failed: " + printable(outcome.error));
+      return;
+    }
+    const JobResult& r = outcome.result;
+    host.add(r.host_turning, r.host_horizontally_accelerating, r.host_vertically_accelerating);
+    intruder.add(r.intruder_turning, r.intruder_horizontally_accelerating, r.intruder_vertically_accelerating);
+    const bool host_man = r.host_turning || r.host_horizontally_accelerating || r.host_vertically_accelerating;
+    const bool intr_man = r.intruder_turning || r.intruder_horizontally_accelerating || r.intruder_vertically_accelerating;
+    neither += !host_man && !intr_man;
+  });
+  progress.finish(sweep.job_count());
+  if (results.is_open() && !results.flush()) throw std::runtime_error("--results: writing " + o.results_file + " failed");
+  const std::uint64_t failed = tally.failed();
   if (o.digest) {
-    std::cout << digest_outcomes(sweep, outcomes) << "\n";
+    std::cout << tally.digest() << "\n";
     return failed == 0 ? 0 : 3;  // README "Exit status": finished with failed jobs
   }
-  const std::vector<OutcomeCounts> counts = count_outcomes(sweep, outcomes);
+  const std::vector<OutcomeCounts>& counts = tally.counts();
   nlohmann::json out;
   if (sweep_mode) {
     out["sweep"] = sweep.name;
     out["results"] = nlohmann::json::array();
-    // Error bars of the sensitivity curves: 4 random subsets (§4.4.2).
-    constexpr int kSubsets = 4;
-    const auto by_subset = count_outcomes_by_subset(
-        sweep, outcomes, random_subsets(sweep.seed, sweep.encounter_count, kSubsets), kSubsets);
+    const auto& by_subset = tally.by_subset();
     for (std::size_t c = 0; c < sweep.conditions.size(); ++c)
       for (std::size_t l = 0; l < sweep.logics.size(); ++l) {
         nlohmann::json row = metrics_row(counts[c * sweep.logics.size() + l]);
@@ -183,18 +209,6 @@ int run(const SimulateOptions& o, bool sweep_mode) {
     const OutcomeCounts& c = counts.front();
     out = metrics_row(c);
     out["logic"] = o.logic;
-    ManoeuvreCounts host, intruder;
-    std::uint64_t neither = 0;
-    for (const auto& outcome : outcomes) {
-      if (!outcome.error.empty()) continue;
-      const JobResult& r = outcome.result;
-      host.add(r.host_turning, r.host_horizontally_accelerating, r.host_vertically_accelerating);
-      intruder.add(r.intruder_turning, r.intruder_horizontally_accelerating, r.intruder_vertically_accelerating);
-      const bool host_man = r.host_turning || r.host_horizontally_accelerating || r.host_vertically_accelerating;
-      const bool intr_man =
-          r.intruder_turning || r.intruder_horizontally_accelerating || r.intruder_vertically_accelerating;
-      neither += !host_man && !intr_man;
-    }
     out["host"] = host.json();
     out["intruder"] = intruder.json();
     out["both_not_manoeuvring"] = neither;
@@ -207,8 +221,8 @@ int run(const SimulateOptions& o, bool sweep_mode) {
     std::printf("%-22s %-16s %6s %6s %6s %8s %8s %8s\n", "condition", "logic", "n", "nmac", "alerts", "RR", "Pr(NM)",
                 "Pr(UA)");
     for (const auto& row : out["results"])
-      std::printf("%-22s %-16s %6llu %6llu %6llu %8s %8s %8s\n", row["condition"].get<std::string>().c_str(),
-                  row["logic"].get<std::string>().c_str(), row["n"].get<unsigned long long>(),
+      std::printf("%-22s %-16s %6llu %6llu %6llu %8s %8s %8s\n", printable(row["condition"].get<std::string>()).c_str(),
+                  printable(row["logic"].get<std::string>()).c_str(), row["n"].get<unsigned long long>(),
                   row["nmac"].get<unsigned long long>(), row["alerts"].get<unsigned long long>(),
                   number_or_null(row["rr"]).c_str(), number_or_null(row["pr_nmac"]).c_str(),
                   number_or_null(row["pr_ua"]).c_str());

@@ -1,4 +1,5 @@
 #include "coordinator.hpp"
+#include "core/printable.hpp"
 #include "job_cost.hpp"
 #include "leases.hpp"
 #include "store_writer.hpp"
@@ -191,7 +192,7 @@ class Coordinator {
   void log(const std::string& line) {
     if (style_ == ProgressStyle::none) return;
     if (style_ == ProgressStyle::tty) out_ << "\r\033[K";
-    out_ << "cafarm: " << line << std::endl;
+    out_ << "cafarm: " << printable(line) << std::endl;  // names and errors from the bus, escaped
   }
 
   void handle_status() {

@@ -16,12 +16,15 @@
 #             lab network only: anyone on it can forge results; said loudly),
 #          -n workers per host (default: that host's core count),
 #          -b cafarm binary (default: the one on PATH here),
-#          -s ssh options, one word list (e.g. -s "-p 2222 -i ~/.ssh/farm -l cafarm").
+#          -s ssh options, one word list (e.g. -s "-p 2222 -i ~/.ssh/farm -l cafarm"),
+#          -P a directory the workers may load plug-in logics from (repeatable; the same
+#             path on every host; without it they load none: docs/plugins.md).
 # Interrupted? The store keeps every recorded result: run the same command
 # with -r to resume instead of starting a new campaign.
 set -euo pipefail
 config="" hosts="" certs="" per_host="" binary="$(command -v cafarm || true)" resume=0 ssh_options=""
-while getopts "c:H:k:n:b:s:rh" opt; do
+plugin_dirs=""   # the workers' --plugin-dir arguments, each quoted for the remote shell
+while getopts "c:H:k:n:b:s:P:rh" opt; do
   case $opt in
     c) config=$OPTARG ;;
     H) hosts=$OPTARG ;;
@@ -29,8 +32,9 @@ while getopts "c:H:k:n:b:s:rh" opt; do
     n) per_host=$OPTARG ;;
     b) binary=$OPTARG ;;
     s) ssh_options=$OPTARG ;;
+    P) plugin_dirs+=" --plugin-dir $(printf '%q' "$OPTARG")" ;;
     r) resume=1 ;;
-    h) sed -n '2,24p' "$0"; exit 0 ;;
+    h) sed -n '2,26p' "$0"; exit 0 ;;
     *) exit 2 ;;
   esac
 done
@@ -77,7 +81,7 @@ for h in $hosts; do
   n=${per_host:-$(remote "$h" nproc)}
   echo "launch-hosts.sh: starting $n workers on $h" >&2
   # Ids <host>.w<i>-<launcher pid>: a worker speaks for its host's identity only.
-  pids[$h]=$(remote "$h" "for i in \$(seq 1 $n); do CYCLONEDDS_URI=file://$config nohup $binary worker --quiet --security $(security_of "$h") --id $h.w\$i-$$ >/dev/null 2>&1 & echo -n \"\$! \"; done")
+  pids[$h]=$(remote "$h" "for i in \$(seq 1 $n); do CYCLONEDDS_URI=file://$config nohup $binary worker --quiet --security $(security_of "$h")$plugin_dirs --id $h.w\$i-$$ >/dev/null 2>&1 & echo -n \"\$! \"; done")
 done
 
 if [ "$resume" -eq 1 ]; then

@@ -25,6 +25,7 @@
 #include <unordered_map>
 
 #include "core/build_info.hpp"
+#include "core/printable.hpp"
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
 #include "schema_sql.hpp"
@@ -226,9 +227,21 @@ class TotalsAdder {
   std::map<GroupKey, GroupTotals> groups_;
 };
 
+// Whether `path` exists; throws StoreError for anything but a regular file
+// (symbolic links followed): reading a FIFO's header would wait for a writer
+// for ever (issue 26, item 8: `cafarm merge` of a FIFO hung).
 bool file_exists(const std::string& path, off_t* size) {
   struct stat st {};
   if (stat(path.c_str(), &st) != 0) return false;
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISFIFO(st.st_mode)  ? "a FIFO"
+                       : S_ISDIR(st.st_mode) ? "a directory"
+                       : S_ISCHR(st.st_mode) ? "a character device"
+                       : S_ISBLK(st.st_mode) ? "a block device"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a file";
+    throw StoreError(path + ": not a regular file (" + kind + "); a cafarm store is an SQLite file");
+  }
   if (size != nullptr) *size = st.st_size;
   return true;
 }
@@ -518,10 +531,18 @@ void Store::fill_resolved_parameters() {
 }
 
 std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
-                                    std::optional<int> local_workers, std::optional<CampaignPart> part) {
+                                    std::optional<int> local_workers, std::optional<CampaignPart> part,
+                                    bool refuse_unfinished) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   std::int64_t id = 0;
-  in_transaction([&] { id = insert_campaign(sweep, sampler, local_workers, part); });
+  in_transaction([&] {
+    // Under the write lock: a look before it would let two creators both see none.
+    if (const auto open = refuse_unfinished ? unfinished_campaign_of(sweep, part) : std::nullopt)
+      throw UnfinishedCampaignError(path_ + " already holds campaign " + std::to_string(*open) + " of this sweep" +
+                                        (part ? " (part " + part->text() + ")" : std::string()) + ", unfinished",
+                                    *open);
+    id = insert_campaign(sweep, sampler, local_workers, part);
+  });
   return id;
 }
 
@@ -1269,9 +1290,41 @@ MergeSummary Store::merge_parts(const std::vector<std::string>& part_paths, cons
   return summary;
 }
 
+DigestLabels Store::digest_labels(std::int64_t id) const {
+  // From the rows the views and the report label their figures with, not
+  // from the stored sweep (inconsistencies() holds the two together).
+  DigestLabels labels;
+  Stmt c(db_, "SELECT seed, encounter_count, step_s FROM campaigns WHERE campaign_id = ?");
+  c.bind(1, id);
+  if (!c.step()) throw StoreError(path_ + ": no campaign " + std::to_string(id));
+  labels.seed = static_cast<std::uint64_t>(c.i64(0));
+  labels.encounter_count = static_cast<std::uint64_t>(c.i64(1));
+  labels.step_s = c.f64(2);
+  auto json_or_null = [&](const Stmt& row, int column, const char* what) {
+    if (row.null(column)) return nlohmann::json();
+    try {
+      return nlohmann::json::parse(row.text(column));
+    } catch (const nlohmann::json::exception& e) {
+      throw StoreError(path_ + ": campaign " + std::to_string(id) + ": " + what + " does not parse: " + e.what());
+    }
+  };
+  Stmt cond(db_,
+            "SELECT name, field_of_regard, noise, noise_level, roll_stabilised_for, intruder_disturbance, "
+            "parameters_json FROM conditions WHERE campaign_id = ? ORDER BY condition_id");
+  cond.bind(1, id);
+  while (cond.step())
+    labels.conditions.push_back({cond.text(0), cond.i64(1) != 0, cond.i64(2) != 0, cond.f64(3), cond.i64(4) != 0,
+                                 cond.i64(5) != 0, json_or_null(cond, 6, "conditions.parameters_json")});
+  Stmt logic(db_, "SELECT name, kind, parameters_json FROM logics WHERE campaign_id = ? ORDER BY logic_id");
+  logic.bind(1, id);
+  while (logic.step())
+    labels.logics.push_back(DigestLabels::logic(logic.text(0), logic.null(1) ? nlohmann::json() : nlohmann::json(logic.text(1)),
+                                                json_or_null(logic, 2, "logics.parameters_json")));
+  return labels;
+}
+
 std::string Store::digest(std::int64_t id) const {
-  ResultsDigest digest;
-  for (const std::string& line : campaign(id).sweep.digest_parameter_lines()) digest.add_parameter_line(line);
+  ResultsDigest digest(digest_labels(id));
   Stmt s(db_, ("SELECT job, error, " + result_columns() + " FROM results WHERE campaign_id = ? ORDER BY job").c_str());
   s.bind(1, id);
   while (s.step()) {
@@ -1314,6 +1367,50 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
       out.push_back(std::to_string(outside.i64(0)) + " job row(s) not of the campaign" +
                     (c.part ? " part " + c.part->text() : std::string()) + " (first: job " +
                     std::to_string(outside.i64(1)) + ")");
+  }
+  // The labels the report and the digest read (the campaign's, conditions'
+  // and logics' rows) against the stored sweep, which resume makes the job
+  // specs from: an edit of one of them alone is named here (issue 26, item 7).
+  {
+    const DigestLabels rows = digest_labels(id);
+    const Sweep& sweep = c.sweep;
+    auto quoted = [](const std::string& name) {
+      std::string q(1, '\'');  // appended, not `"'" + ...`: GCC 12's -Wrestrict false positive (bug 105329)
+      q += printable(name);
+      q += '\'';
+      return q;
+    };
+    if (rows.seed != sweep.seed || rows.encounter_count != sweep.encounter_count || rows.step_s != sweep.step_s)
+      out.push_back("the campaign's seed, encounter count or step disagree with its stored sweep");
+    if (rows.conditions.size() != sweep.conditions.size())
+      out.push_back("the conditions table has " + std::to_string(rows.conditions.size()) + " rows for the " +
+                    std::to_string(sweep.conditions.size()) + " conditions of the stored sweep");
+    for (std::size_t k = 0; k < std::min(rows.conditions.size(), sweep.conditions.size()); ++k) {
+      const DigestLabels::Condition& a = rows.conditions[k];
+      const ConditionSpec& b = sweep.conditions[k];
+      if (a.name != b.name || a.field_of_regard != b.field_of_regard || a.noise != b.noise ||
+          a.noise_level != b.noise_level || a.roll_stabilised_for != b.roll_stabilised_for ||
+          a.intruder_disturbance != b.intruder_disturbance)
+        out.push_back("condition " + std::to_string(k) + " is " + quoted(a.name) + " in the conditions table and " +
+                      quoted(b.name) + " in the stored sweep" + (a.name == b.name ? ", with other switches" : ""));
+    }
+    if (rows.logics.size() != sweep.logics.size())
+      out.push_back("the logics table has " + std::to_string(rows.logics.size()) + " rows for the " +
+                    std::to_string(sweep.logics.size()) + " logics of the stored sweep");
+    for (std::size_t k = 0; k < std::min(rows.logics.size(), sweep.logics.size()); ++k) {
+      const DigestLabels::Logic& a = rows.logics[k];
+      // A shorthand resolves with this cafarm's defaults, perhaps not those it was stored with: its name alone is compared.
+      bool same = a.name == sweep.logics[k].name;
+      if (same && !sweep.logics[k].kind.empty()) {
+        const nlohmann::json resolved = sweep.resolved_logic(k);
+        const DigestLabels::Logic b = DigestLabels::logic(a.name, resolved.at("kind"), resolved.at("parameters"));
+        same = a.kind == b.kind && a.parameters == b.parameters;
+      }
+      if (!same)
+        out.push_back("logic " + std::to_string(k) + " is " + quoted(a.name) + " in the logics table and " +
+                      quoted(sweep.logics[k].name) + " in the stored sweep" +
+                      (a.name == sweep.logics[k].name ? ", with other parameters" : ""));
+    }
   }
   check("SELECT count(*), min(j.job) FROM jobs j LEFT JOIN results r ON r.campaign_id = j.campaign_id AND r.job = j.job "
         "WHERE j.campaign_id = ? AND j.state IN ('done', 'failed') AND r.job IS NULL",
@@ -1485,7 +1582,8 @@ std::string format_metric_table(const std::vector<nlohmann::json>& rows) {
     return value + " [" + num(row, key + "_ci95_lo") + "," + num(row, key + "_ci95_hi") + "]";
   };
   for (const auto& row : rows) {
-    s << std::left << std::setw(18) << row.value("condition", "") << std::setw(18) << row.value("logic", "")
+    s << std::left << std::setw(18) << printable(row.value("condition", "")) << std::setw(18)
+      << printable(row.value("logic", ""))
       << std::right << std::setw(7) << count(row, "n") << std::setw(6) << count(row, "cr") << std::setw(6)
       << count(row, "cd") << std::setw(6) << count(row, "fa") << std::setw(6) << count(row, "md") << std::setw(6)
       << count(row, "in") << std::setw(6) << count(row, "la") << std::setw(7) << count(row, "nm_res") << "  "

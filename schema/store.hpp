@@ -39,6 +39,14 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// create_campaign with refuse_unfinished found an unfinished campaign of the
+// same sweep (and part): `campaign` is its id, for the `resume` hint.
+class UnfinishedCampaignError : public StoreError {
+ public:
+  UnfinishedCampaignError(const std::string& what, std::int64_t campaign) : StoreError(what), campaign(campaign) {}
+  std::int64_t campaign;
+};
+
 // The sampled variables of one encounter (thesis §3.2.2), for the encounters table.
 struct EncounterRow {
   std::uint64_t index = 0;
@@ -181,9 +189,13 @@ class Store {
   // `local_workers`: the local worker processes `cafarm run` starts beside its
   // coordinator (empty for a standalone coordinator), for `resume`.
   // `part`: only that part of the sweep's encounters (and their jobs) get rows.
+  // `refuse_unfinished`: throw UnfinishedCampaignError instead when the store
+  // holds an unfinished campaign of the same sweep and part, looked for
+  // inside the write transaction that creates, so of several processes
+  // creating one sweep's campaign at once exactly one does (issue 26, item 6).
   std::int64_t create_campaign(const Sweep& sweep, const EncounterSampler& sampler,
                                std::optional<int> local_workers = std::nullopt,
-                               std::optional<CampaignPart> part = std::nullopt);
+                               std::optional<CampaignPart> part = std::nullopt, bool refuse_unfinished = false);
   // `cafarm merge`: one new whole campaign in this store from the part
   // campaigns (CampaignPart) in the stores `part_paths`, opened read-only
   // and left unchanged. An entry is a file (every campaign part in it) or
@@ -233,9 +245,14 @@ class Store {
   Progress progress(std::int64_t id) const;
   std::vector<WorkerRow> workers() const;
   std::vector<FailedJob> failed_jobs(std::int64_t id, std::size_t limit) const;
-  // SHA-256 over "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order,
+  // SHA-256 (evaluation/digest.hpp) over the campaign's labels (digest_labels)
+  // and "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order,
   // the canonical text made from each row's typed columns (schema_v8.sql).
   std::string digest(std::int64_t id) const;
+  // The campaign's seed, encounter count and step and its conditions' and
+  // logics' rows as the digest covers them (= Sweep::digest_labels() of the
+  // sweep that made them).
+  DigestLabels digest_labels(std::int64_t id) const;
   // What is missing or wrong in a campaign's rows (a store edited or damaged
   // outside cafarm): job rows against the campaign, recorded jobs without a
   // result, results against their job's state, outcomes that disagree with

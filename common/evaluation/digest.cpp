@@ -91,17 +91,34 @@ struct ResultsDigest::Impl {
   ~Impl() { EVP_MD_CTX_free(ctx); }
 };
 
-ResultsDigest::ResultsDigest() : impl_(std::make_unique<Impl>()) {
+ResultsDigest::ResultsDigest(const DigestLabels& labels) : impl_(std::make_unique<Impl>()) {
   impl_->ctx = EVP_MD_CTX_new();
   if (impl_->ctx == nullptr || EVP_DigestInit_ex(impl_->ctx, EVP_sha256(), nullptr) != 1)
     throw std::runtime_error("cannot initialise SHA-256");
+  // Each label line is one JSON array, so no name (it may hold tabs or
+  // newlines) can shift what another field says.
+  auto line = [&](const nlohmann::json& fields) {
+    const std::string text = fields.dump() + "\n";
+    EVP_DigestUpdate(impl_->ctx, text.data(), text.size());
+  };
+  line(nlohmann::json::array({"cafarm results digest", kDigestVersion}));
+  line(nlohmann::json::array({"campaign", labels.seed, labels.encounter_count, labels.step_s}));
+  for (std::size_t c = 0; c < labels.conditions.size(); ++c) {
+    const DigestLabels::Condition& k = labels.conditions[c];
+    line(nlohmann::json::array({"condition", c, k.name, k.field_of_regard, k.noise, k.noise_level,
+                                k.roll_stabilised_for, k.intruder_disturbance, k.parameters}));
+  }
+  for (std::size_t l = 0; l < labels.logics.size(); ++l) {
+    const DigestLabels::Logic& k = labels.logics[l];
+    line(nlohmann::json::array({"logic", l, k.name, k.kind, k.parameters}));
+  }
 }
 
 ResultsDigest::~ResultsDigest() = default;
 
-void ResultsDigest::add_parameter_line(const std::string& line) {
-  const std::string text = line + "\n";
-  EVP_DigestUpdate(impl_->ctx, text.data(), text.size());
+DigestLabels::Logic DigestLabels::logic(std::string name, nlohmann::json kind, nlohmann::json parameters) {
+  if (kind == "plugin" && parameters.is_object()) parameters.erase("path");
+  return {std::move(name), std::move(kind), std::move(parameters)};
 }
 
 void ResultsDigest::add(std::uint64_t job, const std::string& canonical_result_text) {

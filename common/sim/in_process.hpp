@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
 #include "sim/job.hpp"
 #include "sim/trace.hpp"
@@ -30,7 +31,39 @@ struct JobOutcome {
   double elapsed_s = 0.0;    // wall time inside run_job [s], as a worker reports it
 };
 
+// Runs every job of the sweep and hands each outcome to `consume`, on the
+// calling thread and in job order. The threads run at most a window of jobs
+// (a few thousand) ahead of the last outcome consumed, so memory stays flat
+// whatever the job count (issue 26, item 8: 5 x 10^7 jobs held every
+// outcome, 8.6 GB). An exception from `consume` stops the run and propagates.
+void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
+                          const std::function<void(std::uint64_t job, const JobOutcome& outcome)>& consume);
+// The same, every outcome kept (for sweeps of a size that fits).
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options);
+
+// What is kept of a sweep's outcomes as they go by in job order: counts per
+// (condition, logic) in sweep order (index c * logics + l; failed jobs left
+// out), optionally per random subset of the encounters, and the digest.
+class OutcomeTally {
+ public:
+  // `subset_of`: each encounter's subset (evaluation/subsets.hpp), or empty for no subset counts.
+  explicit OutcomeTally(const Sweep& sweep, std::vector<int> subset_of = {}, int subsets = 0);
+  // Outcomes must be added in job order (the digest's order).
+  void add(std::uint64_t job, const JobOutcome& outcome);
+  const std::vector<OutcomeCounts>& counts() const { return counts_; }
+  // [group][subset]
+  const std::vector<std::vector<OutcomeCounts>>& by_subset() const { return by_subset_; }
+  std::uint64_t failed() const { return failed_; }
+  std::string digest() { return digest_.hex(); }  // once, after the last add
+
+ private:
+  JobNumbering numbering_;
+  std::vector<int> subset_of_;
+  std::vector<OutcomeCounts> counts_;
+  std::vector<std::vector<OutcomeCounts>> by_subset_;
+  std::uint64_t failed_ = 0;
+  ResultsDigest digest_;
+};
 
 // Counts per (condition, logic) in sweep order: index c * logics + l.
 // Failed jobs are left out of the counts (and reported by the caller).

@@ -484,19 +484,19 @@ nlohmann::json Sweep::resolved_logic(std::size_t l) const {
   return {{"kind", logic.kind}, {"parameters", logic.parameters}};
 }
 
-std::vector<std::string> Sweep::digest_parameter_lines() const {
-  std::vector<std::string> lines;
-  for (std::size_t c = 0; c < conditions.size(); ++c) {
-    const nlohmann::json j = conditions[c];
-    if (j.contains("surveillance") || j.contains("intruder"))
-      lines.push_back("condition\t" + std::to_string(c) + "\t" + j.dump());
-  }
+DigestLabels Sweep::digest_labels() const {
+  DigestLabels labels;
+  labels.seed = seed;
+  labels.encounter_count = encounter_count;
+  labels.step_s = step_s;
+  for (const ConditionSpec& c : conditions)
+    labels.conditions.push_back({c.name, c.field_of_regard, c.noise, c.noise_level, c.roll_stabilised_for,
+                                 c.intruder_disturbance, c.resolved_parameters()});
   for (std::size_t l = 0; l < logics.size(); ++l) {
-    if (logics[l].kind.empty() || logics[l].kind == "plugin") continue;
-    lines.push_back("logic\t" + std::to_string(l) + "\t" + logics[l].name + "\t" + logics[l].kind + "\t" +
-                    logics[l].parameters.dump());
+    nlohmann::json resolved = resolved_logic(l);
+    labels.logics.push_back(DigestLabels::logic(logics[l].name, resolved.at("kind"), resolved.at("parameters")));
   }
-  return lines;
+  return labels;
 }
 
 }  // namespace cafarm

@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "evaluation/digest.hpp"
 #include "sim/job.hpp"
 
 namespace cafarm {
@@ -82,11 +83,8 @@ struct Sweep {
   // {"path", "sha256", "parameters"}; what the store keeps (schema_v5.sql).
   nlohmann::json resolved_logic(std::size_t l) const;
   // What the results digest covers beside the results (evaluation/digest.hpp):
-  // one line per [[logics]] table that is not a shorthand nor a plug-in (whose
-  // jobs pin its file's SHA-256) and per condition with model parameters off
-  // their defaults, in sweep order; none for a sweep of shorthands and plain
-  // conditions, whose digests are therefore those of before tables existed.
-  std::vector<std::string> digest_parameter_lines() const;
+  // the values Store::create_campaign writes into the campaign's rows.
+  DigestLabels digest_labels() const;
 
   std::uint64_t job_count() const { return encounter_count * conditions.size() * logics.size(); }
   std::uint64_t group_count() const { return conditions.size() * logics.size(); }

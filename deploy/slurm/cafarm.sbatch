@@ -11,6 +11,7 @@
 # submit directory, removed at the end. CAFARM_CERTS=DIR uses identities made
 # beforehand (DIR/coordinator, DIR/<node>); CAFARM_CERTS=none runs unsecured on
 # a trusted network (anyone on it can forge results; said loudly).
+# CAFARM_PLUGIN_DIR=DIR lets the workers load plug-in logics from DIR (docs/plugins.md).
 #SBATCH --job-name=cafarm
 #SBATCH --output=cafarm-%j.log
 #SBATCH --time=04:00:00
@@ -66,7 +67,10 @@ else
 fi
 
 # Workers: every task; they stop when the job step is cancelled below.
-srun --kill-on-bad-exit=0 bash -c "exec \"\$0\" worker --quiet --domain $domain --security \"$worker_security\"" "$cafarm" &
+# CAFARM_PLUGIN_DIR: the one directory the workers may load plug-in logics from (docs/plugins.md; none if unset).
+plugin_flag=""
+[ -n "${CAFARM_PLUGIN_DIR:-}" ] && plugin_flag=" --plugin-dir \"$CAFARM_PLUGIN_DIR\""
+srun --kill-on-bad-exit=0 bash -c "exec \"\$0\" worker --quiet --domain $domain --security \"$worker_security\"$plugin_flag" "$cafarm" &
 workers=$!
 
 status=0

@@ -382,6 +382,78 @@ TEST_F(FarmE2E, TwoRunsOnOneDomainNeverShareWorkers) {
   }
 }
 
+// Issue 26, item 6: coordinators creating one new store at once make one
+// campaign of their sweep: the look for an unfinished campaign of it is made
+// inside the write transaction that creates, so one wins and every other
+// refuses with the `resume` hint (before: two campaigns in 1 of 8 trials).
+TEST_F(FarmE2E, ConcurrentCreatorsOfOneNewStoreMakeOneCampaign) {
+  const std::string s = sweep("race", 20, "\"none\"");
+  constexpr int kCreators = 8;
+  for (int trial = 0; trial < 6; ++trial) {
+    const std::string db = path("race-" + std::to_string(trial) + ".db");
+    std::vector<Process*> creators;
+    // Standalone coordinators with no worker on the domain: the winner waits, the others exit.
+    for (int k = 0; k < kCreators; ++k)
+      creators.push_back(&start({"coordinator", s, "--db", db, "--progress", "log"}, "creator"));
+    std::vector<int> status(kCreators, -1000);
+    int exited = 0;
+    eventually(
+        [&] {
+          for (int k = 0; k < kCreators; ++k) {
+            int raw = 0;
+            if (creators[k]->pid > 0 && waitpid(creators[k]->pid, &raw, WNOHANG) == creators[k]->pid) {
+              creators[k]->pid = -1;
+              status[k] = WIFEXITED(raw) ? WEXITSTATUS(raw) : -WTERMSIG(raw);
+              ++exited;
+            }
+          }
+          return exited >= kCreators - 1;
+        },
+        60.0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // time for a second winner to show
+    int running = 0;
+    for (int k = 0; k < kCreators; ++k) {
+      if (creators[k]->pid > 0) {
+        ++running;
+        stop(*creators[k]);
+        continue;
+      }
+      EXPECT_NE(status[k], 0) << "trial " << trial << ": a second creator made a campaign";
+      EXPECT_NE(creators[k]->err().find("unfinished (0 of 20 jobs): continue it with `cafarm resume --db " + db),
+                std::string::npos)
+          << "trial " << trial << ": " << creators[k]->err();
+    }
+    EXPECT_EQ(running, 1) << "trial " << trial;
+    EXPECT_EQ(value(db, "SELECT count(*) FROM campaigns"), 1) << "trial " << trial;
+  }
+}
+
+// Issue 26, item 8: names with terminal escape sequences are printed escaped
+// by `run`, `report` and `status` (one helper, core/printable.hpp), never
+// raw; the store and `query` keep them as they are.
+TEST_F(FarmE2E, ControlCharactersInNamesAreEscapedInHumanOutput) {
+  const std::string s = path("escape.toml");
+  write_file(s, "name = \"esc\\u001b[2J\"\nlogics = [\"none\", {name = \"l\\u001b]0;title\\u0007\", kind = \"none\"}]\n"
+                "[encounters]\ncount = 3\nseed = 11\n[[conditions]]\nname = \"c\\u001b[31m\\u009b2J\"\n");
+  const std::string db = path("escape.db");
+  const Outcome ran = cmd({"run", s, "--db", db, "--workers", "1", "--progress", "log"}, true);
+  ASSERT_EQ(ran.status, 0) << ran.err;
+  const Outcome report = cmd({"report", "--db", db});
+  ASSERT_EQ(report.status, 0) << report.err;
+  const Outcome status = cmd({"status", "--db", db});
+  ASSERT_EQ(status.status, 0) << status.err;
+  for (const auto& [what, text] : {std::pair{"run", ran.out + ran.err}, std::pair{"report", report.out},
+                                   std::pair{"status", status.out}}) {
+    EXPECT_EQ(text.find('\x1b'), std::string::npos) << what << ":\n" << text;
+    EXPECT_EQ(text.find("\xc2\x9b"), std::string::npos) << what << ":\n" << text;
+    EXPECT_EQ(text.find('\x07'), std::string::npos) << what << ":\n" << text;
+  }
+  EXPECT_NE(report.out.find("c\\e[31m\\u009b2J"), std::string::npos) << report.out;
+  EXPECT_NE(report.out.find("l\\e]0;title\\x07"), std::string::npos) << report.out;
+  EXPECT_NE(status.out.find("'esc\\e[2J'"), std::string::npos) << status.out;
+  EXPECT_EQ(value(db, "SELECT count(*) FROM conditions WHERE name = 'c' || char(27) || '[31m' || char(155) || '2J'"), 1);
+}
+
 // Issue 14, item 3: a campaign bigger than one coordinator runs as parts,
 // each with a coordinator, workers and a store of its own (here two at once on
 // one domain), and `cafarm merge` joins their stores into the whole campaign:

@@ -153,7 +153,7 @@ TEST_F(PluginE2E, WorkersWithAnotherBuildOfThePluginFailEveryJobNamingBothHashes
   std::filesystem::rename(path("other.so"), copy);
   const std::string found = file_sha256(copy);
   ASSERT_NE(found, pinned);
-  for (int i = 0; i < 2; ++i) start({"worker", "--id", "w" + std::to_string(i)}, "worker");
+  for (int i = 0; i < 2; ++i) start({"worker", "--id", "w" + std::to_string(i), "--plugin-dir", dir_}, "worker");
   EXPECT_EQ(wait_exit(coordinator, 150.0), 3) << coordinator.err();
   EXPECT_EQ(column(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), std::vector<std::string>{"20"});
   std::string says = "SHA-256 mismatch: the campaign expects ";
@@ -173,7 +173,7 @@ TEST_F(PluginE2E, JobsLeftWhenEveryWorkerIsQuarantinedAreRecordedAsFailed) {
   const std::string s = sweep("quarantined", kPlugin, "fail_slowly_s = 0.1\n");
   const std::string db = path("quarantined.db");
   Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
-  start({"worker", "--id", "only"}, "worker");
+  start({"worker", "--id", "only", "--plugin-dir", CAFARM_TEST_PLUGIN_DIR}, "worker");
   EXPECT_EQ(wait_exit(coordinator, 120.0), 3) << coordinator.err();
   EXPECT_NE(coordinator.err().find("worker only quarantined for this campaign"), std::string::npos) << coordinator.err();
   EXPECT_NE(coordinator.err().find("every worker on the domain is quarantined"), std::string::npos) << coordinator.err();
@@ -183,6 +183,48 @@ TEST_F(PluginE2E, JobsLeftWhenEveryWorkerIsQuarantinedAreRecordedAsFailed) {
           "quarantined for this campaign (only: %failing slowly as asked%'");
   ASSERT_EQ(left.size(), 1u);
   EXPECT_GT(std::stoi(left[0]), 0) << "no job was left to the quarantine rule";
+}
+
+// Issue 26, item 3: a worker loads plug-ins only from the directories it was
+// started with (--plugin-dir), the job's path resolved first. The sweep names
+// a symbolic link in one directory to a file in another: the worker of the
+// first directory fails its jobs naming the rule, without loading anything
+// (no copy of a plug-in in its memory map); the worker of the second runs
+// every job, with the in-process results.
+TEST_F(PluginE2E, AWorkerLoadsPluginsOnlyFromItsPluginDirectories) {
+  const std::string shipped = path("shipped"), linked = path("linked");
+  std::filesystem::create_directories(shipped);
+  std::filesystem::create_directories(linked);
+  std::filesystem::copy_file(kPlugin, shipped + "/p.so");
+  std::filesystem::create_symlink(shipped + "/p.so", linked + "/p.so");
+  const std::string s = sweep("dirs", linked + "/p.so", "");
+  const Outcome simulated = cmd({"simulate", "--sweep", s, "--digest", "--quiet"});
+  ASSERT_EQ(simulated.status, 0) << simulated.err;
+  const std::string db = path("dirs.db");
+  Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
+  ASSERT_TRUE(eventually([&] { return coordinator.err().find("campaign 1 'dirs'") != std::string::npos; }, 60.0))
+      << coordinator.err();
+  // The worker that may load it first, slowed so that jobs are left for the other (results are unchanged).
+  start({"worker", "--id", "inside", "--plugin-dir", shipped, "--throttle", "0.3"}, "inside");
+  ASSERT_TRUE(eventually([&] { return coordinator.err().find("worker inside joined") != std::string::npos; }, 60.0))
+      << coordinator.err();
+  Process& outside = start({"worker", "--id", "outside", "--plugin-dir", linked}, "outside");
+  ASSERT_TRUE(eventually([&] { return coordinator.err().find("failed on outside") != std::string::npos; }, 60.0))
+      << coordinator.err();
+  EXPECT_EQ(wait_exit(coordinator, 150.0), 0) << coordinator.err();
+  EXPECT_NE(coordinator.err().find("is not in a plug-in directory of this worker (this worker loads plug-ins only "
+                                   "from the directories it was started with, --plugin-dir: " +
+                                   std::filesystem::canonical(linked).string()),
+            std::string::npos)
+      << coordinator.err();
+  EXPECT_EQ(read_file("/proc/" + std::to_string(outside.pid) + "/maps").find("cafarm-plugin"), std::string::npos)
+      << "the refusing worker loaded a plug-in";
+  EXPECT_EQ(column(db, "SELECT count(*) FROM results WHERE error IS NULL AND worker_id = 'inside'"),
+            std::vector<std::string>{"20"});
+  EXPECT_EQ(column(db, "SELECT jobs_done FROM workers WHERE worker_id = 'outside'"), std::vector<std::string>{"0"});
+  const store::Store stored(db, store::Store::Mode::read_only);
+  EXPECT_TRUE(stored.inconsistencies(1).empty());
+  EXPECT_EQ(stored.digest(1) + "\n", simulated.out);
 }
 
 // A plug-in that cannot be loaded (another ABI version, no entry symbol) or

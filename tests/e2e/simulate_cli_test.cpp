@@ -2,11 +2,17 @@
 // its JSON on stdout and its exit code.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -143,6 +149,80 @@ TEST(LogicsCli, RefusedTableLeavesNoStore) {
         << command << ": " << run.out;
   }
   EXPECT_FALSE(std::filesystem::exists(db));
+}
+
+}  // namespace
+
+namespace {
+
+std::string scratch_dir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/cafarm-" + name + "-" + std::to_string(getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// Issue 26, item 8: `simulate` streams the jobs, so a sweep of the most jobs
+// a sweep may have (5 x 10^7) runs in flat memory. It held every outcome
+// (8.6 GB within 60 s); under this 2 GB address-space limit it could not
+// start at all. After 5 s of running its peak RSS is far below that.
+TEST(SimulateCli, ASweepOfTheMostJobsRunsInFlatMemory) {
+  const std::string dir = scratch_dir("huge");
+  const std::string sweep = dir + "/huge.toml";
+  {
+    std::ofstream out(sweep);
+    out << "name = \"huge\"\nlogics = [\"none\"]\n[encounters]\ncount = 10000000\nseed = 1\n";
+    for (int c = 0; c < 5; ++c) out << "[[conditions]]\nname = \"c" << c << "\"\n";
+  }
+  cafarm::e2e::Process p = cafarm::e2e::spawn(
+      {"prlimit", "--as=2000000000", CAFARM_BIN, "simulate", "--sweep", sweep, "--digest", "--quiet", "--threads", "2"},
+      dir, "huge");
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  const std::string status = cafarm::e2e::read_file("/proc/" + std::to_string(p.pid) + "/status");
+  const auto at = status.find("VmHWM:");
+  const bool running = at != std::string::npos && waitpid(p.pid, nullptr, WNOHANG) == 0;
+  const long peak_kb = running ? std::stol(status.substr(at + 6)) : -1;
+  kill(p.pid, SIGKILL);
+  waitpid(p.pid, nullptr, 0);
+  ASSERT_TRUE(running) << "simulate of 5 x 10^7 jobs stopped: " << cafarm::e2e::read_file(p.err_path);
+  EXPECT_LT(peak_kb, 300 * 1024) << "peak RSS " << peak_kb << " kB";
+}
+
+// Issue 26, item 8: a store that is not a regular file (a FIFO, whose header
+// read waited for a writer for ever) is refused naming it; merge leaves no output.
+TEST(StoreCli, AFifoOrADirectoryIsRefusedAsAStoreNamingIt) {
+  const std::string dir = scratch_dir("fifo");
+  const std::string fifo = dir + "/part.db", out = dir + "/out.db";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& command : {"merge --db " + out + " " + fifo, "status --db " + fifo, "digest --db " + dir}) {
+    const CliRun r = cafarm::e2e::shell("timeout 30 " + std::string(CAFARM_BIN) + " " + command + " 2>&1");
+    EXPECT_NE(r.exit_code, 0) << command;
+    EXPECT_NE(r.exit_code, 124) << command << ": hung";
+    EXPECT_NE(r.out.find(": not a regular file (a "), std::string::npos) << command << ": " << r.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// Issue 26, item 8: names with terminal escape sequences are printed escaped
+// by `simulate` (its table and a failed job's error), never raw; JSON keeps them as they are.
+TEST(SimulateCli, ControlCharactersInNamesAreEscapedInTheTable) {
+  const std::string dir = scratch_dir("escape");
+  const std::string sweep = dir + "/escape.toml";
+  {
+    std::ofstream out(sweep);
+    out << "name = \"escape\"\nlogics = [\"none\", {name = \"l\\u001b]0;title\\u0007\\u009b2J\", kind = \"none\"}]\n"
+           "[encounters]\ncount = 2\nseed = 1\n[[conditions]]\nname = \"c\\u001b[2J\\r\"\n";
+  }
+  const CliRun table = cafarm("simulate --sweep " + sweep + " --quiet");
+  ASSERT_EQ(table.exit_code, 0) << table.out;
+  EXPECT_EQ(table.out.find('\x1b'), std::string::npos) << table.out;
+  EXPECT_EQ(table.out.find('\r'), std::string::npos) << table.out;
+  EXPECT_EQ(table.out.find("\xc2\x9b"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("c\\e[2J\\r"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("l\\e]0;title\\x07\\u009b2J"), std::string::npos) << table.out;
+  const CliRun json = cafarm("simulate --sweep " + sweep + " --quiet --json");
+  ASSERT_EQ(json.exit_code, 0) << json.out;
+  EXPECT_EQ(nlohmann::json::parse(json.out)["results"][0]["condition"], "c\x1b[2J\r");
 }
 
 }  // namespace

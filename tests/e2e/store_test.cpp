@@ -81,7 +81,7 @@ TEST_F(StoreTest, MetricsViewEqualsTheLibraryMetricsAndResultsAreRecordedOnce) {
   std::mt19937_64 g(42);
   std::vector<OutcomeCounts> counts(4);
   WriteBatch batch;
-  ResultsDigest expected_digest;
+  ResultsDigest expected_digest(sweep_.digest_labels());
   for (std::uint64_t job = 0; job < sweep_.job_count(); ++job) {
     StoredResult r;
     r.job = job;
@@ -658,6 +658,91 @@ TEST_F(StoreV4Test, TotalsThatDisagreeWithTheResultsAreReported) {
   ASSERT_EQ(found.size(), 1u);
   EXPECT_NE(found[0].find("2 (condition, logic) group(s)"), std::string::npos) << found[0];
   EXPECT_NE(found[0].find("(first: cooperative-0 / CAS-30-500)"), std::string::npos) << found[0];
+}
+
+// Issue 26, item 7, the tamper model of docs/farm.md: the digest covers the
+// labels (swapping two logics' names in the logics table, with the stored
+// sweep or without, changes it, as renaming a condition does), an edit of
+// the labels on one side only is named by inconsistencies() (so `digest` and
+// `report` refuse), and a value edited with its totals fixed up (here one no
+// total covers) changes the digest while nothing flags it.
+TEST_F(StoreV4Test, TheDigestCoversTheLabelsAndALabelEditedOnOneSideIsNamed) {
+  std::int64_t id = 0;
+  std::string original;
+  {
+    Store store(path_, Store::Mode::create);
+    id = store.create_campaign(sweep_, {});
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    std::mt19937_64 g(26);
+    write_results(store, id, jobs, 100, [](std::uint64_t) { return false; }, g);
+    ASSERT_TRUE(store.inconsistencies(id).empty());
+    original = store.digest(id);
+    // The rows give the labels the sweep gives in process (simulate --digest).
+    EXPECT_EQ(ResultsDigest(store.digest_labels(id)).hex(), ResultsDigest(sweep_.digest_labels()).hex());
+  }
+  auto state = [&] {
+    const Store store(path_, Store::Mode::read_only);
+    return std::pair{store.digest(id), store.inconsistencies(id)};
+  };
+  auto store_sweep = [&](const Sweep& sweep) {
+    std::string json = sweep_to_json(sweep);
+    std::string quoted;
+    for (char ch : json) quoted += ch == '\'' ? std::string("''") : std::string(1, ch);
+    exec_sql(path_, "UPDATE campaigns SET sweep_json = '" + quoted + "' WHERE campaign_id = " + std::to_string(id));
+  };
+  // The logics table's names swapped (UNIQUE names: through a third one).
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE logics SET name = 'x' WHERE logic_id = 0; "
+                                          "UPDATE logics SET name = 'none' WHERE logic_id = 1; "
+                                          "UPDATE logics SET name = 'CAS-30-500' WHERE logic_id = 0"));
+  {
+    const auto [digest, found] = state();
+    EXPECT_NE(digest, original);
+    ASSERT_EQ(found.size(), 2u);
+    EXPECT_EQ(found[0], "logic 0 is 'CAS-30-500' in the logics table and 'none' in the stored sweep");
+    EXPECT_EQ(found[1], "logic 1 is 'none' in the logics table and 'CAS-30-500' in the stored sweep");
+  }
+  // ... and in the stored sweep too: consistent, and another digest.
+  Sweep swapped = sweep_;
+  std::swap(swapped.logics[0], swapped.logics[1]);
+  ASSERT_NO_FATAL_FAILURE(store_sweep(swapped));
+  {
+    const auto [digest, found] = state();
+    EXPECT_TRUE(found.empty()) << found.front();
+    EXPECT_NE(digest, original);
+  }
+  // Back as it was: the digest is the original again.
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE logics SET name = 'x' WHERE logic_id = 0; "
+                                          "UPDATE logics SET name = 'CAS-30-500' WHERE logic_id = 1; "
+                                          "UPDATE logics SET name = 'none' WHERE logic_id = 0"));
+  ASSERT_NO_FATAL_FAILURE(store_sweep(sweep_));
+  EXPECT_EQ(state().first, original);
+  // A condition renamed in the stored sweep alone, then in its row too.
+  Sweep renamed = sweep_;
+  renamed.conditions[1].name = "noisy-2";
+  ASSERT_NO_FATAL_FAILURE(store_sweep(renamed));
+  {
+    const auto [digest, found] = state();
+    EXPECT_EQ(digest, original);  // the rows are what the digest reads, and they say noisy-1 ...
+    ASSERT_EQ(found.size(), 1u);  // ... so the stored sweep's other name is named
+    EXPECT_EQ(found[0], "condition 1 is 'noisy-1' in the conditions table and 'noisy-2' in the stored sweep");
+  }
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE conditions SET name = 'noisy-2' WHERE condition_id = 1"));
+  {
+    const auto [digest, found] = state();
+    EXPECT_TRUE(found.empty()) << found.front();
+    EXPECT_NE(digest, original);
+  }
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE conditions SET name = 'noisy-1' WHERE condition_id = 1"));
+  ASSERT_NO_FATAL_FAILURE(store_sweep(sweep_));
+  EXPECT_EQ(state().first, original);
+  // A separation no total covers, edited: consistent, but not the same digest.
+  ASSERT_NO_FATAL_FAILURE(exec_sql(path_, "UPDATE results SET min_horizontal_m = min_horizontal_m + 1 WHERE job = 7"));
+  {
+    const auto [digest, found] = state();
+    EXPECT_TRUE(found.empty()) << found.front();
+    EXPECT_NE(digest, original);
+  }
 }
 
 }  // namespace

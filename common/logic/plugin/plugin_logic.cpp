@@ -4,7 +4,11 @@
 #include "logic/plugin/plugin_logic.hpp"
 
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <openssl/evp.h>
 
@@ -12,9 +16,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
+#include <vector>
 
 #include <cafarm/logic_plugin.h>
 
@@ -28,12 +36,24 @@ namespace {
   throw std::runtime_error("plug-in " + path + ": " + what);
 }
 
+// A loaded plug-in: the process's own copy of the file (a memfd), so that the
+// file being rewritten in place under a running worker cannot change or
+// truncate the mapped code (issue 26, item 8: that was a SIGBUS).
 struct Library {
   std::string path, sha256;
+  std::string load_name;  // /proc/self/fd/<fd> of the copy, dlopen's name for it
+  int fd = -1;
   void* handle = nullptr;
   const cafarm_logic_plugin* table = nullptr;
   ~Library() {
     if (handle != nullptr) dlclose(handle);
+    // An object that stays resident (C++ unique symbols) keeps its name: its
+    // descriptor stays open so no later copy gets the same /proc/self/fd name.
+    if (void* still = fd >= 0 ? dlopen(load_name.c_str(), RTLD_NOW | RTLD_NOLOAD) : nullptr; still != nullptr) {
+      dlclose(still);
+      return;
+    }
+    if (fd >= 0) close(fd);
   }
 };
 
@@ -55,12 +75,38 @@ FileIdentity identity_of(const std::string& path) {
                       st.st_ctim.tv_nsec};
 }
 
-std::shared_ptr<Library> open_library(const std::string& path, const std::string& sha256) {
+std::string sha256_of(const std::string& bytes) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  if (EVP_Digest(bytes.data(), bytes.size(), md, &length, EVP_sha256(), nullptr) != 1)
+    throw std::runtime_error("cannot compute SHA-256");
+  return hex_text(md, length);
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, std::string("cannot read the file: ") + std::strerror(errno));
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) fail(path, "reading the file failed");
+  return bytes;
+}
+
+// Loads the bytes read from `path` (which hash to `sha256`) from a copy of
+// this process's own: the code that runs is the code that was hashed.
+std::shared_ptr<Library> open_library(const std::string& path, const std::string& bytes, const std::string& sha256) {
   auto lib = std::make_shared<Library>();
   lib->path = path;
   lib->sha256 = sha256;
+  lib->fd = memfd_create(("cafarm-plugin-" + sha256.substr(0, 12)).c_str(), MFD_CLOEXEC);
+  if (lib->fd < 0) fail(path, std::string("cannot make a private copy (memfd_create): ") + std::strerror(errno));
+  for (std::size_t written = 0; written < bytes.size();) {
+    const ssize_t n = write(lib->fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0) fail(path, std::string("cannot make a private copy: ") + std::strerror(errno));
+    written += static_cast<std::size_t>(n);
+  }
+  lib->load_name = "/proc/self/fd/" + std::to_string(lib->fd);
   dlerror();
-  lib->handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  lib->handle = dlopen(lib->load_name.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (lib->handle == nullptr) {
     const char* e = dlerror();
     fail(path, std::string("dlopen failed: ") + (e != nullptr ? e : "unknown error"));
@@ -103,21 +149,59 @@ std::map<std::string, CacheEntry>& cache() {
   return entries;
 }
 
+// The directories a worker was started with (--plugin-dir), each resolved;
+// none set: every path is allowed.
+std::optional<std::vector<std::string>>& allowed_directories() {
+  static std::optional<std::vector<std::string>> dirs;
+  return dirs;
+}
+
+std::string resolved(const std::string& path) {
+  char buffer[PATH_MAX];
+  if (realpath(path.c_str(), buffer) == nullptr) fail(path, std::string("cannot resolve the path: ") + std::strerror(errno));
+  return buffer;
+}
+
+// `path` resolved (symbolic links and ".." followed), refused unless it lies in an allowed directory.
+std::string allowed_file(const std::string& path) {
+  const auto& dirs = allowed_directories();
+  if (!dirs) return path;
+  auto rule = [&] {
+    std::string list;
+    for (const std::string& d : *dirs) list += (list.empty() ? "" : ", ") + d;
+    return " (this worker loads plug-ins only from the directories it was started with, --plugin-dir: " +
+           (list.empty() ? std::string("none given") : list) + "; docs/plugins.md)";
+  };
+  std::string file;
+  try {
+    file = resolved(path);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(e.what() + rule());
+  }
+  for (const std::string& d : *dirs)
+    if (file.size() > d.size() && file.compare(0, d.size(), d) == 0 && (d == "/" || file[d.size()] == '/')) return file;
+  fail(path, "refused: " + file + " is not in a plug-in directory of this worker" + rule());
+}
+
 // The loaded library of `path`, its hash checked against `expected_sha256` (if given).
 std::shared_ptr<Library> acquire(const std::string& path, const std::string& expected_sha256) {
   const std::lock_guard<std::mutex> lock(cache_mutex);
-  const FileIdentity identity = identity_of(path);
+  const std::string file = allowed_file(path);
+  const FileIdentity identity = identity_of(file);
   auto [it, fresh] = cache().try_emplace(path);
   CacheEntry& entry = it->second;
+  std::optional<std::string> bytes;
   if (fresh || !(entry.identity == identity)) {
     const bool replaced = !fresh && entry.library != nullptr;
+    const std::string old_name = replaced ? entry.library->load_name : std::string();
     entry.library.reset();  // the old build, unloaded once its last instance is gone
-    entry.sha256 = file_sha256(path);
+    bytes = read_bytes(file);
+    entry.sha256 = sha256_of(*bytes);
     entry.identity = identity;
     if (replaced) {
-      // dlopen finds a resident object by its name: the old copy, still in use
-      // or not unloadable (C++ unique symbols), would come back for the new file.
-      if (void* still = dlopen(path.c_str(), RTLD_NOW | RTLD_NOLOAD); still != nullptr) {
+      // An old build that could not be unloaded (C++ unique symbols) would
+      // lend the new one its definitions of them.
+      if (void* still = dlopen(old_name.c_str(), RTLD_NOW | RTLD_NOLOAD); still != nullptr) {
         dlclose(still);
         fail(path, "the file changed since this process loaded it and the old build is still loaded: restart this "
                    "process to load the new one");
@@ -127,7 +211,15 @@ std::shared_ptr<Library> acquire(const std::string& path, const std::string& exp
   if (!expected_sha256.empty() && entry.sha256 != expected_sha256)
     fail(path, "SHA-256 mismatch: the campaign expects " + expected_sha256 + ", this host's file has " + entry.sha256 +
                    " (another build of the plug-in; install the campaign's build here, docs/plugins.md)");
-  if (entry.library == nullptr) entry.library = open_library(path, entry.sha256);
+  if (entry.library == nullptr) {
+    if (!bytes) bytes = read_bytes(file);
+    // The bytes loaded are the bytes hashed: a file rewritten since the stat above is refused, not loaded unchecked.
+    if (const std::string sha = sha256_of(*bytes); sha != entry.sha256) {
+      entry = CacheEntry{};
+      fail(path, "the file changed while it was read (its SHA-256 is now " + sha + "): try again once it is installed");
+    }
+    entry.library = open_library(path, *bytes, entry.sha256);
+  }
   return entry.library;
 }
 
@@ -242,26 +334,18 @@ class PluginLogic : public CollisionAvoidanceLogic {
 
 }  // namespace
 
-std::string file_sha256(const std::string& path) {
-  FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) fail(path, std::string("cannot read the file: ") + std::strerror(errno));
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  if (ctx == nullptr || EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) != 1) {
-    EVP_MD_CTX_free(ctx);
-    std::fclose(f);
-    throw std::runtime_error("cannot initialise SHA-256");
+std::string file_sha256(const std::string& path) { return sha256_of(read_bytes(path)); }
+
+void restrict_plugin_directories(const std::vector<std::string>& directories) {
+  std::vector<std::string> dirs;
+  for (const std::string& d : directories) {
+    struct stat st {};
+    if (stat(d.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+      throw std::runtime_error("--plugin-dir " + d + ": not a directory");
+    dirs.push_back(resolved(d));
   }
-  unsigned char buffer[1 << 16];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) EVP_DigestUpdate(ctx, buffer, n);
-  const bool read_error = std::ferror(f) != 0;
-  std::fclose(f);
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_DigestFinal_ex(ctx, md, &length);
-  EVP_MD_CTX_free(ctx);
-  if (read_error) fail(path, "reading the file failed");
-  return hex_text(md, length);
+  const std::lock_guard<std::mutex> lock(cache_mutex);
+  allowed_directories() = std::move(dirs);
 }
 
 std::unique_ptr<CollisionAvoidanceLogic> make_plugin_logic(const std::string& path, const std::string& parameters_json,

@@ -85,7 +85,7 @@ TEST(Metrics, FeaturesCountOnlyAlertedEncounters) {
 
 TEST(Digest, DependsOnValuesAndOrderOnly) {
   auto digest_of = [](const std::vector<JobResult>& rs) {
-    ResultsDigest d;
+    ResultsDigest d(DigestLabels{});
     for (std::size_t i = 0; i < rs.size(); ++i) d.add(i, rs[i]);
     return d.hex();
   };
@@ -101,6 +101,67 @@ TEST(Digest, DependsOnValuesAndOrderOnly) {
   JobResult r = result(Outcome::la);
   r.min_vertical_m = 0.1 + 0.2;
   EXPECT_EQ(nlohmann::json::parse(canonical_result(r)).get<JobResult>(), r);
+}
+
+// Issue 26, item 7: the digest covers what labels the results (the version
+// 2 text): two logics' names swapped, a condition renamed, a parameter, the
+// seed or the step changed each give another digest; where a plug-in's file
+// is installed does not.
+TEST(Digest, CoversTheNamesAndResolvedParametersOfEveryLabel) {
+  DigestLabels labels;
+  labels.seed = 1;
+  labels.encounter_count = 2;
+  labels.step_s = 0.1;
+  labels.conditions = {{"cooperative-0", false, false, 0.0, false, false, nlohmann::json::object()},
+                       {"noisy-1", false, true, 1.0, false, false, nlohmann::json::object()}};
+  labels.logics = {DigestLabels::logic("none", "none", nlohmann::json::object()),
+                   DigestLabels::logic("CAS-30-500", "baseline", {{"detection.time_threshold_s", 30.0}})};
+  const std::vector<JobResult> results{result(Outcome::cr), result(Outcome::cd), result(Outcome::fa),
+                                       result(Outcome::md), result(Outcome::cr), result(Outcome::la),
+                                       result(Outcome::in), result(Outcome::cd)};
+  auto digest_of = [&](const DigestLabels& l) {
+    ResultsDigest d(l);
+    for (std::size_t i = 0; i < results.size(); ++i) d.add(i, results[i]);
+    return d.hex();
+  };
+  const std::string base = digest_of(labels);
+  EXPECT_EQ(base, digest_of(labels));
+  std::vector<std::pair<std::string, DigestLabels>> edits;
+  DigestLabels swapped = labels;
+  std::swap(swapped.logics[0].name, swapped.logics[1].name);
+  edits.emplace_back("logic names swapped", swapped);
+  DigestLabels renamed = labels;
+  renamed.conditions[1].name = "noisy-2";
+  edits.emplace_back("condition renamed", renamed);
+  DigestLabels level = labels;
+  level.conditions[1].noise_level = 2.0;
+  edits.emplace_back("noise level", level);
+  DigestLabels parameter = labels;
+  parameter.logics[1].parameters["detection.time_threshold_s"] = 15.0;
+  edits.emplace_back("logic parameter", parameter);
+  DigestLabels seed = labels;
+  seed.seed = 2;
+  edits.emplace_back("seed", seed);
+  DigestLabels step = labels;
+  step.step_s = 0.05;
+  edits.emplace_back("step", step);
+  // A name cannot pass for another field: each label line is one JSON array.
+  DigestLabels tabbed = labels;
+  tabbed.logics[0].name = "none\tnone";
+  edits.emplace_back("a tab in a name", tabbed);
+  for (const auto& [what, edited] : edits) EXPECT_NE(digest_of(edited), base) << what;
+  // A plug-in's path is left out, its SHA-256 and parameters are covered.
+  const nlohmann::json here = {{"path", "/opt/a/p.so"}, {"sha256", "ab"}, {"parameters", {{"k", 1}}}};
+  nlohmann::json there = here;
+  there["path"] = "/srv/b/p.so";
+  nlohmann::json other_build = here;
+  other_build["sha256"] = "cd";
+  DigestLabels a = labels, b = labels, c = labels;
+  a.logics[0] = DigestLabels::logic("mine", "plugin", here);
+  b.logics[0] = DigestLabels::logic("mine", "plugin", there);
+  c.logics[0] = DigestLabels::logic("mine", "plugin", other_build);
+  EXPECT_EQ(digest_of(a), digest_of(b));
+  EXPECT_NE(digest_of(a), digest_of(c));
 }
 
 // canonical_result writes the text directly; it must be, byte for byte, the

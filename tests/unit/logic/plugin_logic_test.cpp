@@ -132,6 +132,84 @@ TEST(PluginLogic, AReplacedFileIsHashedAndLoadedAgain) {
   alive.reset();
 }
 
+// Issue 26, item 3: once restricted (a worker's --plugin-dir), a plug-in
+// loads only from a file inside those directories, its path resolved first:
+// a file elsewhere, ".." out of the directory and a symbolic link pointing
+// out are refused naming the rule; inside, the same file loads. (In a child
+// process: the restriction is for the rest of the process.)
+TEST(PluginLogic, OnlyFilesInsideThePluginDirectoriesLoadOnceRestricted) {
+  const auto allowed = scratch("allowed"), elsewhere = scratch("elsewhere");
+  std::filesystem::create_directories(allowed);
+  std::filesystem::create_directories(elsewhere);
+  std::filesystem::copy_file(kPlugin, allowed / "p.so", std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(kPlugin, elsewhere / "p.so", std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::remove(allowed / "link.so");
+  std::filesystem::create_symlink(elsewhere / "p.so", allowed / "link.so");
+  std::filesystem::create_directories(scratch("allowed-not"));
+  std::filesystem::copy_file(kPlugin, scratch("allowed-not") / "p.so", std::filesystem::copy_options::overwrite_existing);
+  const std::string sha = file_sha256(kPlugin);
+  EXPECT_EXIT(
+      {
+        int failures = 0;
+        auto expect_refused = [&](const std::string& path) {
+          const std::string e = error_of([&] { make_plugin_logic(path, "{}", sha); });
+          if (e.find("is not in a plug-in directory of this worker (this worker loads plug-ins only from the "
+                     "directories it was started with, --plugin-dir: " +
+                     std::filesystem::canonical(allowed).string() + "; docs/plugins.md)") == std::string::npos) {
+            std::fprintf(stderr, "not refused as expected: %s: %s\n", path.c_str(), e.c_str());
+            ++failures;
+          }
+        };
+        restrict_plugin_directories({allowed.string()});
+        expect_refused((elsewhere / "p.so").string());
+        expect_refused((allowed / ".." / "elsewhere" / "p.so").string());
+        expect_refused((allowed / "link.so").string());
+        expect_refused((scratch("allowed-not") / "p.so").string());  // a name that only starts like the directory
+        if (const std::string e = error_of([&] { make_plugin_logic((allowed / "p.so").string(), "{}", sha); });
+            !e.empty()) {
+          std::fprintf(stderr, "refused inside the directory: %s\n", e.c_str());
+          ++failures;
+        }
+        restrict_plugin_directories({});  // none given: no plug-in at all
+        const std::string none = error_of([&] { make_plugin_logic((allowed / "p.so").string(), "{}", sha); });
+        if (none.find("--plugin-dir: none given") == std::string::npos) {
+          std::fprintf(stderr, "loaded with no directory: %s\n", none.c_str());
+          ++failures;
+        }
+        std::exit(failures == 0 ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "");
+  EXPECT_NE(error_of([] { restrict_plugin_directories({"/nonexistent/plugins"}); }).find(
+                "--plugin-dir /nonexistent/plugins: not a directory"),
+            std::string::npos);
+}
+
+// Issue 26, item 8: a file rewritten in place (truncated, then other bytes:
+// `cp` onto it) under a process that loaded it changes nothing that is
+// loaded: the process runs its own copy of the bytes it hashed. (Mapped from
+// the file itself, the next call into it was a SIGBUS.)
+TEST(PluginLogic, AFileRewrittenInPlaceAfterLoadingLeavesTheLoadedCodeAlone) {
+  const auto path = scratch("in-place.so");
+  std::filesystem::copy_file(kPlugin, path, std::filesystem::copy_options::overwrite_existing);
+  const std::string sha = file_sha256(path.string());
+  EXPECT_EXIT(
+      {
+        JobSpec spec = plugin_job(3);
+        spec.plugin->path = path.string();
+        spec.plugin->sha256 = sha;
+        const JobResult before = run_job(spec);
+        auto alive = make_plugin_logic(path.string(), "{}", sha);
+        { std::ofstream(path, std::ios::binary | std::ios::trunc) << "not a plug-in any more"; }
+        alive.reset();  // the plug-in's destroy(): code of the loaded file
+        // A job of the pinned build now fails (the file is another), loudly.
+        const std::string e = error_of([&] { run_job(spec); });
+        std::exit(e.find("SHA-256 mismatch") != std::string::npos && before.outcome == run_job(plugin_job(3)).outcome
+                      ? 0
+                      : 1);
+      },
+      ::testing::ExitedWithCode(0), "");
+}
+
 TEST(PluginSpec, JobSpecJsonCarriesThePluginOnlyWhenThereIsOne) {
   JobSpec builtin;
   builtin.logic = "CAS-30-500";

@@ -55,7 +55,7 @@ TEST(LogicTables, TableOfAShorthandGivesTheShorthandsJobSpecs) {
     EXPECT_EQ(by_table.logics[0].kind, "") << c.shorthand << ": stored as the shorthand";
     EXPECT_EQ(job_json(by_name, 3), job_json(by_table, 3)) << c.shorthand;
     EXPECT_EQ(sweep_to_json(by_name), sweep_to_json(by_table)) << c.shorthand;
-    EXPECT_TRUE(by_table.digest_parameter_lines().empty()) << c.shorthand;
+    EXPECT_EQ(ResultsDigest(by_table.digest_labels()).hex(), ResultsDigest(by_name.digest_labels()).hex()) << c.shorthand;
   }
 }
 
@@ -80,9 +80,13 @@ TEST(LogicTables, ALabelledTableGivesTheShorthandsResults) {
     alerts += outcomes[i].result.alert;
   }
   EXPECT_GT(alerts, 0);  // the comparison covers the logic's resolutions, not only silence
-  // The digest covers the table's resolved parameters; a sweep of shorthands has no such line.
-  ASSERT_EQ(s.digest_parameter_lines().size(), 1u);
-  EXPECT_NE(s.digest_parameter_lines()[0].find("\"detection.distance_threshold_m\":152.4"), std::string::npos);
+  // The digest covers every logic's name and resolved parameters.
+  const DigestLabels labels = s.digest_labels();
+  ASSERT_EQ(labels.logics.size(), 2u);
+  EXPECT_EQ(labels.logics[1].name, "reactive");
+  EXPECT_EQ(labels.logics[1].kind, "baseline");
+  EXPECT_NE(labels.logics[1].parameters.dump().find("\"detection.distance_threshold_m\":152.4"), std::string::npos);
+  EXPECT_EQ(labels.logics[0].parameters, labels.logics[1].parameters);
 }
 
 TEST(LogicTables, KeysAreGivenInTheirUnitsAndStoredInSi) {
@@ -181,8 +185,8 @@ TEST(LogicTables, ConditionsTakeSurveillanceAndIntruderParameters) {
   EXPECT_TRUE(j.contains("surveillance") && j.contains("intruder"));
   EXPECT_EQ(j.get<ConditionSpec>(), c);
   EXPECT_EQ(sweep_from_json(sweep_to_json(s)).conditions, s.conditions);
-  EXPECT_EQ(s.digest_parameter_lines().size(), 1u);
-  EXPECT_TRUE(plain.digest_parameter_lines().empty());
+  EXPECT_EQ(s.digest_labels().conditions.at(0).parameters, c.resolved_parameters());
+  EXPECT_NE(s.digest_labels().conditions.at(0).parameters, plain.digest_labels().conditions.at(0).parameters);
   // Noisier measurements change what the logic sees, and so some result of 20 encounters.
   const Sweep noisy = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]", 20, "noise_level = 1\nsurveillance.sigma_north_ft = 400"),
                                   "t.toml");
