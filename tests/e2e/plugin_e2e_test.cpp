@@ -221,7 +221,9 @@ TEST_F(PluginE2E, AWorkerLoadsPluginsOnlyFromItsPluginDirectories) {
       << "the refusing worker loaded a plug-in";
   EXPECT_EQ(column(db, "SELECT count(*) FROM results WHERE error IS NULL AND worker_id = 'inside'"),
             std::vector<std::string>{"20"});
-  EXPECT_EQ(column(db, "SELECT jobs_done FROM workers WHERE worker_id = 'outside'"), std::vector<std::string>{"0"});
+  // Every job the refusing worker was given, it failed.
+  EXPECT_EQ(column(db, "SELECT jobs_failed > 0 AND jobs_failed = jobs_done FROM workers WHERE worker_id = 'outside'"),
+            std::vector<std::string>{"1"});
   const store::Store stored(db, store::Store::Mode::read_only);
   EXPECT_TRUE(stored.inconsistencies(1).empty());
   EXPECT_EQ(stored.digest(1) + "\n", simulated.out);
