@@ -83,18 +83,27 @@ TEST(SimulateCli, BadArgumentsNameTheFlagAndExitNonZero) {
 }
 
 // --plugin runs a plug-in logic in process: the test plug-in passes the
-// nominal command through, so its digest is the unequipped run's at any
-// thread count; a plug-in that refuses its parameters stops simulate with
-// the plug-in's message, exit 1.
+// nominal command through, so its results are the unequipped run's, and its
+// digest is the same at any thread count (and another under another name:
+// the digest covers the labels); a plug-in that refuses its parameters
+// stops simulate with the plug-in's message, exit 1.
 TEST(SimulateCli, PluginFlagRunsAPluginLogic) {
   const std::string plugin = std::string(CAFARM_TEST_PLUGIN_DIR) + "/libcafarm_test_plugin.so";
-  const CliRun none = cafarm("simulate --encounters 30 --logic none --digest --quiet");
-  const CliRun one = cafarm("simulate --encounters 30 --plugin " + plugin + " --digest --quiet");
-  const CliRun two = cafarm("simulate --encounters 30 --plugin " + plugin + " --logic pass --threads 2 --digest --quiet");
+  const CliRun none = cafarm("simulate --encounters 30 --logic none --json --quiet");
+  const CliRun as_json = cafarm("simulate --encounters 30 --plugin " + plugin + " --json --quiet");
   ASSERT_EQ(none.exit_code, 0) << none.out;
+  ASSERT_EQ(as_json.exit_code, 0) << as_json.out;
+  nlohmann::json unequipped = nlohmann::json::parse(none.out), passed = nlohmann::json::parse(as_json.out);
+  EXPECT_EQ(passed["logic"], "libcafarm_test_plugin");  // the file's name
+  unequipped.erase("logic");
+  passed.erase("logic");
+  EXPECT_EQ(passed, unequipped);
+  const CliRun one = cafarm("simulate --encounters 30 --plugin " + plugin + " --digest --quiet");
+  const CliRun two = cafarm("simulate --encounters 30 --plugin " + plugin + " --threads 2 --digest --quiet");
+  const CliRun named = cafarm("simulate --encounters 30 --plugin " + plugin + " --logic pass --digest --quiet");
   ASSERT_EQ(one.exit_code, 0) << one.out;
-  EXPECT_EQ(one.out, none.out);
-  EXPECT_EQ(two.out, none.out);
+  EXPECT_EQ(two.out, one.out);
+  EXPECT_NE(named.out, one.out);
   const CliRun refused = cafarm("simulate --encounters 3 --plugin " + plugin + " --plugin-parameters '{\"refuse\":true}'");
   EXPECT_EQ(refused.exit_code, 1) << refused.out;
   EXPECT_NE(refused.out.find("create() refused the parameters {\"refuse\":true}: parameter 'refuse' is true"),

@@ -4,7 +4,6 @@
 #include "logic/plugin/plugin_logic.hpp"
 
 #include <dlfcn.h>
-#include <fcntl.h>
 #include <limits.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
