@@ -387,7 +387,8 @@ TEST_F(FarmE2E, TwoRunsOnOneDomainNeverShareWorkers) {
 // inside the write transaction that creates, so one wins and every other
 // refuses with the `resume` hint (before: two campaigns in 1 of 8 trials).
 TEST_F(FarmE2E, ConcurrentCreatorsOfOneNewStoreMakeOneCampaign) {
-  const std::string s = sweep("race", 20, "\"none\"");
+  // Enough encounters that the creating transaction (their rows and the job rows) takes a while.
+  const std::string s = sweep("race", 5000, "\"none\"");
   constexpr int kCreators = 8;
   for (int trial = 0; trial < 6; ++trial) {
     const std::string db = path("race-" + std::to_string(trial) + ".db");
@@ -419,7 +420,7 @@ TEST_F(FarmE2E, ConcurrentCreatorsOfOneNewStoreMakeOneCampaign) {
         continue;
       }
       EXPECT_NE(status[k], 0) << "trial " << trial << ": a second creator made a campaign";
-      EXPECT_NE(creators[k]->err().find("unfinished (0 of 20 jobs): continue it with `cafarm resume --db " + db),
+      EXPECT_NE(creators[k]->err().find("unfinished (0 of 5000 jobs): continue it with `cafarm resume --db " + db),
                 std::string::npos)
           << "trial " << trial << ": " << creators[k]->err();
     }
