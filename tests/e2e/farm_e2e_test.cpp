@@ -316,6 +316,10 @@ TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
     const std::string html = read_file(html_file);
     for (const char* part : {"<!DOCTYPE html>", "id=\"provenance\"", "id=\"metric-table\"", "No job failed.", "created by"})
       EXPECT_NE(html.find(part), std::string::npos) << c.name << ": " << part;
+    // The emergencies come after the figures, folded (issue 27 item 4: 8 rows per configuration pushed them down).
+    const std::size_t emergencies = html.find("<h2>Emergencies");
+    EXPECT_LT(html.find("id=\"figure-nmac-composition\""), emergencies) << c.name;
+    EXPECT_NE(html.find("<details><summary>Pr(NM | E)", emergencies), std::string::npos) << c.name;
     EXPECT_NE(html.find(digest(db)), std::string::npos) << c.name << ": the results digest is in the provenance";
     // Self-contained: every src is inline data, nothing refers to the network.
     for (std::size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1))
@@ -346,6 +350,25 @@ TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
                                 "print(float(a[..., :3].std()))\" " + shot);
     ASSERT_EQ(pixels.exit_code, 0) << pixels.out;
     EXPECT_GT(std::stod(pixels.out), 0.05) << c.name << ": the screenshot is blank";
+    // Issue 27 item 4: at 1400 px the metric table fits the page (no column
+    // behind a scrollbar): a copy of the report with a probe script that
+    // records the table box's widths, read back from the DOM Chromium dumps.
+    const std::string probe_file = path(c.name + "-probe.html");
+    std::string probe = html;
+    probe.insert(probe.rfind("</body>"),
+                 "<script>const box = document.getElementById('metric-table').parentElement;"
+                 "document.body.setAttribute('data-widths', box.scrollWidth + ' ' + box.clientWidth);</script>");
+    write_file(probe_file, probe);
+    const CliRun dom = shell("chromium --headless --no-sandbox --disable-gpu --window-size=1400,900 --dump-dom file://" +
+                             probe_file + " 2>/dev/null");
+    ASSERT_EQ(dom.exit_code, 0) << dom.out.substr(0, 500);
+    const std::size_t at = dom.out.find("data-widths=\"");
+    ASSERT_NE(at, std::string::npos) << c.name << ": no probe result in " << dom.out.substr(0, 300);
+    std::istringstream widths(dom.out.substr(at + 13));
+    int scroll_width = 0, client_width = 0;
+    widths >> scroll_width >> client_width;
+    EXPECT_GT(client_width, 1000) << c.name;
+    EXPECT_LE(scroll_width, client_width) << c.name << ": the metric table is wider than the page at 1400 px";
   }
   if (!chromium) GTEST_SKIP() << "chromium is not installed (deploy/install-deps.sh installs it): the report was checked, not opened";
 }

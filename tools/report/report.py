@@ -27,6 +27,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.transforms  # noqa: E402
 
 # The thesis's error bars on the curves against the noise level (§4.4.2):
 # the standard deviation of the metric over 4 random subsets of the
@@ -165,24 +166,41 @@ def label_rows(ax, rows):
 
 
 def figure_composition(campaign):
-    """NMACs split into missed detection, induced and unresolved (Figure 4.8 style)."""
+    """NMACs split into missed detection, induced and unresolved (Figure 4.8
+    style), the unequipped runs and the equipped logics each on a scale of
+    their own (a few equipped NMACs beside a thousand unequipped ones would
+    not show on one), every total with the Wilson 95 % interval of its count."""
     rows = bar_rows(campaign, lambda m: m["n"] > 0)
     if not rows:
         return None
-    fig, (ax,) = horizontal_figure(rows, 1)
-    left = [0.0] * len(rows)
-    for key, name, colour in (("md", "missed detection (MD)", "#4c72b0"), ("in", "induced (IN)", "#dd8452"),
-                              ("la", "unresolved, late alert (LA)", "#c44e52")):
-        values = [m[key] for _, _, m in rows]
-        ax.barh(range(len(rows)), values, left=left, label=name, color=colour)
-        left = [a + b for a, b in zip(left, values)]
-    for i, total in enumerate(left):
-        ax.text(total, i, f" {total:g}", va="center", fontsize=8)
-    ax.set_xlim(0, max(left + [1]) * 1.12)
-    label_rows(ax, rows)
-    ax.set_xlabel("NMAC count")
-    ax.set_title("NMAC composition by condition and logic")
-    fig.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
+    groups = [g for g in ([r for r in rows if r[1] == "none"], [r for r in rows if r[1] != "none"]) if g]
+    height = sum(0.32 * len(g) + 1.1 for g in groups) + 0.6
+    fig, axes = plt.subplots(len(groups), 1, figsize=(8.2, max(2.8, height)), squeeze=False,
+                             gridspec_kw={"height_ratios": [len(g) + 2 for g in groups]})
+    for ax, group in zip(axes[:, 0], groups):
+        left = [0.0] * len(group)
+        for key, name, colour in (("md", "missed detection (MD)", "#4c72b0"), ("in", "induced (IN)", "#dd8452"),
+                                  ("la", "unresolved, late alert (LA)", "#c44e52")):
+            values = [m[key] for _, _, m in group]
+            ax.barh(range(len(group)), values, left=left, label=name, color=colour)
+            left = [a + b for a, b in zip(left, values)]
+        # The count's interval: N times the Wilson interval of Pr(NMAC).
+        lo = [max(0.0, t - m["pr_nmac_ci95_lo"] * m["n"]) for t, (_, _, m) in zip(left, group)]
+        hi = [max(0.0, m["pr_nmac_ci95_hi"] * m["n"] - t) for t, (_, _, m) in zip(left, group)]
+        ax.errorbar(left, range(len(group)), xerr=[lo, hi], fmt="none", ecolor="0.15", capsize=3, linewidth=1)
+        top = max([t + h for t, h in zip(left, hi)] + [1.0])
+        for i, total in enumerate(left):
+            ax.text(total + hi[i], i, f"  {total:g}", va="center", fontsize=8)
+        ax.set_xlim(0, top * 1.18)
+        label_rows(ax, group)
+        unequipped = group[0][1] == "none"
+        ax.set_xlabel("NMAC count (bars: Wilson 95 % interval of the count)")
+        ax.set_title("unequipped runs (no logic)" if unequipped else "equipped runs: each logic's NMACs, own scale",
+                     fontsize=10)
+    fig.suptitle("NMAC composition by condition and logic")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
+    fig.tight_layout()
     return fig
 
 
@@ -203,7 +221,9 @@ def figure_rates(campaign):
                            (axes[1], "pr_sc", "Pr(SC): alerted runs with a secondary conflict")):
         ax.barh(range(len(rows)), [m[key] for _, _, m in rows], xerr=interval_errors([m for _, _, m in rows], key), color="#55a868",
                 ecolor="0.2", capsize=2)
-        ax.set_xlim(0, 1)
+        # Scaled to the data (a Pr(SC) of 0.005 is a sliver on [0, 1]); never beyond 1.
+        top = max([m[key + "_ci95_hi"] or 0.0 for _, _, m in rows] + [1e-3])
+        ax.set_xlim(0, min(1.0, top * 1.15))
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("probability (Wilson 95 % interval)")
     label_rows(axes[0], rows)
@@ -216,13 +236,16 @@ def figure_feedback(campaign):
     if not rows:
         return None
     fig, axes = horizontal_figure(rows, 2)
-    for ax, key, title in ((axes[0], "e_ava", "E(ava): feedback availability"),
-                           (axes[1], "e_err", "E(err): feedback error")):
+    for ax, key, title, unit in (
+            (axes[0], "e_ava", "E(ava): feedback availability (eq. 4.3.1)",
+             "share of the resolution's steps with the intruder in the FOR [-]"),
+            (axes[1], "e_err", "E(err): feedback error (eq. 4.3.2-4.3.4)",
+             "NRMSE [-]: RMS estimate error / range of the true state")):
         sds = [campaign.subset_sd(c, l, key) or 0.0 for c, l, _ in rows]
         ax.barh(range(len(rows)), [m[key] for _, _, m in rows], xerr=sds, color="#8172b2", ecolor="0.2", capsize=2)
         ax.set_title(title, fontsize=10)
-        ax.set_xlabel(f"mean over alerted runs (bars: SD over {SUBSETS} subsets)" if campaign.has_subsets
-                      else "mean over alerted runs")
+        ax.set_xlabel(f"{unit}\nmean over alerted runs (bars: SD over {SUBSETS} subsets)" if campaign.has_subsets
+                      else f"{unit}\nmean over alerted runs")
     axes[0].set_xlim(0, 1.05)
     label_rows(axes[0], rows)
     return fig
@@ -249,16 +272,31 @@ def grid(n, width=3):
     return fig, flat[:n]
 
 
+# Distinct markers and line styles per series, so that series with equal
+# values stay apart in print and for colour-blind readers.
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*")
+LINESTYLES = ("-", "--", "-.", ":")
+
+
+def series_label(members):
+    """The legend text of a SOC series: its logics' full names, in the order
+    the line joins them (a CAS-<t>-<d> family by d); members: {d: logic}."""
+    return ", ".join(members[d] for d in sorted(members))
+
+
 def figure_soc(campaign):
     """RR against Pr(UA) per condition (Figure 4.4), Wilson intervals on both axes;
-    the CAS-<t>-<d> logics of one time threshold joined in order of d."""
+    the CAS-<t>-<d> logics of one time threshold joined in order of d. Each
+    series has its own marker and line style and is shifted by a few points on
+    the page (not in the data), so that equal values do not hide each other."""
     logics = [l for l in campaign.logics if l != "none"]
     if len(logics) < 2:
         return None
     conditions = [c["name"] for c in campaign.conditions]
     fig, axes = grid(len(conditions))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    handles = {}
+    handles, members = {}, {}
+    keys = list(dict.fromkeys(f"CAS-{parse_cas(l)[0]:g}-*" if parse_cas(l) else l for l in logics))
     for ax, condition in zip(axes, conditions):
         series = {}
         for logic in logics:
@@ -267,14 +305,19 @@ def figure_soc(campaign):
                 continue
             cas = parse_cas(logic)
             key = f"CAS-{cas[0]:g}-*" if cas else logic
-            series.setdefault(key, []).append((cas[1] if cas else 0.0, m))
-        for i, (key, points) in enumerate(series.items()):
+            series.setdefault(key, []).append((cas[1] if cas else 0.0, m, logic))
+        for key, points in series.items():
+            i = keys.index(key)
             points.sort(key=lambda p: p[0])
-            ms = [m for _, m in points]
+            ms = [m for _, m, _ in points]
+            shift = matplotlib.transforms.offset_copy(ax.transData, fig=fig, x=2.5 * (i - (len(keys) - 1) / 2),
+                                                      units="points")
             h = ax.errorbar([m["pr_ua"] for m in ms], [m["rr"] for m in ms],
-                            xerr=interval_errors(ms, "pr_ua"), yerr=interval_errors(ms, "rr"),
-                            marker="o", markersize=3, capsize=2, linewidth=1, color=colours[i % len(colours)])
+                            xerr=interval_errors(ms, "pr_ua"), yerr=interval_errors(ms, "rr"), transform=shift,
+                            marker=MARKERS[i % len(MARKERS)], markersize=5, markerfacecolor="none", capsize=2,
+                            linewidth=1, linestyle=LINESTYLES[i % len(LINESTYLES)], color=colours[i % len(colours)])
             handles.setdefault(key, h)
+            members.setdefault(key, {}).update({d: logic for d, _, logic in points})
         ax.set_title(condition, fontsize=10)
         ax.set_xlabel("Pr(UA)")
         ax.set_ylabel("risk ratio RR")
@@ -283,8 +326,8 @@ def figure_soc(campaign):
         plt.close(fig)
         return None
     fig.suptitle("System operating characteristic (RR against Pr(UA), Wilson 95 % intervals)")
-    fig.legend(list(handles.values()), [wrap(k, 30) for k in handles], loc="center left", bbox_to_anchor=(1.0, 0.5),
-               frameon=False, fontsize=8)
+    fig.legend(list(handles.values()), [wrap(series_label(members[k]), 34) for k in handles],
+               loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False, fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -399,11 +442,15 @@ def draw_all(campaign, planner_cases):
     return out
 
 
+# A journal's minimum for line art in raster form.
+PNG_DPI = 200
+
+
 def figure_bytes(fig, fmt):
     buf = io.BytesIO()
     # Metadata without dates, so the same store draws the same bytes.
     meta = {"Date": None} if fmt == "svg" else {}
-    fig.savefig(buf, format=fmt, bbox_inches="tight", dpi=110, metadata=meta)
+    fig.savefig(buf, format=fmt, bbox_inches="tight", dpi=PNG_DPI, metadata=meta)
     return buf.getvalue()
 
 
@@ -420,6 +467,10 @@ td.null { color: #999; font-style: italic; } small { color: #555; }
 figure { margin: 1.5em 0; } figure img { max-width: 100%; } figcaption { font-size: 0.9em; color: #444; }
 pre { background: #f7f7f7; padding: 1em; overflow-x: auto; font-size: 0.8em; }
 .failed { color: #a00; font-weight: bold; }
+#metric-table { font-size: 0.8em; } #metric-table th, #metric-table td { padding: 0.2em 0.35em; }
+#metric-table small { font-size: 0.85em; }
+#metric-table td.text { white-space: normal; overflow-wrap: anywhere; max-width: 11em; }
+details summary { cursor: pointer; margin: 0.5em 0; }
 """
 
 METRIC_COLUMNS = (("n", "N"), ("cr", "CR"), ("cd", "CD"), ("fa", "FA"), ("md", "MD"), ("in", "IN"), ("la", "LA"),
@@ -514,15 +565,18 @@ def write_html(campaign, figures, provenance, out):
              "<h2>Metrics</h2>",
              "<p>Outcome counts (Table 4.1) and the thesis's metrics (§4.2.2, §4.3.2) with Wilson 95 % intervals; "
              "NULL where a metric has no denominator. The same numbers as <code>cafarm report</code> and the "
-             "<code>metrics</code> view.</p>", metric_table(campaign),
-             "<h2>Emergencies (Tables 6.4-6.5)</h2>", emergency_table(campaign), "<h2>Figures</h2>"]
+             "<code>metrics</code> view.</p>", metric_table(campaign), "<h2>Figures</h2>"]
     if not figures:
         parts.append("<p>This campaign's sweep supports no figure.</p>")
     for name, caption, fig in figures:
         data = base64.b64encode(figure_bytes(fig, "svg")).decode("ascii")
         parts.append(f'<figure id="figure-{name}"><img alt="{html.escape(caption)}" '
                      f'src="data:image/svg+xml;base64,{data}"><figcaption>{html.escape(caption)}</figcaption></figure>')
-    parts += ["<h2>Failed jobs</h2>", failed_section(campaign),
+    # After the figures and folded: several rows per configuration would push them far down.
+    parts += ["<h2>Emergencies (Tables 6.4-6.5)</h2>",
+              f"<details><summary>Pr(NM | E) per emergency condition E ({len([e for e in campaign.emergencies if e['n']])} "
+              "rows)</summary>", emergency_table(campaign), "</details>",
+              "<h2>Failed jobs</h2>", failed_section(campaign),
               "<h2>Sweep</h2>", f"<pre>{html.escape(json.dumps(json.loads(c['sweep_json']), indent=2))}</pre>",
               "</body></html>\n"]
     tmp = out + ".tmp"
