@@ -14,6 +14,7 @@ void add_logics_command(CLI::App& app) {
     std::string kind;
     std::string name;
     bool markdown = false;
+    bool json = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -23,18 +24,21 @@ void add_logics_command(CLI::App& app) {
   cmd->add_option("--kind", o->kind, "the parameters of this kind")
       ->check(CLI::IsMember({"none", "baseline", "deliberative", "plugin"}));
   cmd->add_option("--name", o->name,
-                  "the resolved parameters of a shorthand name (e.g. CAS-30-500-TPX), as JSON (SI, member names)");
+                  "a shorthand name (e.g. CAS-30-500-TPX) resolved as a [[logics]] table to paste into a sweep "
+                  "(every key in its unit)");
+  cmd->add_flag("--json", o->json, "with --name: the resolved parameters as JSON (SI, member names), as job specs carry them");
   cmd->add_flag("--markdown", o->markdown, "the whole parameter reference (docs/parameters.md)");
   cmd->callback([o] {
     const int given = !o->kind.empty() + !o->name.empty() + o->markdown;
     if (given > 1) throw CLI::ValidationError("--kind, --name, --markdown", "give at most one");
+    if (o->json && o->name.empty()) throw CLI::ValidationError("--json", "only with --name");
     if (o->markdown) {
       std::cout << parameters_markdown();
     } else if (!o->kind.empty()) {
       std::cout << logic_kind_parameters(o->kind);
     } else if (!o->name.empty()) {
       try {
-        std::cout << resolve_logic_name(o->name).dump(2) << "\n";
+        std::cout << (o->json ? resolve_logic_name(o->name).dump(2) + "\n" : logic_table_toml(o->name));
       } catch (const std::invalid_argument& e) {
         throw CLI::ValidationError("--name", e.what());
       }

@@ -9,11 +9,13 @@
 // tables (sweep/sweep.cpp), validates (the messages name key, value and
 // range), writes and reads the JSON of job specs and the store, and renders
 // docs/parameters.md (`cafarm logics`, tests/tools).
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -24,19 +26,27 @@
 
 namespace cafarm::params {
 
-// A unit a key is given in: SI value = given value * si.
+// A unit a key is given in: SI value = given value * si; a key given in it
+// ends with `suffix` ("separation_vertical_ft").
 struct Unit {
-  const char* name;  // "" for a dimensionless value
+  const char* name;    // "" for a dimensionless value
   double si;
+  const char* suffix;  // "" for a dimensionless value
 };
 namespace unit {
-inline constexpr Unit none{"", 1.0}, s{"s", 1.0}, hz{"Hz", 1.0}, m{"m", 1.0}, ft{"ft", units::ft},
-    nm{"NM", units::nm}, kt{"kt", units::kt}, ft_min{"ft/min", units::ft_per_min}, ft_s{"ft/s", units::ft_per_s},
-    ft_s2{"ft/s^2", units::ft_per_s2}, deg{"deg", units::deg}, deg_s{"deg/s", units::deg_per_s},
-    rad{"rad", 1.0}, mps{"m/s", 1.0}, mps2{"m/s^2", 1.0}, mps3{"m/s^3", 1.0}, per_s{"1/s", 1.0},
-    per_rad{"1/rad", 1.0}, kg{"kg", 1.0}, m2{"m^2", 1.0}, W{"W", 1.0}, N{"N", 1.0}, pct{"%", 1.0},
-    m2s{"m^2 s", 1.0}, deg_per_m{"deg/m", units::deg}, deg_per_m_s{"deg/(m s)", units::deg},
-    deg_s_per_m{"deg s/m", units::deg};
+inline constexpr Unit none{"", 1.0, ""}, s{"s", 1.0, "_s"}, hz{"Hz", 1.0, "_hz"}, m{"m", 1.0, "_m"},
+    ft{"ft", units::ft, "_ft"}, nm{"NM", units::nm, "_nm"}, kt{"kt", units::kt, "_kt"},
+    ft_min{"ft/min", units::ft_per_min, "_ft_min"}, ft_s{"ft/s", units::ft_per_s, "_ft_s"},
+    ft_s2{"ft/s^2", units::ft_per_s2, "_ft_s2"}, deg{"deg", units::deg, "_deg"},
+    deg_s{"deg/s", units::deg_per_s, "_deg_s"}, rad{"rad", 1.0, "_rad"}, mps{"m/s", 1.0, "_mps"},
+    mps2{"m/s^2", 1.0, "_mps2"}, mps3{"m/s^3", 1.0, "_mps3"}, per_s{"1/s", 1.0, "_per_s"},
+    per_rad{"1/rad", 1.0, "_per_rad"}, kg{"kg", 1.0, "_kg"}, m2{"m^2", 1.0, "_m2"}, W{"W", 1.0, "_W"},
+    N{"N", 1.0, "_N"}, pct{"%", 1.0, "_pct"}, m2s{"m^2 s", 1.0, "_m2s"},
+    deg_per_m{"deg/m", units::deg, "_deg_per_m"}, deg_per_m_s{"deg/(m s)", units::deg, "_deg_per_m_s"},
+    deg_s_per_m{"deg s/m", units::deg, "_deg_s_per_m"};
+// Every unit above, for the messages that name a key's unit.
+inline constexpr Unit all[] = {s,     hz,   m,     ft, nm,  kt, ft_min, ft_s, ft_s2,     deg,         deg_s,      rad,
+                               mps,   mps2, mps3,  per_s, per_rad, kg, m2, W, N, pct, m2s, deg_per_m, deg_per_m_s, deg_s_per_m};
 }  // namespace unit
 
 enum class Type { number, integer, boolean, choice };
@@ -209,14 +219,45 @@ class Registry {
       if (f.member == member) return &f;
     return nullptr;
   }
-  // For an unknown key: the declared key with the same name but another unit
-  // suffix ("planner.separation_vertical_m" -> "planner.separation_vertical_ft"), or nullptr.
-  const Field<S>* same_name_other_unit(const std::string& key) const {
-    const std::string stem = key.substr(0, key.rfind('_'));
-    if (stem.size() == key.size() || stem.empty()) return nullptr;
-    for (const Field<S>& f : fields_)
-      if (f.key.substr(0, f.key.rfind('_')) == stem) return &f;
-    return nullptr;
+  // What to tell a sweep about an unknown `key` (written `path` + key), or ""
+  // when nothing is close: the declared key when only its unit suffix is
+  // missing or another unit's ("planner.separation_vertical",
+  // "planner.separation_vertical_m" -> "planner.separation_vertical_ft"),
+  // else the nearest declared key (or one of `other_keys`, the keys the
+  // caller reads itself) by edit distance ("noise_levle" -> "noise_level").
+  std::string unknown_key_hint(const std::string& key, const std::string& path,
+                               const std::vector<std::string>& other_keys = {}) const {
+    auto ends_with = [](const std::string& t, std::string_view end) {
+      return t.size() > end.size() && t.compare(t.size() - end.size(), end.size(), end) == 0;
+    };
+    // The key without a unit suffix it ends with (the longest, "_ft_s" before "_s").
+    auto stem_of = [&](const std::string& k) {
+      std::size_t cut = 0;
+      for (const Unit& u : unit::all)
+        if (ends_with(k, u.suffix)) cut = std::max(cut, std::string_view(u.suffix).size());
+      return k.substr(0, k.size() - cut);
+    };
+    const std::string stem = stem_of(key);
+    std::string same_name;
+    for (const Field<S>& f : fields_) {
+      if (f.unit.suffix[0] == '\0' || !ends_with(f.key, f.unit.suffix)) continue;
+      if (f.key.substr(0, f.key.size() - std::string_view(f.unit.suffix).size()) != stem) continue;
+      same_name += (same_name.empty() ? "" : " or ") + std::string("in ") + f.unit.name + ", as '" + path + f.key + "'";
+    }
+    if (!same_name.empty())
+      return (stem == key ? "the key ends with its unit: this parameter is given " : "this parameter is given ") +
+             same_name;
+    std::string best;
+    std::size_t best_distance = std::numeric_limits<std::size_t>::max();
+    auto consider = [&](const std::string& candidate) {
+      const std::size_t d = edit_distance(key, candidate);
+      if (d < best_distance) best_distance = d, best = candidate;
+    };
+    for (const Field<S>& f : fields_) consider(f.key);
+    for (const std::string& k : other_keys) consider(k);
+    // A slip of a few characters, not another word.
+    if (best.empty() || best_distance > std::max<std::size_t>(1, std::min<std::size_t>(3, key.size() / 4))) return "";
+    return "did you mean '" + path + best + "'?";
   }
 
   // One message per field out of its range, each key after `prefix`.

@@ -24,7 +24,7 @@ const params::Registry<EncounterModelParams>& encounter_model_registry() {
     Registry<EncounterModelParams> g;
     auto num = [&g](const char* key, auto access, Decl d) { g.number(key, key, access, d); };
     // This struct keeps the rejection limits in the thesis's units (Table 3.7), not SI.
-    constexpr Unit ft_min{"ft/min", 1.0}, kt{"kt", 1.0}, ft{"ft", 1.0};
+    constexpr Unit ft_min{"ft/min", 1.0, "_ft_min"}, kt{"kt", 1.0, "_kt"}, ft{"ft", 1.0, "_ft"};
     num("window_start_s", [](auto& p) -> auto& { return p.window_start_s; },
         {.unit = unit::s, .lo = -1e4, .hi = 1e4, .doc = "t_s: start of the encounter window", .ref = "eq. 3.2.1"});
     num("tca_s", [](auto& p) -> auto& { return p.tca_s; },

@@ -1,5 +1,9 @@
 #include "logic/logic_factory.hpp"
 
+#include "core/validation.hpp"
+
+#include <regex>
+#include <utility>
 #include <stdexcept>
 
 #include "logic/baseline/baseline_logic.hpp"
@@ -7,16 +11,48 @@
 
 namespace cafarm {
 
-const char* logic_name_forms() {
-  return "allowed logic names: \"none\"; \"CAS-<time threshold s>-<distance threshold ft>\" "
-         "(e.g. CAS-30-500, Table 4.4), optionally with \"@<update rate>Hz\" (e.g. CAS-30-500@2Hz); "
-         "\"CAS-<time threshold s>-<distance threshold ft>-TP\", the deliberative logic of Chapter 6, "
-         "optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP, CAS-30-500-TP@2Hz); "
-         "\"CAS-<time threshold s>-<distance threshold ft>-TPX\", the improved deliberative logic "
-         "(docs/deliberative.md), with the same rate suffix and ingredient forms such as CAS-30-500-TP+volume "
-         "or CAS-30-500-TPX~reactive, and the extras +detect10 (detection at 10 Hz) and +blind (track-loss-aware "
-         "clearance) on either";
+const std::string& logic_name_forms() {
+  static const std::string forms = [] {
+    auto joined = [](const std::vector<std::string>& names, const std::string& prefix = "") {
+      std::string out;
+      for (const std::string& n : names) out += (out.empty() ? "" : ", ") + prefix + n;
+      return out;
+    };
+    return "allowed logic names: \"none\"; \"CAS-<time threshold s>-<distance threshold ft>\", the reactive logic "
+           "(e.g. CAS-30-500, Table 4.4), optionally with \"@<update rate>Hz\" (e.g. CAS-30-500@2Hz); "
+           "\"CAS-<t>-<d>-TP\", the deliberative logic of Chapter 6, and \"CAS-<t>-<d>-TPX\", the improved one "
+           "(docs/deliberative.md), each optionally with \"@<planning rate>Hz\" (e.g. CAS-30-500-TP@2Hz); "
+           "-TP adds ingredients with + and -TPX removes them with ~ (e.g. CAS-30-500-TP+volume, "
+           "CAS-30-500-TPX~reactive; ingredients " +
+           joined(DeliberativeParams::ingredient_names()) + "), and either takes the extras " +
+           joined(DeliberativeParams::extra_names(), "+") + " (e.g. CAS-30-500-TPX+detect10)";
+  }();
+  return forms;
 }
+
+namespace {
+
+// A name no form reads: every form, and the nearest well-formed name when one
+// suffix is a slip away ("CAS-30-500-TXP" -> "CAS-30-500-TPX").
+[[noreturn]] void refuse_name(const std::string& name) {
+  static const std::regex cas(R"(^(CAS-[0-9.]+-[0-9.]+)(.*?)(@[0-9.]+Hz)?$)");
+  std::string hint;
+  std::smatch m;
+  if (std::regex_match(name, m, cas)) {
+    // Fewest edits, then the same length ("-TXP" is a swap from "-TPX", a deletion from "-TP").
+    std::pair<std::size_t, std::size_t> nearest{3, 0};
+    for (const std::string suffix : {"", "-TP", "-TPX"}) {
+      const std::string rest = m[2].str();
+      const std::pair<std::size_t, std::size_t> d{edit_distance(rest, suffix),
+                                                  rest.size() > suffix.size() ? rest.size() - suffix.size()
+                                                                              : suffix.size() - rest.size()};
+      if (d < nearest) nearest = d, hint = "; did you mean \"" + m[1].str() + suffix + m[3].str() + "\"?";
+    }
+  }
+  throw std::invalid_argument("unknown logic name \"" + name + "\": " + logic_name_forms() + hint);
+}
+
+}  // namespace
 
 LogicOutput NoLogic::update(const LogicInput& input) {
   LogicOutput out;
@@ -31,10 +67,11 @@ std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, con
     return std::make_unique<DeliberativeLogic>(DeliberativeParams::from_name(name, defaults.deliberative));
   }
   if (looks_like_baseline_name(name)) {
-    // from_name throws with the form and the offending field.
+    if (!matches_baseline_name_form(name)) refuse_name(name);
+    // from_name throws with the offending field.
     return std::make_unique<BaselineLogic>(BaselineParams::from_name(name, defaults.baseline));
   }
-  throw std::invalid_argument("unknown logic name \"" + name + "\": " + logic_name_forms());
+  refuse_name(name);
 }
 
 const std::vector<std::string>& logic_kinds() {
@@ -102,10 +139,11 @@ void validate_logic_name(const std::string& name, const LogicDefaults& defaults)
     return;
   }
   if (looks_like_baseline_name(name)) {
+    if (!matches_baseline_name_form(name)) refuse_name(name);
     (void)BaselineParams::from_name(name, defaults.baseline);
     return;
   }
-  throw std::invalid_argument("unknown logic name \"" + name + "\": " + logic_name_forms());
+  refuse_name(name);
 }
 
 }  // namespace cafarm

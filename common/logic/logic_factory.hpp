@@ -49,7 +49,7 @@ std::unique_ptr<CollisionAvoidanceLogic> make_logic(const std::string& name, con
 void validate_logic_name(const std::string& name, const LogicDefaults& defaults = {});
 
 // Text of the allowed forms, for messages and --help.
-const char* logic_name_forms();
+const std::string& logic_name_forms();
 
 // --- Logics as [[logics]] tables (docs/sweeps.md) ---
 // A kind and its resolved parameters: for "baseline" and "deliberative" the

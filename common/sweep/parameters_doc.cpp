@@ -1,5 +1,7 @@
 #include "sweep/parameters_doc.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <stdexcept>
 
 #include "encounter/encounter_model.hpp"
@@ -29,6 +31,53 @@ constexpr const char* kPluginKeys =
 
 }  // namespace
 
+namespace {
+
+// The shortest decimal text of `si` in the key's unit that reads back, times
+// the unit's factor as a sweep's value is, as `si` itself.
+template <class S>
+std::string exact_value_text(const params::Field<S>& f, double si) {
+  if (f.type != params::Type::number || !std::isfinite(si)) return f.value_text(si);
+  char text[40];
+  auto exact = [&](const char* end) {
+    double back = 0.0;
+    std::from_chars(text, end, back);
+    return back * f.unit.si == si;
+  };
+  // The shortest text of the value in the key's unit, else the fewest digits that give `si` back.
+  if (const char* end = std::to_chars(text, text + sizeof text, si / f.unit.si).ptr; exact(end))
+    return std::string(text, static_cast<std::size_t>(end - text));
+  for (int digits = 1; digits <= 17; ++digits)
+    if (const char* end = std::to_chars(text, text + sizeof text, si / f.unit.si, std::chars_format::general, digits).ptr;
+        exact(end))
+      return std::string(text, static_cast<std::size_t>(end - text));
+  return f.value_text(si);
+}
+
+template <class S>
+std::string table_lines(const params::Registry<S>& r, const S& p) {
+  std::string out;
+  for (const params::Field<S>& f : r.fields()) {
+    out += f.key + " = " + exact_value_text(f, f.get(p));
+    if (f.unit.name[0] != '\0') out += "  # " + std::string(f.unit.name);
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string logic_table_toml(const std::string& name) {
+  const nlohmann::json resolved = resolve_logic_name(name);
+  const std::string kind = resolved.at("kind").get<std::string>();
+  std::string out = "# " + name + " as a [[logics]] table: paste it into a sweep; with any value changed, give it a\n"
+                    "# name of its own (a table named as a shorthand must be that shorthand).\n"
+                    "[[logics]]\nname = \"" + name + "\"\nkind = \"" + kind + "\"\n";
+  if (kind == "baseline") return out + table_lines(baseline_registry(), BaselineParams::from_name(name));
+  if (kind == "deliberative") return out + table_lines(deliberative_registry(), DeliberativeParams::from_name(name));
+  return out;  // none: no parameters
+}
+
 std::string logic_kinds_text() {
   std::string out;
   for (const std::string& kind : logic_kinds()) out += kind + "\t" + kind_description(kind) + "\n";
@@ -53,8 +102,8 @@ std::string parameters_markdown() {
       "unit), what it means and where the thesis defines it. Sweep files: [sweeps.md](sweeps.md).\n"
       "Job specs and the store carry the values in SI under the model's member names (the key\n"
       "with an SI unit: `planner.separation_vertical_ft` is `planner.separation_vertical_m`);\n"
-      "`cafarm logics --kind K` prints one kind's table, `cafarm logics --name NAME` the resolved\n"
-      "parameters of a shorthand.\n\n"
+      "`cafarm logics --kind K` prints one kind's table, `cafarm logics --name NAME` a shorthand\n"
+      "resolved as a `[[logics]]` table to paste into a sweep (`--json`: the resolved SI parameters).\n\n"
       "Besides each key's range, a model refuses combinations that cannot fly (a minimum above\n"
       "its maximum, a planning period that is not a whole number of tracker periods, ...); the\n"
       "message names the keys.\n\n";

@@ -14,6 +14,12 @@ std::string parameters_markdown();
 // "plugin"); throws std::invalid_argument for another kind.
 std::string logic_kind_parameters(const std::string& kind);
 
+// A shorthand name resolved as a [[logics]] table to paste into a sweep: the
+// kind and every key in its own unit, each value written so that it reads
+// back as the very SI value (the table named as the shorthand is the
+// shorthand, sweeps.md); throws std::invalid_argument for an unknown name.
+std::string logic_table_toml(const std::string& name);
+
 // One line per logic kind: the kind and what it is.
 std::string logic_kinds_text();
 

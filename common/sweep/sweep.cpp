@@ -132,11 +132,12 @@ void apply_table(const toml::table& table, const params::Registry<S>& r, S& s, c
     }
     const params::Field<S>* f = r.find(key);
     if (f == nullptr) {
-      if (const params::Field<S>* other = r.same_name_other_unit(key))
-        fail(origin, "unknown key '" + path + key + "': this parameter is given in " +
-                         (other->unit.name[0] != '\0' ? other->unit.name : "its own unit") + ", as '" + path +
-                         other->key + "'");
-      fail(origin, "unknown key '" + path + key + "' (the keys allowed here: " + std::string(where_listed) + ")");
+      std::vector<std::string> others;
+      if (key_prefix.empty())
+        for (auto name : skip) others.emplace_back(name);
+      const std::string hint = r.unknown_key_hint(key, path, others);
+      fail(origin, "unknown key '" + path + key + "'" + (hint.empty() ? "" : ": " + hint) + " (the keys allowed here: " +
+                       std::string(where_listed) + ")");
     }
     f->set(s, field_value(*f, node, path + key, origin));
   }

@@ -114,7 +114,12 @@ TEST(LogicsCli, ListsKindsParametersAndResolvedShorthands) {
   EXPECT_NE(deliberative.out.find("| `planner.separation_vertical_ft` | ft | 100 | [1, 300000] |"), std::string::npos)
       << deliberative.out.substr(0, 400);
   EXPECT_NE(deliberative.out.find("| `update_rate_hz` | Hz | 2 |"), std::string::npos);
-  const CliRun tpx = cafarm("logics --name CAS-30-500-TPX");
+  const CliRun table = cafarm("logics --name CAS-30-500-TPX");
+  ASSERT_EQ(table.exit_code, 0) << table.out;
+  EXPECT_NE(table.out.find("[[logics]]\nname = \"CAS-30-500-TPX\"\nkind = \"deliberative\"\n"), std::string::npos)
+      << table.out;
+  EXPECT_NE(table.out.find("\nplanner.separation_vertical_ft = 100  # ft\n"), std::string::npos) << table.out;
+  const CliRun tpx = cafarm("logics --name CAS-30-500-TPX --json");
   ASSERT_EQ(tpx.exit_code, 0) << tpx.out;
   const nlohmann::json j = nlohmann::json::parse(tpx.out);
   EXPECT_EQ(j.at("kind"), "deliberative");

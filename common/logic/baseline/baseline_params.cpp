@@ -114,11 +114,17 @@ BaselineParams BaselineParams::cas(double time_threshold_s, double distance_thre
 
 BaselineParams BaselineParams::from_name(const std::string& name) { return from_name(name, BaselineParams{}); }
 
-BaselineParams BaselineParams::from_name(const std::string& name, const BaselineParams& base) {
+namespace {
+const std::regex& name_pattern() {
   static const std::regex pattern(R"(^CAS-([0-9]+(?:\.[0-9]+)?)-([0-9]+(?:\.[0-9]+)?)(?:@([0-9]+(?:\.[0-9]+)?)Hz)?$)");
+  return pattern;
+}
+}  // namespace
+
+BaselineParams BaselineParams::from_name(const std::string& name, const BaselineParams& base) {
   check_logic_name_length(name);
   std::smatch m;
-  if (!std::regex_match(name, m, pattern)) {
+  if (!std::regex_match(name, m, name_pattern())) {
     throw std::invalid_argument("logic name \"" + name + "\": " + kNameForm);
   }
   BaselineParams p = cas(std::stod(m[1].str()), std::stod(m[2].str()), base);
@@ -136,5 +142,7 @@ std::string BaselineParams::name() const {
 }
 
 bool looks_like_baseline_name(const std::string& name) { return name.rfind("CAS-", 0) == 0; }
+
+bool matches_baseline_name_form(const std::string& name) { return std::regex_match(name, name_pattern()); }
 
 }  // namespace cafarm

@@ -107,5 +107,7 @@ const params::Registry<BaselineParams>& baseline_registry();
 
 // True when `name` starts like a baseline name ("CAS-"), whether or not it is well formed.
 bool looks_like_baseline_name(const std::string& name);
+// The name is "CAS-<t>-<d>[@<rate>Hz]" (its numbers may still be out of range).
+bool matches_baseline_name_form(const std::string& name);
 
 }  // namespace cafarm

@@ -48,16 +48,7 @@ params::Registry<PidGains> pid_registry(params::Unit kp_unit, params::Unit ki_un
                                         params::Unit out_unit, const char* ref) {
   using namespace params;
   Registry<PidGains> g;
-  auto suffix = [](Unit u) -> std::string {
-    if (u.name == unit::deg_per_m.name) return "_deg_per_m";
-    if (u.name == unit::deg_per_m_s.name) return "_deg_per_m_s";
-    if (u.name == unit::deg_s_per_m.name) return "_deg_s_per_m";
-    if (u.name == unit::deg.name) return "_deg";
-    if (u.name == unit::mps.name) return "_mps";
-    if (u.name == unit::per_s.name) return "_per_s";
-    if (u.name == unit::s.name) return "_s";
-    return "";
-  };
+  auto suffix = [](Unit u) { return std::string(u.suffix); };
   g.number("kp" + suffix(kp_unit), "kp", [](auto& p) -> auto& { return p.kp; },
            {.unit = kp_unit, .lo = 0, .hi = 1e6, .doc = "proportional gain", .ref = ref})
       .number("ki" + suffix(ki_unit), "ki", [](auto& p) -> auto& { return p.ki; },
@@ -313,8 +304,16 @@ DeliberativeParams DeliberativeParams::from_name(const std::string& name, const 
     const auto& names = ingredient_names();
     const auto it = std::find(names.begin(), names.end(), ingredient);
     if (it == names.end()) {
-      throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient +
-                                  "\": allowed volume, reactive, hysteresis, dense, envelope, fallback, accel, detect10, blind");
+      std::string allowed, nearest;
+      std::size_t nearest_distance = 3;  // a slip of a letter or two, not another word
+      for (const auto* list_of : {&names, &extra_names()})
+        for (const std::string& n : *list_of) {
+          allowed += (allowed.empty() ? "" : ", ") + n;
+          if (const std::size_t d = edit_distance(ingredient, n); d < nearest_distance) nearest_distance = d, nearest = n;
+        }
+      throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\": allowed " + allowed +
+                                  " (the last " + std::to_string(extra_names().size()) + " only with +)" +
+                                  (nearest.empty() ? "" : "; did you mean \"" + nearest + "\"?"));
     }
     const auto k = static_cast<std::size_t>(it - names.begin());
     if (named[k]) throw std::invalid_argument("logic name \"" + name + "\": ingredient \"" + ingredient + "\" named twice");
@@ -334,6 +333,15 @@ Improvements DeliberativeParams::all_improvements() {
 
 const std::vector<std::string>& DeliberativeParams::ingredient_names() {
   static const std::vector<std::string> names = {"volume", "reactive", "hysteresis", "dense", "envelope", "fallback", "accel"};
+  return names;
+}
+
+const std::vector<std::string>& DeliberativeParams::extra_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const Extra& e : kExtras) v.emplace_back(e.name);
+    return v;
+  }();
   return names;
 }
 

@@ -284,6 +284,8 @@ struct DeliberativeParams {
   static Improvements all_improvements();
   // Ingredient names in name order: volume, reactive, hysteresis, dense, envelope, fallback, accel.
   static const std::vector<std::string>& ingredient_names();
+  // The extras, added with + to -TP or -TPX: detect10, blind, pathrate, between.
+  static const std::vector<std::string>& extra_names();
 };
 
 // The declaration of every deliberative parameter: the baseline's (detection,

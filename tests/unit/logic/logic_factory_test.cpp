@@ -140,6 +140,23 @@ TEST(LogicFactory, UnknownNamesListTheAllowedForms) {
   EXPECT_THROW(validate_logic_name("CAS-15"), std::invalid_argument);
 }
 
+// Issue 27 item 3: a slip in the suffix names every form and the name it is a slip of.
+TEST(LogicFactory, MisspeltSuffixNamesEveryFormAndTheNearestName) {
+  const std::string e = error_of("CAS-30-500-TXP");
+  for (const char* form : {"\"none\"", "@<update rate>Hz", "-TP\"", "-TPX\"", "adds ingredients with +",
+                           "removes them with ~", "volume, reactive", "+detect10, +blind, +pathrate, +between"})
+    EXPECT_NE(e.find(form), std::string::npos) << form << " in " << e;
+  EXPECT_NE(e.find("did you mean \"CAS-30-500-TPX\"?"), std::string::npos) << e;
+  EXPECT_NE(error_of("CAS-30-500-PT@2Hz").find("did you mean \"CAS-30-500-TP@2Hz\"?"), std::string::npos);
+  EXPECT_THROW(make_logic("CAS-30-500-TXP"), std::invalid_argument);
+  const std::string ingredient = error_of("CAS-30-500-TP+volme");
+  EXPECT_NE(ingredient.find("allowed volume, reactive, hysteresis, dense, envelope, fallback, accel, detect10, blind, "
+                            "pathrate, between"),
+            std::string::npos)
+      << ingredient;
+  EXPECT_NE(ingredient.find("did you mean \"volume\"?"), std::string::npos) << ingredient;
+}
+
 }  // namespace
 }  // namespace cafarm
 

@@ -206,6 +206,72 @@ TEST(LogicTables, ConditionsTakeSurveillanceAndIntruderParameters) {
             std::string::npos);
 }
 
+// Issue 27 item 3: a typo is answered with the key it is a slip of, a key
+// without its unit suffix with the suffix, never with a key of another name.
+TEST(LogicTables, TyposAreAnsweredWithTheNearestKeyAndMissingUnitsWithTheSuffix) {
+  auto condition_error = [](const std::string& lines) { return error_of(sweep_text("logics = [\"none\"]", 4, lines)); };
+  const std::string level = condition_error("noise_levle = 2.0");
+  EXPECT_NE(level.find("unknown key 'conditions[0].noise_levle': did you mean 'conditions[0].noise_level'?"),
+            std::string::npos)
+      << level;
+  EXPECT_EQ(level.find("given in"), std::string::npos) << level;
+  const std::string regard = condition_error("field_of_regrad = true");
+  EXPECT_NE(regard.find("did you mean 'conditions[0].field_of_regard'?"), std::string::npos) << regard;
+  EXPECT_NE(condition_error("nmae = \"x\"").find("did you mean 'conditions[0].name'?"), std::string::npos);
+  EXPECT_NE(condition_error("surveillance.alhpa = 0.5").find("did you mean 'conditions[0].surveillance.alpha'?"),
+            std::string::npos);
+  // Only the suffix missing; another unit's suffix; both parameters of one name.
+  const std::string range = condition_error("surveillance.for_range = 3");
+  EXPECT_NE(range.find("the key ends with its unit: this parameter is given in NM, as "
+                       "'conditions[0].surveillance.for_range_nm'"),
+            std::string::npos)
+      << range;
+  const std::string sigma = condition_error("surveillance.sigma_north_m = 3");
+  EXPECT_NE(sigma.find("given in ft, as 'conditions[0].surveillance.sigma_north_ft' or in ft/s, as "
+                       "'conditions[0].surveillance.sigma_north_ft_s'"),
+            std::string::npos)
+      << sigma;
+  auto table = [](const std::string& body) {
+    return error_of(sweep_text("[[logics]]\nname = \"x\"\nkind = \"deliberative\"\n" + body));
+  };
+  const std::string vertical = table("planner.separation_vertical = 300");
+  EXPECT_NE(vertical.find("unknown key 'logics[0].planner.separation_vertical': the key ends with its unit: this "
+                          "parameter is given in ft, as 'logics[0].planner.separation_vertical_ft'"),
+            std::string::npos)
+      << vertical;
+  // Nothing close: no suggestion, the list of where the keys are.
+  const std::string far = table("planner.nonsense = 1");
+  EXPECT_EQ(far.find("did you mean"), std::string::npos) << far;
+  EXPECT_NE(far.find("the keys allowed here"), std::string::npos) << far;
+}
+
+// Issue 27 item 3: `cafarm logics --name N` prints a table that, pasted into a
+// sweep, is the shorthand (its job specs byte for byte), and one value changed
+// under another name changes only that value.
+TEST(LogicTables, PrintedTableOfAShorthandIsTheShorthand) {
+  for (const char* name : {"CAS-30-500", "CAS-15-6560@2Hz", "CAS-30-500-TP", "CAS-30-500-TPX",
+                           "CAS-15-820-TPX~reactive+blind@1Hz"}) {
+    const std::string table = logic_table_toml(name);
+    const Sweep pasted = parse_sweep(sweep_text(table), "t.toml");
+    const Sweep shorthand = parse_sweep(sweep_text(std::string("logics = [\"") + name + "\"]"), "t.toml");
+    EXPECT_EQ(job_json(pasted, 1), job_json(shorthand, 1)) << table;
+  }
+  std::string table = logic_table_toml("CAS-30-500-TPX");
+  const std::string line = "planner.separation_vertical_ft = 100  # ft\n";
+  ASSERT_NE(table.find(line), std::string::npos) << table;
+  table.replace(table.find(line), line.size(), "planner.separation_vertical_ft = 300\n");
+  const std::string label = "name = \"CAS-30-500-TPX\"";
+  table.replace(table.find(label), label.size(), "name = \"H300\"");
+  const Sweep edited = parse_sweep(sweep_text(table), "t.toml");
+  nlohmann::json expected = resolve_logic_name("CAS-30-500-TPX").at("parameters");
+  expected["planner.separation_vertical_m"] = 300 * units::ft;
+  EXPECT_EQ(edited.logics.at(0).parameters, expected);
+  EXPECT_EQ(logic_table_toml("none"), "# none as a [[logics]] table: paste it into a sweep; with any value changed, "
+                                      "give it a\n# name of its own (a table named as a shorthand must be that "
+                                      "shorthand).\n[[logics]]\nname = \"none\"\nkind = \"none\"\n");
+  EXPECT_THROW(logic_table_toml("CAS-30-500-TXP"), std::invalid_argument);
+}
+
 TEST(LogicTables, StoredSweepJsonKeepsShorthandsAndTables) {
   const Sweep s = parse_sweep(sweep_text("logics = [\"CAS-30-500\", {name = \"H300\", kind = \"deliberative\", "
                                          "planner = {separation_vertical_ft = 300}}]"),
