@@ -565,6 +565,43 @@ TEST(SurveillanceFilter, TrackerRateFilterPredictsBetweenUpdates) {
   }
 }
 
+// Issue 27 item 11: a coasting track (no valid measurement) is the filter's
+// prediction, eq. 3.5.17, channel by channel: the position extrapolated with
+// the position channels' own rate and acceleration estimates, the velocity
+// with the velocity channels'. With Delta t = 0.1 s these estimates are
+// noisy (at kappa 2 about 43 m/s and 43 m/s^2 one sigma per axis), so the
+// coasting position runs away from the truth and from its own velocity: the
+// thesis as printed (docs/assumptions/surveillance.md), pinned here.
+TEST(SurveillanceFilter, CoastingIsEquation3517PerChannelNotTheVelocityChannel) {
+  const SurveillanceModel model(SurveillanceParams::realistic(2.0));
+  RandomStream rng(878, 0, streams::surveillance);
+  SurveillanceModel::State s = model.initial_state();
+  const Vec3 v(0.0, 90.0, 0.0);  // crossing ahead, as in the issue's encounter
+  SurveillanceModel::State last_valid;
+  double last_valid_t = 0.0, largest_gap = 0.0;
+  for (int k = 0; k <= 250; ++k) {
+    const double t = k * kDt;
+    const bool visible = k < 200;  // seen for 20 s, then the host turns its tail to it
+    const HostNavigation h = host_at(Vec3::Zero(), 0.0, 0.0, visible ? 0.0 : M_PI);
+    const Track tr = model.step(s, h, intruder_at(Vec3(3000.0, -1000.0, 0.0) + v * t, v), rng, t, kDt);
+    if (visible) {
+      last_valid = s;
+      last_valid_t = t;
+      continue;
+    }
+    ASSERT_FALSE(tr.in_field_of_regard);
+    if (tr.status == TrackStatus::no_track) break;
+    // eq. 3.5.17 from the last corrected state, in closed form.
+    const double tau = t - last_valid_t;
+    const Vec6 z = last_valid.z + last_valid.z_rate * tau + 0.5 * tau * tau * last_valid.z_accel;
+    EXPECT_NEAR((tr.position_m - z.head<3>()).norm(), 0.0, 1e-6) << t;
+    EXPECT_NEAR((tr.velocity_mps - z.tail<3>()).norm(), 0.0, 1e-6) << t;
+    largest_gap = std::fmax(largest_gap, (last_valid.z_rate.head<3>() - last_valid.z.tail<3>()).norm());
+  }
+  // The position channels' rate is not the velocity channels' estimate.
+  EXPECT_GT(largest_gap, 1.0);
+}
+
 // ---------------------------------------------------------------- reproducibility
 
 TEST(SurveillanceReproducibility, IdenticalSeedsGiveIdenticalTracks) {
