@@ -4,12 +4,17 @@
 # leak or undefined behaviour fails the run (issue 13; CI runs it after the
 # main tests with --quick). Extra arguments go to ctest (e.g. -R Golden).
 #   deploy/sanitize.sh [--quick] [CTEST ARGUMENTS]
-# --quick leaves out the two whole-campaign comparisons (FastDetection.*,
-# TrackLossClearance.*: 1900-encounter runs of TPX, about 8 min each under
-# ASan on 2 cores); every model they run is in the other tests too.
+# --quick leaves out the two longest comparisons of the improved deliberative
+# logic: FastDetection.* (60 encounters: 120 TPX jobs and 60 reactive) and
+# TrackLossClearance.* (30 encounters: 120 TPX jobs), 20 s and 21 s in the
+# Release build on the 2 loaded cores (2026-12-22), several times that under
+# ASan (not measured); every model they run is in the other tests too.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 exclude='^tools\.'   # the Python tools' tests: nothing to instrument
+# The literal digests of tests/pinned_digests.hpp are the bits of the default build (GCC,
+# Release); this clang build's may differ in a last bit, as the golden suite's tolerance allows.
+exclude="$exclude|^PinnedSweepDigest\."
 if [ "${1:-}" = "--quick" ]; then
   exclude="$exclude|^FastDetection\.|^TrackLossClearance\."
   shift

@@ -2,17 +2,19 @@
 // alert of the baseline's NMAC encounters.
 #include <gtest/gtest.h>
 
+#include "pinned_digests.hpp"
 #include "sim/encounter_run.hpp"
 #include "sim/planner_cases.hpp"
 
 namespace cafarm {
 namespace {
 
+constexpr const char* kSweep =
+    "name = \"t\"\nlogics = [\"CAS-30-500\"]\n[encounters]\ncount = 190\nseed = 1\n"
+    "[[conditions]]\nname = \"non-cooperative-1\"\nfield_of_regard = true\nnoise_level = 1.0\n";
+
 TEST(PlannerCases, OneCasePerAlertedNmacTakenAtTheFirstAlert) {
-  const Sweep sweep = parse_sweep(
-      "name = \"t\"\nlogics = [\"CAS-30-500\"]\n[encounters]\ncount = 190\nseed = 1\n"
-      "[[conditions]]\nname = \"non-cooperative-1\"\nfield_of_regard = true\nnoise_level = 1.0\n",
-      "test");
+  const Sweep sweep = parse_sweep(kSweep, "test");
   const auto outcomes = run_sweep_in_process(sweep, InProcessOptions{});
   std::size_t expected = 0;
   for (const auto& o : outcomes) expected += o.result.alert && o.result.nmac;
@@ -31,8 +33,15 @@ TEST(PlannerCases, OneCasePerAlertedNmacTakenAtTheFirstAlert) {
     EXPECT_TRUE(c.inputs.host.position_m.isApprox(trace.equipped[first].host.position_m)) << "job " << c.id;
     EXPECT_TRUE(planner::initially_feasible(c.inputs, planner::PlannerParams{})) << "job " << c.id;
   }
-  // Deterministic: the same cases, byte for byte.
-  EXPECT_EQ(planner::case_set_to_json(first_alert_cases(sweep, outcomes)), planner::case_set_to_json(cases));
+}
+
+// The same cases, byte for byte, as the ones pinned (tests/pinned_digests.hpp: a change of the
+// simulation, the collection or the JSON moves it; the update procedure is there).
+TEST(PinnedSweepDigest, PlannerCasesOf190Encounters) {
+  const Sweep sweep = parse_sweep(kSweep, "test");
+  const std::string now =
+      pinned::sha256_of(planner::case_set_to_json(first_alert_cases(sweep, run_sweep_in_process(sweep, {}))));
+  EXPECT_EQ(now, pinned::kPlannerCases190.sha256) << pinned::kPlannerCases190.name << ": now: " << now;
 }
 
 }  // namespace

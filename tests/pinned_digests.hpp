@@ -1,0 +1,65 @@
+#pragma once
+// The literal digests the suite pins (issue 32, item 1), in one table so that a
+// change meant to move them is one small edit here. Every other digest test
+// compares two outputs of the current code, which a change of the digest's
+// text (its line format, the canonical result, the parameter lines) or of the
+// simulation passes unseen; these do not.
+//
+// When a change is MEANT to move a pinned digest (results, the digest's text,
+// a version bump of it), run
+//   build/bin/cafarm_unit_tests --gtest_filter='PinnedDigest*'
+//   build/bin/cafarm_functional_tests --gtest_filter='PinnedSweepDigest*'
+// Each failing test prints "now: <digest>" with the entry's name: copy the
+// value here and say in the commit which change moved it and why (as for the
+// golden suite's tests/data/golden/jobs.json, whose regeneration command is in
+// tests/functional/sim/golden_test.cpp; a change of results moves both).
+#include <openssl/evp.h>
+
+#include <string>
+#include <string_view>
+
+#include "evaluation/digest.hpp"
+
+namespace cafarm::pinned {
+
+struct PinnedDigest {
+  std::string_view name;    // what was digested (the test that computes it names it the same)
+  std::string_view sha256;  // lower-case hexadecimal
+};
+
+// The digest's own text on a fixed, hand-made input (tests/unit/evaluation/pinned_digest_test.cpp):
+// moves with the line format, the canonical result text or the parameter lines, never with the simulation.
+inline constexpr PinnedDigest kFixedInput{"fixed input: one parameter line, three hand-made results, one error",
+                                          "87750b25ca4813813d0f0b5718eca042f217352d0ee5a68dd55dc2a2a99174a6"};
+// The same for the smallest input, hand-checkable: `printf 'p\n7\t{}\n' | sha256sum`.
+inline constexpr PinnedDigest kDocumentedLines{"parameter line \"p\", job 7 with the text {}",
+                                               "283071f2a410649851047434d4b945e85c885db24b8564e7a52c5def0fe1db79"};
+// Shipped sweeps small enough for CI (tests/functional/sim/pinned_digest_test.cpp): move with the
+// simulation as well. They are the bits of the default build (deploy/build.sh: GCC, Release);
+// deploy/sanitize.sh's clang build leaves them out. `cafarm simulate --sweep F --digest` printed the
+// same values (F: the shipped file with `count = 400`; the test's tp40 sweep written to a file).
+inline constexpr PinnedDigest kTable45Slice{
+    "examples/thesis/table-4-5.toml, its first 400 encounters (CAS-30-500, cooperative-1 and non-cooperative-1)",
+    "7c41081bd2b8fbf00d5d2475c766821d4c69181ba57fcb3d54c3ee9ba19f7d28"};
+inline constexpr PinnedDigest kTp40{
+    "tp40: 40 encounters of seed 1, CAS-30-500-TP, noise level 3, no FOR (the planner's profiling sweep, "
+    "docs/deliberative.md)",
+    "da84f22662263b5f56c8bac0f1c49dcd7940f448b88f779efb918b1f4200176c"};
+
+// The planner inputs of Chapter 5's case collection (PinnedSweepDigest.PlannerCasesOf190Encounters,
+// tests/functional/sim/planner_cases_test.cpp):
+// SHA-256 of planner::case_set_to_json(first_alert_cases(...)) for 190 encounters of seed 1,
+// CAS-30-500, non-cooperative-1.
+inline constexpr PinnedDigest kPlannerCases190{
+    "first-alert planner cases of 190 encounters (seed 1, CAS-30-500, non-cooperative-1), their JSON",
+    "545443e7f5faa1b00220f098dcd53de90db4c331e4a33a79a148fbb6901c98d0"};
+
+// SHA-256 of a text, lower-case hexadecimal (for pins of texts other than results).
+inline std::string sha256_of(std::string_view text) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_Digest(text.data(), text.size(), md, &length, EVP_sha256(), nullptr);
+  return hex_text(md, length);
+}
+
+}  // namespace cafarm::pinned
