@@ -26,6 +26,13 @@ endif()
 # The analysis tools' own tests (Python's unittest, Debian's /usr/bin/python3).
 add_test(NAME tools.deliberative_stats COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/deliberative_stats_test.py)
 set_tests_properties(tools.deliberative_stats PROPERTIES LABELS unit)
+# docs/reproduction.md's Tables 4.2, 4.5 and 6.3 from tools/reproduce.py on the built cafarm
+# (about 40 s on 2 cores), asserted against the doc.
+if(TARGET cafarm)
+  add_test(NAME tools.reproduction_tables COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/reproduction_tables_test.py)
+  set_tests_properties(tools.reproduction_tables PROPERTIES LABELS functional TIMEOUT 600
+                       ENVIRONMENT "CAFARM_BINARY=$<TARGET_FILE:cafarm>")
+endif()
 # The build id script (cmake/build_id.cmake) on a throw-away git repository.
 add_test(NAME tools.build_id COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/tools/build_id_test.sh
                                     ${CMAKE_SOURCE_DIR}/cmake/build_id.cmake)
