@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -136,13 +137,20 @@ TEST(Golden, EveryPinnedJobGivesItsStoredResult) {
 }
 
 TEST(Golden, FileCoversTheOutcomes) {
-  // The suite is only worth its name if it exercises the outcome classes.
+  // The suite is only worth its name if it exercises the outcome classes: counted
+  // from the pinned jobs' own results (not the file's summary, which could disagree),
+  // the logics' jobs only (the unequipped run has no alert: CR, MD).
   std::ifstream f(golden_path());
   ASSERT_TRUE(f);
   std::stringstream text;
   text << f.rdbuf();
-  const nlohmann::json outcomes = nlohmann::json::parse(text.str()).at("outcomes");
-  for (const char* o : {"CR", "CD", "FA", "MD", "IN", "LA"}) EXPECT_GT(outcomes.value(o, 0), 0) << o;
+  const nlohmann::json root = nlohmann::json::parse(text.str());
+  std::map<std::string, int> counted;
+  for (const nlohmann::json& job : root.at("jobs"))
+    if (job.at("spec").at("logic") != "none") ++counted[job.at("result").at("outcome").get<std::string>()];
+  for (const char* o : {"CR", "CD", "FA", "MD", "IN", "LA"}) EXPECT_GT(counted[o], 0) << o;
+  // The summary the file carries says the same.
+  for (const auto& [o, n] : counted) EXPECT_EQ(root.at("outcomes").value(o, 0), n) << o;
 }
 
 }  // namespace

@@ -13,10 +13,10 @@
 namespace cafarm {
 namespace {
 
-// A straight, level nominal trajectory through `at_tca` at tca = 40 s.
-NominalTrajectory straight(const Vec3& at_tca, double track_rad, double speed_mps) {
+// A straight nominal trajectory through `at_tca` at tca = 40 s (level unless climb_mps, positive up).
+NominalTrajectory straight(const Vec3& at_tca, double track_rad, double speed_mps, double climb_mps = 0.0) {
   NominalTrajectory t;
-  const Vec3 v = ned_velocity(speed_mps, track_rad, 0.0);
+  const Vec3 v = ned_velocity(speed_mps, track_rad, 0.0) + Vec3(0.0, 0.0, -climb_mps);
   for (int k = 0; k <= 500; ++k) {
     t.position_m.push_back(at_tca + v * (k * 0.1 - 40.0));
     t.velocity_mps.push_back(v);
@@ -72,11 +72,55 @@ TEST(ClosedLoop, CrossingNmacIsResolvedByCas30_500InTheIdealCondition) {
 
 TEST(ClosedLoop, UnequippedHostFollowsTheNominalTrajectory) {
   ClosedLoop loop;
-  const Encounter e = hand_made(M_PI, 150.0, 20.0);  // far enough to stay clear of NMAC
+  // Outside the NMAC volume (500 ft = 152.4 m, 100 ft = 30.48 m) on both axes.
+  const Encounter e = hand_made(M_PI, 200.0, 50.0);
   const RunSummary r = loop.unequipped(e);
   EXPECT_FALSE(r.alert);
-  EXPECT_NEAR(r.min_horizontal_m, 150.0, 1.0);
-  EXPECT_NEAR(r.min_vertical_m, 20.0, 1.0);
+  EXPECT_FALSE(r.nmac);
+  // Both aircraft fly their nominals to 1 m, well inside the margins to the volume (47.6 m, 19.5 m).
+  EXPECT_NEAR(r.min_horizontal_m, 200.0, 1.0);
+  EXPECT_NEAR(r.min_vertical_m, 50.0, 1.0);
+  // The same geometry inside the volume is an NMAC (margins 2.4 m and 10.5 m to its limits).
+  const RunSummary inside = loop.unequipped(hand_made(M_PI, 150.0, 20.0));
+  EXPECT_TRUE(inside.nmac) << inside.min_horizontal_m << " m, " << inside.min_vertical_m << " m";
+  EXPECT_NEAR(inside.min_horizontal_m, 150.0, 1.0);
+  EXPECT_NEAR(inside.min_vertical_m, 20.0, 1.0);
+}
+
+// The NMAC volume (§4.2.1): horizontal separation < 500 ft AND vertical < 100 ft,
+// strictly, at the same instant. Formation flights (same track and speed) hold a
+// fixed offset; the two aircraft track their nominals to well under the margins used.
+TEST(NmacVolume, IsStrictOnBothLimitsAndNeedsThemAtTheSameInstant) {
+  ClosedLoop loop;
+  const double altitude = 8000.0 * units::ft;
+  auto formation = [&](double east_ft, double above_ft) {
+    Encounter e;
+    e.host_nominal = straight(Vec3(0, 0, -altitude), 0.0, 100.0);
+    e.intruder_nominal = straight(Vec3(0.0, east_ft * units::ft, -altitude - above_ft * units::ft), 0.0, 100.0);
+    const RunSummary r = loop.unequipped(e);
+    EXPECT_NEAR(r.min_horizontal_m, east_ft * units::ft, 0.01) << east_ft << " ft east";
+    EXPECT_NEAR(r.min_vertical_m, above_ft * units::ft, 0.01) << above_ft << " ft above";
+    return r.nmac;
+  };
+  EXPECT_TRUE(formation(499.5, 99.5));
+  EXPECT_TRUE(formation(0.0, 99.5));
+  EXPECT_TRUE(formation(499.5, 0.0));
+  EXPECT_FALSE(formation(500.5, 0.0));   // the horizontal limit alone
+  EXPECT_FALSE(formation(0.0, 100.5));   // the vertical limit alone (a limit of 101 ft would call it an NMAC)
+  EXPECT_FALSE(formation(500.5, 99.5));
+  EXPECT_FALSE(formation(499.5, 100.5));
+  // Not at the same instant: the intruder crosses the host's track 200 ft above it
+  // (horizontal separation 0 there) and descends through the host's altitude 10 s
+  // later, 1.3 km away: each limit is passed, never both at once.
+  Encounter crossing;
+  crossing.host_nominal = straight(Vec3(0, 0, -altitude), 0.0, 100.0);
+  const double descent_mps = 20.0 * units::ft;  // 200 ft in 10 s
+  crossing.intruder_nominal =
+      straight(Vec3(0.0, 0.0, -altitude - 200.0 * units::ft), M_PI / 2.0, 90.0, -descent_mps);
+  const RunSummary r = loop.unequipped(crossing);
+  EXPECT_LT(r.min_horizontal_m, 500.0 * units::ft);
+  EXPECT_GT(r.min_vertical_m, 100.0 * units::ft);
+  EXPECT_FALSE(r.nmac);
 }
 
 TEST(ClosedLoop, NoLogicNeverAlertsAndLeavesTheRunUnchanged) {

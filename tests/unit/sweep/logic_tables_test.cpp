@@ -4,6 +4,7 @@
 // gives the shorthand's job specs and results.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -29,6 +30,18 @@ std::string sweep_text(const std::string& logics, int count = 4, const std::stri
 }
 
 std::string job_json(const Sweep& s, std::uint64_t job) { return nlohmann::json(s.job(job)).dump(); }
+
+// How many jobs of two runs of equally many jobs have different results (errors fail the test).
+std::size_t changed_results(const std::vector<JobOutcome>& a, const std::vector<JobOutcome>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  std::size_t changed = 0;
+  for (std::size_t job = 0; job < std::min(a.size(), b.size()); ++job) {
+    EXPECT_EQ(a[job].error, "") << "job " << job;
+    EXPECT_EQ(b[job].error, "") << "job " << job;
+    changed += canonical_result(a[job].result) != canonical_result(b[job].result);
+  }
+  return changed;
+}
 
 TEST(LogicTables, TableOfAShorthandGivesTheShorthandsJobSpecs) {
   struct Case {
@@ -102,6 +115,13 @@ TEST(LogicTables, KeysAreGivenInTheirUnitsAndStoredInSi) {
   EXPECT_NE(make_logic("deliberative", p), nullptr);
   const std::string spec = nlohmann::json(s.job(0)).dump();
   EXPECT_LT(spec.size(), 65536u);  // within what a worker parses (idl/bus.hpp kMaxSpecText)
+  // The 300 ft reaches the planner: the same table with the default 100 ft plans, and so flies,
+  // otherwise in some of 8 encounters (everything else equal).
+  const std::string table = "[[logics]]\nname = \"TP-H\"\nkind = \"deliberative\"\n";
+  const Sweep h300 = parse_sweep(sweep_text(table + "planner.separation_vertical_ft = 300", 8), "t.toml");
+  const Sweep h100 = parse_sweep(sweep_text(table + "planner.separation_vertical_ft = 100", 8), "t.toml");
+  EXPECT_DOUBLE_EQ(h100.logics.at(0).parameters.at("planner.separation_vertical_m").get<double>(), 100 * 0.3048);
+  EXPECT_GT(changed_results(run_sweep_in_process(h300, {}), run_sweep_in_process(h100, {})), 0u);
 }
 
 TEST(LogicTables, BadInputIsRefusedNamingKeyValueAndRange) {
@@ -183,12 +203,12 @@ TEST(LogicTables, ConditionsTakeSurveillanceAndIntruderParameters) {
   EXPECT_EQ(sweep_from_json(sweep_to_json(s)).conditions, s.conditions);
   EXPECT_EQ(s.digest_parameter_lines().size(), 1u);
   EXPECT_TRUE(plain.digest_parameter_lines().empty());
-  // Noisier measurements change what the logic sees, and so some result of 20 encounters.
+  // Noisier measurements change what the logic sees, and so some result of 20 encounters: the
+  // results compared, not the digests (those differ by the noisy condition's parameter line alone).
   const Sweep noisy = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]", 20, "noise_level = 1\nsurveillance.sigma_north_ft = 400"),
                                   "t.toml");
   const Sweep nominal = parse_sweep(sweep_text("logics = [\"CAS-30-500\"]", 20, "noise_level = 1"), "t.toml");
-  EXPECT_NE(digest_outcomes(noisy, run_sweep_in_process(noisy, {})),
-            digest_outcomes(nominal, run_sweep_in_process(nominal, {})));
+  EXPECT_GT(changed_results(run_sweep_in_process(noisy, {}), run_sweep_in_process(nominal, {})), 0u);
 
   auto condition_error = [](const std::string& lines) {
     return error_of(sweep_text("logics = [\"none\"]", 4, lines));
