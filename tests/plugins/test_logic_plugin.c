@@ -9,7 +9,11 @@
  *   ... with "crash_as_error": true     returns an error there instead ("would crash"), to list them
  *   {"bad_mode": true}                  returns mode 7 (out of range)
  *   {"fail_slowly_s": T}                fails its first update after sleeping T seconds (jobs that fail, slowly)
+ *   {"climb_mps": C}                    alerts from its first update on and commands the nominal with C m/s
+ *                                       more vertical speed (up): a command the host must fly (its
+ *                                       altitude leaves the unequipped run's at C m/s)
  * Built with -DTEST_PLUGIN_ABI=N it claims ABI version N; with
+ * -DTEST_PLUGIN_STRUCT_SIZE=N a function table of N bytes; with
  * -DTEST_PLUGIN_NO_ENTRY it exports no entry symbol. */
 #define _POSIX_C_SOURCE 200809L /* nanosleep */
 #include <cafarm/logic_plugin.h>
@@ -22,11 +26,15 @@
 #ifndef TEST_PLUGIN_ABI
 #define TEST_PLUGIN_ABI CAFARM_LOGIC_PLUGIN_ABI_VERSION
 #endif
+#ifndef TEST_PLUGIN_STRUCT_SIZE
+#define TEST_PLUGIN_STRUCT_SIZE sizeof(cafarm_logic_plugin)
+#endif
 
 struct cafarm_logic {
   double period_s;
   int crash_as_error, bad_mode;
   double fail_slowly_s;
+  double climb_mps;
   long crash_modulus, crash_residue;
   int updates;
   char error[128];
@@ -64,6 +72,7 @@ static cafarm_logic* create(const char* parameters_json) {
   l->crash_as_error = flag_of(parameters_json, "crash_as_error");
   l->bad_mode = flag_of(parameters_json, "bad_mode");
   l->fail_slowly_s = number_of(parameters_json, "fail_slowly_s", 0.0);
+  l->climb_mps = number_of(parameters_json, "climb_mps", 0.0);
   return l;
 }
 
@@ -97,6 +106,14 @@ static int update(cafarm_logic* l, const cafarm_logic_input* in, cafarm_logic_ou
   out->command = in->nominal;
   out->mode = l->bad_mode ? 7 : CAFARM_MODE_CONFLICT_DETECTION;
   out->all_cleared = 1;
+  if (l->climb_mps != 0.0) {
+    out->command.vertical_speed_mps += l->climb_mps;
+    out->mode = CAFARM_MODE_CONFLICT_RESOLUTION;
+    out->alert = 1;
+    out->resolving = 1;
+    out->conflicts_detected = 1;
+    out->all_cleared = 0;
+  }
   return 0;
 }
 
@@ -106,7 +123,7 @@ static const char* last_error(const cafarm_logic* l) { return l != NULL ? l->err
 
 #ifndef TEST_PLUGIN_NO_ENTRY
 const cafarm_logic_plugin* cafarm_logic_plugin_entry(void) {
-  static const cafarm_logic_plugin table = {TEST_PLUGIN_ABI, sizeof(cafarm_logic_plugin), "test",
+  static const cafarm_logic_plugin table = {TEST_PLUGIN_ABI, TEST_PLUGIN_STRUCT_SIZE, "test",
                                             create,          update_period_s,             update,
                                             destroy,         last_error};
   return &table;

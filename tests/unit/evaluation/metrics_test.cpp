@@ -6,6 +6,7 @@
 #include <iterator>
 #include <limits>
 #include <random>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -39,6 +40,33 @@ TEST(Wilson, KnownValues) {
   EXPECT_NEAR(zero.hi, 0.27753, 1e-4);
   const Proportion none = wilson(0, 0);
   EXPECT_EQ(none.value, 0.0);
+}
+
+// The edges: every event (k = n) and more events than trials (k > n: the risk
+// ratio above 1 when induced NMACs count in NM but not in NA, eq. 4.2.1).
+TEST(Wilson, AllAndMoreThanAll) {
+  constexpr double z = 1.959963984540054;
+  for (std::uint64_t n : {1u, 10u, 3800u}) {
+    const Proportion all = wilson(n, n);
+    EXPECT_EQ(all.value, 1.0) << n;
+    // 1 up to the last bit (the centre plus the half width rounds to 0.9999999999999999 for
+    // some n; the store's wilson view computes the same double, schema_v2.sql).
+    EXPECT_LE(all.hi, 1.0) << n;
+    EXPECT_NEAR(all.hi, 1.0, 1e-15) << n;
+    // The closed form of the lower bound at p = 1: n / (n + z^2).
+    EXPECT_NEAR(all.lo, static_cast<double>(n) / (static_cast<double>(n) + z * z), 1e-12) << n;
+  }
+  EXPECT_NEAR(wilson(10, 10).lo, 0.722467, 1e-6);  // hand-computed
+  // Above 1 the interval has no value (the square root's argument is negative for every
+  // k > n): the bounds clamp to [0, 1], as the store's wilson view does (schema_v2.sql);
+  // the value is the ratio itself.
+  for (auto [k, n] : {std::pair<std::uint64_t, std::uint64_t>{2, 1}, {11, 10}, {3801, 3800}, {7600, 3800}}) {
+    const Proportion above = wilson(k, n);
+    EXPECT_EQ(above.value, static_cast<double>(k) / static_cast<double>(n)) << k << "/" << n;
+    EXPECT_EQ(above.lo, 0.0) << k << "/" << n;
+    EXPECT_EQ(above.hi, 1.0) << k << "/" << n;
+    EXPECT_EQ(above.n, n);
+  }
 }
 
 TEST(Metrics, FormulasOnHandMadeCounts) {

@@ -8,8 +8,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include <cafarm/logic_plugin.h>
+
 #include "evaluation/digest.hpp"
 #include "logic/plugin/plugin_logic.hpp"
+#include "sim/encounter_run.hpp"
 #include "sim/job.hpp"
 #include "sweep/plugin_logic.hpp"
 #include "sweep/sweep.hpp"
@@ -74,9 +77,38 @@ TEST(PluginLogic, APassThroughPluginGivesTheUnequippedResult) {
             }())));
 }
 
+// ... and the host flies the plug-in's command, not the nominal: a plug-in
+// commanding 2 m/s more climb than the nominal from its first update on takes
+// the host's altitude away from the unequipped run's at 2 m/s once the
+// autopilot has followed (the pass-through test above would pass if the
+// adapter ignored the command).
+TEST(PluginLogic, TheHostFliesThePluginsCommand) {
+  for (std::uint64_t e : {0u, 3u}) {
+    JobTrace trace;
+    const JobResult r = run_job(plugin_job(e, R"({"climb_mps":2})"), &trace);
+    EXPECT_TRUE(r.alert) << "encounter " << e;
+    EXPECT_EQ(r.first_alert_s, trace.equipped.front().time_s) << "encounter " << e;
+    ASSERT_EQ(trace.equipped.size(), trace.unequipped.size());
+    const auto above = [&](std::size_t k) {  // how far the equipped host is above the unequipped one [m]
+      return trace.unequipped[k].host.position_m.z() - trace.equipped[k].host.position_m.z();
+    };
+    // Between 20 s and the end of the run, the gap grows at the commanded 2 m/s.
+    std::size_t k20 = 0;
+    while (trace.equipped[k20].time_s < 20.0) ++k20;
+    const std::size_t last = trace.equipped.size() - 1;
+    const double rate = (above(last) - above(k20)) / (trace.equipped[last].time_s - trace.equipped[k20].time_s);
+    EXPECT_NEAR(rate, 2.0, 0.02) << "encounter " << e;
+    EXPECT_GT(above(k20), 0.0) << "encounter " << e;
+  }
+}
+
 TEST(PluginLogic, RefusesAnotherAbiVersionAMissingEntryAndACreateError) {
   const std::string abi = error_of([] { check_plugin(kPluginDir + "/libcafarm_test_plugin_abi99.so", "{}"); });
   EXPECT_NE(abi.find("built against plug-in ABI version 99, this cafarm speaks version 1"), std::string::npos) << abi;
+  const std::string size = error_of([] { check_plugin(kPluginDir + "/libcafarm_test_plugin_size40.so", "{}"); });
+  EXPECT_NE(size.find("its function table has 40 bytes, ABI version 1 has " + std::to_string(sizeof(cafarm_logic_plugin))),
+            std::string::npos)
+      << size;
   const std::string entry = error_of([] { check_plugin(kPluginDir + "/libcafarm_test_plugin_no_entry.so", "{}"); });
   EXPECT_NE(entry.find("missing symbol cafarm_logic_plugin_entry"), std::string::npos) << entry;
   const std::string create = error_of([] { check_plugin(kPlugin, R"({"refuse":true})"); });
