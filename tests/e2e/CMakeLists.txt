@@ -6,6 +6,7 @@ find_package(SQLite3 REQUIRED)
 add_executable(cafarm_e2e_tests farm_e2e_test.cpp store_test.cpp simulate_cli_test.cpp trace_cli_test.cpp job_cost_test.cpp
                                  lease_test.cpp identity_test.cpp plugin_e2e_test.cpp)
 target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQLite3 GTest::gtest GTest::gtest_main)
+target_include_directories(cafarm_e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # tests/pinned_digests.hpp
 # The rogue participant (rogue_participant.hpp) is built from the IDL's generated C
 # types; their code is compiled once, in cafarm_bus.
 target_include_directories(cafarm_e2e_tests PRIVATE $<TARGET_PROPERTY:cafarm_idl,INTERFACE_INCLUDE_DIRECTORIES>)
@@ -34,7 +35,9 @@ set_tests_properties(Install.RelocatedPrefixRunsTheFarmAndBuildsOutOfTree PROPER
 # every exit path) with local stand-ins for ssh and Slurm.
 add_test(NAME Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_scripts_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
-set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300)
+# Not root (no network namespaces): its part 2 cannot run, and it exits 77, which ctest reports as skipped.
+set_tests_properties(Deploy.LaunchersAreSecuredByDefaultPassSshOptionsAndCleanUpOnEveryExit PROPERTIES LABELS e2e TIMEOUT 300
+                     SKIP_RETURN_CODE 77)
 
 # GCC 12's -Wrestrict false positive on inlined std::string concatenation (GCC bug 105329) in these
 # files: where it fires moves with what the compiler inlines (a test added elsewhere in the file moved it).

@@ -11,6 +11,7 @@
 #   3. deploy/slurm/cafarm.sbatch, secured by default with a campaign CA of the
 #      job's own, removes its temporary DDS file and CA and stops its workers on
 #      every exit path: a finished campaign (exit 0) and a failing coordinator.
+# Not root, part 2 cannot run: exit 77 after parts 1 and 3 (ctest: skipped, not passed).
 # Usage: deploy_scripts_test.sh BUILD_DIR SOURCE_DIR (ctest passes both).
 set -euo pipefail
 build=$(readlink -f "$1")
@@ -26,6 +27,7 @@ cleanup() {
 }
 trap cleanup EXIT
 fail() { echo "deploy_scripts_test: FAIL: $*" >&2; exit 1; }
+skipped=""
 cafarm="$build/bin/cafarm"
 mkdir -p "$work/bin"
 
@@ -132,15 +134,16 @@ TOML
   echo "launch-hosts.sh: secured across three network namespaces, both identities joined, digest = in-process"
 else
   echo "launch-hosts.sh across network namespaces: skipped (needs root and ip netns)"
+  skipped="part 2, launch-hosts.sh secured across network namespaces (needs root and ip netns)"
 fi
 
 # 3. The Slurm script (secured: a CA of the job's own), finished and failing.
-export SLURM_JOB_ID=4242 SLURM_JOB_NODELIST=localhost SLURM_NTASKS_PER_NODE=2 CAFARM="$cafarm"
+export SLURM_JOB_ID=4390 SLURM_JOB_NODELIST=localhost SLURM_NTASKS_PER_NODE=2 CAFARM="$cafarm"
 export SLURMD_NODENAME=localhost SLURM_SUBMIT_DIR="$source"
 (cd "$work" && bash "$source/deploy/slurm/cafarm.sbatch" sweep.toml slurm.db > slurm.out 2>&1) ||
   { cat "$work/slurm.out"; fail "the Slurm script on a good sweep"; }
-[ ! -e "$work/cafarm-dds-4242.xml" ] || fail "the DDS file is left after a finished campaign"
-[ ! -e "$work/cafarm-certs-4242" ] || fail "the job's CA is left after a finished campaign"
+[ ! -e "$work/cafarm-dds-4390.xml" ] || fail "the DDS file is left after a finished campaign"
+[ ! -e "$work/cafarm-certs-4390" ] || fail "the job's CA is left after a finished campaign"
 [ "$("$cafarm" digest --db "$work/slurm.db")" = "$expected" ] || fail "Slurm digest differs from in-process"
 others=$("$cafarm" query --db "$work/slurm.db" "SELECT count(*) FROM results WHERE worker_id NOT LIKE 'localhost.%'" | tail -1)
 [ "$others" = 0 ] || fail "$others Slurm results under worker ids of no node identity"
@@ -148,9 +151,15 @@ others=$("$cafarm" query --db "$work/slurm.db" "SELECT count(*) FROM results WHE
 if (cd "$work" && bash "$source/deploy/slurm/cafarm.sbatch" missing.toml bad.db > bad.out 2>&1); then
   fail "the Slurm script exited 0 with a missing sweep"
 fi
-[ ! -e "$work/cafarm-dds-4242.xml" ] || fail "the DDS file is left after a failing coordinator"
-[ ! -e "$work/cafarm-certs-4242" ] || fail "the job's CA is left after a failing coordinator"
+[ ! -e "$work/cafarm-dds-4390.xml" ] || fail "the DDS file is left after a failing coordinator"
+[ ! -e "$work/cafarm-certs-4390" ] || fail "the job's CA is left after a failing coordinator"
 sleep 1
 if pgrep -f "$cafarm worker --quiet --domain" > /dev/null; then fail "a worker of the Slurm script is still running"; fi
 echo "cafarm.sbatch: secured by default; DDS file and CA removed, workers stopped on success and on failure"
+if [ -n "${skipped:-}" ]; then
+  # ctest's SKIP_RETURN_CODE (tests/e2e/CMakeLists.txt): parts 1 and 3 passed, but the test as a
+  # whole did not run, and says so instead of passing.
+  echo "deploy_scripts_test: parts 1 and 3 ok; SKIPPED $skipped"
+  exit 77
+fi
 echo "deploy_scripts_test: ok"

@@ -133,6 +133,41 @@ inline bool eventually(const std::function<bool()>& pred, double timeout_s) {
   return pred();
 }
 
+// The DDS domains of the end-to-end tests, one per test so that tests run in
+// parallel (ctest -j) never meet, also outside a private network namespace:
+//   1..kMaxTestDomain  the gtest tests of cafarm_e2e_tests: 1 + the test's index
+//                      among all tests of the binary (test_domain())
+//   kSecondSiteDomain  the second site of the one test that runs two (farm_e2e_test.cpp)
+//   191                deploy_scripts_test.sh's Slurm job (SLURM_JOB_ID 4390: 4390 % 200 + 1)
+//   221, 222           install_test.sh, plugin_example_test.sh
+//   0                  deploy_scripts_test.sh's launch-hosts.sh (the configuration's default)
+// (A hash of the test's name put four tests on domain 51.)
+constexpr int kMaxTestDomain = 180;
+constexpr int kSecondSiteDomain = 200;
+
+// 1 + the running test's index in gtest's registration order over the whole
+// binary: the same in every process of one binary (ctest runs each test in a
+// process of its own, with --gtest_filter, which leaves the registry whole), so
+// no two tests share a domain. Fails the test when the binary outgrows the range.
+inline int test_domain() {
+  const ::testing::UnitTest& all = *::testing::UnitTest::GetInstance();
+  const ::testing::TestInfo* current = all.current_test_info();
+  int index = 0;
+  for (int s = 0; s < all.total_test_suite_count(); ++s) {
+    const ::testing::TestSuite& suite = *all.GetTestSuite(s);
+    for (int t = 0; t < suite.total_test_count(); ++t, ++index) {
+      if (suite.GetTestInfo(t) != current) continue;
+      const int domain = 1 + index;
+      if (domain > kMaxTestDomain)
+        ADD_FAILURE() << "test " << index << " of this binary: more tests than e2e domains 1.." << kMaxTestDomain
+                      << " (tests/e2e/e2e_support.hpp)";
+      return domain;
+    }
+  }
+  ADD_FAILURE() << "test_domain() outside a test";
+  return 0;
+}
+
 inline std::string trim(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
   return s;

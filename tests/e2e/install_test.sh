@@ -41,7 +41,7 @@ name = "cooperative-0"
 TOML
 export CYCLONEDDS_URI="file://$work/moved/share/cafarm/dds/loopback.xml"
 expected=$("$build/bin/cafarm" simulate --sweep "$work/sweep.toml" --digest)
-(cd "$work" && "$cafarm" run sweep.toml --db campaign.db --workers 2 --domain 97 --progress log > run.out 2> run.err) ||
+(cd "$work" && "$cafarm" run sweep.toml --db campaign.db --workers 2 --domain 221 --progress log > run.out 2> run.err) ||
   { cat "$work/run.err"; fail "cafarm run from the installed binary"; }
 got=$("$cafarm" digest --db "$work/campaign.db")
 [ "$got" = "$expected" ] || fail "installed farm digest $got, in-process digest $expected"

@@ -29,7 +29,7 @@ class PluginE2E : public ::testing::Test {
     dir_ = "/tmp/cafarm-e2e-" + std::to_string(getpid()) + "-" + info->name();
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
-    domain_ = std::to_string(1 + std::hash<std::string>{}(std::string("plugin.") + info->name()) % 200);
+    domain_ = std::to_string(test_domain());  // e2e_support.hpp: one per test of the binary
   }
   void TearDown() override {
     for (Process& p : background_)

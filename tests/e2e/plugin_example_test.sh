@@ -56,7 +56,7 @@ done
 export CYCLONEDDS_URI="file://$work/prefix/share/cafarm/dds/loopback.xml"
 digests=()
 for i in 1 2; do
-  (cd "$work" && "$cafarm" run plugin.toml --db "run$i.db" --workers 2 --domain 95 --progress log > "run$i.out" 2> "run$i.err") ||
+  (cd "$work" && "$cafarm" run plugin.toml --db "run$i.db" --workers 2 --domain 222 --progress log > "run$i.out" 2> "run$i.err") ||
     { cat "$work/run$i.err"; fail "cafarm run $i of the plug-in sweep"; }
   digests+=("$("$cafarm" digest --db "$work/run$i.db")")
 done
