@@ -45,12 +45,11 @@ class FarmE2E : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const std::string name = std::string(info->test_suite_name()) + "." + info->name();
     dir_ = "/tmp/cafarm-e2e-" + std::to_string(getpid()) + "-" + info->name();
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     // A domain of its own per test, so parallel tests never meet (also outside a namespace).
-    domain_ = std::to_string(1 + std::hash<std::string>{}(name) % 200);
+    domain_ = std::to_string(test_domain());
   }
   void TearDown() override {
     for (Process& p : background_) {
@@ -332,7 +331,15 @@ TEST_F(FarmE2E, HtmlReportIsSelfContainedAndOpensInChromium) {
     }
     if (!chromium) continue;
     const std::string shot = path(c.name + ".png");
-    const CliRun browser = shell("chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 "
+    // Networking disabled: as root the whole test runs in a network namespace with only `lo`
+    // (FarmEnvironment); otherwise Chromium gets one of its own (an unprivileged user and network
+    // namespace) where the kernel allows it. Always: no proxy, no name resolves, no background
+    // networking, so the report cannot fetch anything even in the host's namespace.
+    const std::string private_net =
+        g_private_network || shell("unshare -r -n true").exit_code != 0 ? "" : "unshare -r -n ";
+    const CliRun browser = shell(private_net + "chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 "
+                                 "--no-proxy-server --host-resolver-rules='MAP * ~NOTFOUND' "
+                                 "--disable-background-networking --disable-component-update --disable-sync "
                                  "--window-size=1280,1600 --screenshot=" + shot + " file://" + html_file);
     ASSERT_EQ(browser.exit_code, 0) << browser.out;
     // No console message from the report. Chromium's own pages (source
@@ -462,8 +469,8 @@ TEST_F(FarmE2E, StandaloneCoordinatorsOfTwoPartsOnTheirOwnDomainsMergeIntoTheInP
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.err.find("--part: '2/1'"), std::string::npos) << bad.err;
   EXPECT_FALSE(std::filesystem::exists(path("bad.db")));
-  // The second site's domain: outside the 1..200 the other tests' domains come from.
-  const std::string site2_domain = std::to_string(201 + std::stoi(domain_) % 30);
+  // The second site's domain: outside the range the tests' own domains come from (e2e_support.hpp).
+  const std::string site2_domain = std::to_string(kSecondSiteDomain);
   const std::vector<std::pair<std::string, std::string>> sites = {{"1/2", domain_}, {"2/2", site2_domain}};
   std::vector<Process*> coordinators;
   for (const auto& [part, domain] : sites) {
@@ -523,6 +530,7 @@ TEST_P(CoordinatorStall, FinishesWithTheInProcessDigest) {
   const int stall_s = GetParam();
   const std::string s = sweep("stall", 120, "\"CAS-30-500-TP\"");
   const std::string expected = sim_digest(s);
+  int losses = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {
     const std::string db = path("stall-" + std::to_string(attempt) + ".db");
     Process& run = start({"run", s, "--db", db, "--workers", "2", "--progress", "log"}, "run");
@@ -532,7 +540,20 @@ TEST_P(CoordinatorStall, FinishesWithTheInProcessDigest) {
     kill(run.pid, SIGCONT);
     ASSERT_EQ(wait_exit(run, 120.0), 0) << "stall of " << stall_s << " s, attempt " << attempt << ":\n" << run.err();
     EXPECT_EQ(digest(db), expected) << "attempt " << attempt;
+    // The property named: a worker the stalled coordinator declared lost came back (joined again).
+    const std::string log = run.err();
+    const std::string lost = " lost (no liveliness)";
+    for (std::size_t at = log.find(lost); at != std::string::npos; at = log.find(lost, at + 1)) {
+      const std::size_t name = log.rfind("worker ", at);
+      ASSERT_NE(name, std::string::npos) << log;
+      const std::string id = log.substr(name + 7, at - name - 7);
+      ++losses;
+      EXPECT_NE(log.find("worker " + id + " joined", at), std::string::npos)
+          << "attempt " << attempt << ": " << id << " lost and never re-admitted:\n" << log;
+    }
   }
+  // The stalls outlast the workers' 1 s liveliness lease: the loss happened (else the test shows nothing).
+  EXPECT_GT(losses, 0) << "no stall of " << stall_s << " s made the coordinator declare a worker lost";
 }
 
 INSTANTIATE_TEST_SUITE_P(Seconds, CoordinatorStall, ::testing::Values(2, 5, 12));
@@ -591,10 +612,14 @@ TEST_F(FarmE2E, SilentWorkersCannotHoldTheCampaign) {
   }
   Process& coordinator = start({"coordinator", s, "--db", db, "--progress", "log"}, "coordinator");
   Process& honest = start({"worker", "--id", "honest-worker"}, "honest");
-  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(wait_exit(coordinator, 120.0), 0) << coordinator.err();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(wall, 60.0) << "the silent workers held the campaign";
+  // Counts, not wall time (ctest -j on 2 cores): each silent worker held one job on probation
+  // at most, and lost it to its lease; every other job was handed out once.
+  const long long reissues = value(db, "SELECT sum(attempts) - count(*) FROM jobs");
+  EXPECT_GE(reissues, 1) << "no silent worker was given a job: the test shows nothing";
+  EXPECT_LE(reissues, 12) << "the silent workers held more than one probation job each";
+  EXPECT_EQ(value(db, "SELECT count(*) FROM jobs WHERE attempts > 2"), 0);
+  EXPECT_NE(coordinator.err().find("lease expired"), std::string::npos) << coordinator.err();
   EXPECT_EQ(value(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 0);
   EXPECT_EQ(value(db, "SELECT count(*) FROM results WHERE worker_id LIKE 'silent-%'"), 0);
   EXPECT_EQ(digest(db), sim_digest(s));
