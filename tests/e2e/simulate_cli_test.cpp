@@ -2,6 +2,8 @@
 // its JSON on stdout and its exit code.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 
 #include <cstdio>
 #include <filesystem>
@@ -89,6 +91,28 @@ TEST(SimulateCli, PluginFlagRunsAPluginLogic) {
   ASSERT_EQ(one.exit_code, 0) << one.out;
   EXPECT_EQ(one.out, none.out);
   EXPECT_EQ(two.out, none.out);
+  // ... and the command it returns is the one flown: 2 m/s more climb than the nominal from the
+  // first update on takes every job's host above its unequipped route (issue 32: a pass-through
+  // equal to `none` would pass if the adapter ignored the plug-in's command).
+  const std::string results = ::testing::TempDir() + "/cafarm-plugin-climb-" + std::to_string(getpid()) + ".jsonl";
+  const CliRun climb = cafarm("simulate --encounters 5 --plugin " + plugin +
+                              " --plugin-parameters '{\"climb_mps\":2}' --results " + results + " --digest --quiet");
+  ASSERT_EQ(climb.exit_code, 0) << climb.out;
+  EXPECT_NE(climb.out, cafarm("simulate --encounters 5 --logic none --digest --quiet").out);
+  std::ifstream lines(results);
+  int jobs = 0;
+  for (std::string line; std::getline(lines, line); ++jobs) {
+    const nlohmann::json job = nlohmann::json::parse(line);
+    EXPECT_EQ(job.at("result").at("alert"), true) << line;
+    EXPECT_EQ(job.at("result").at("first_alert_s"), 0.0) << line;
+    // Over the whole run the host is, on average, 2 m/s x half the run above its route, less the
+    // autopilot's lag: more than 30 m; and never more than 2 m/s x the run away from it.
+    const nlohmann::json& d = job.at("route_deviation");
+    EXPECT_GT(d.at("mean_vertical_m").get<double>(), 30.0) << line;
+    EXPECT_LE(d.at("max_m").get<double>(), 2.0 * 80.0) << line;
+  }
+  EXPECT_EQ(jobs, 5);
+  std::filesystem::remove(results);
   const CliRun refused = cafarm("simulate --encounters 3 --plugin " + plugin + " --plugin-parameters '{\"refuse\":true}'");
   EXPECT_EQ(refused.exit_code, 1) << refused.out;
   EXPECT_NE(refused.out.find("create() refused the parameters {\"refuse\":true}: parameter 'refuse' is true"),

@@ -410,7 +410,14 @@ TEST_F(StoreV2Test, AVersion2StoreGainsTheCafarmVersionColumn) {
   expect_refused_read_only(path_, 2);
   Store upgraded(path_, Store::Mode::read_write);
   EXPECT_TRUE(upgraded.migrated());
-  EXPECT_EQ(upgraded.digest(*upgraded.latest_campaign()), digest_before);
+  const std::int64_t old_id = *upgraded.latest_campaign();
+  EXPECT_EQ(upgraded.digest(old_id), digest_before);
+  // The column's value after the upgrade: unknown for the campaign made before it (not made up) ...
+  EXPECT_EQ(upgraded.campaign(old_id).cafarm_version, "");
+  // ... and this cafarm's build for a campaign made after it.
+  const std::int64_t new_id = upgraded.create_campaign(sweep_, {});
+  EXPECT_EQ(upgraded.campaign(new_id).cafarm_version.rfind(CAFARM_TEST_VERSION " (git ", 0), 0u)
+      << upgraded.campaign(new_id).cafarm_version;
 }
 
 }  // namespace
@@ -1196,19 +1203,29 @@ TEST_F(StorePartsTest, RunFindsOnlyTheSameUnfinishedPartAndRowsOfAnotherPartAreI
   EXPECT_THROW(store.job_states(one), StoreError);
 }
 
-TEST_F(StoreTest, AVersion6StoreIsUpgradedToWholeCampaigns) {
+// With results in its campaign (issue 32: an empty campaign's digest shows nothing of them).
+TEST_F(StoreV4Test, AVersion6StoreIsUpgradedToWholeCampaigns) {
   std::string digest_before;
+  std::vector<nlohmann::json> metrics_before;
   {
     Store store(path_, Store::Mode::create);
     const std::int64_t id = store.create_campaign(sweep_, {});
+    std::vector<std::uint64_t> jobs(sweep_.job_count());
+    std::iota(jobs.begin(), jobs.end(), 0);
+    std::mt19937_64 g(6);
+    write_results(store, id, jobs, 40, [](std::uint64_t j) { return j % 17 == 0; }, g);
     digest_before = store.digest(id);
+    metrics_before = store.metrics(id);
+    ASSERT_EQ(store.progress(id).done + store.progress(id).failed, sweep_.job_count());
   }
   ASSERT_NO_FATAL_FAILURE(downgrade(path_, 6));
   expect_refused_read_only(path_, 6);
   Store upgraded(path_, Store::Mode::read_write);
   EXPECT_TRUE(upgraded.migrated());
   EXPECT_FALSE(upgraded.campaign(1).part.has_value());
+  EXPECT_EQ(upgraded.progress(1).done + upgraded.progress(1).failed, sweep_.job_count());
   EXPECT_EQ(upgraded.digest(1), digest_before);
+  EXPECT_EQ(upgraded.metrics(1), metrics_before);
   EXPECT_TRUE(upgraded.inconsistencies(1).empty());
 }
 
