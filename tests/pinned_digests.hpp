@@ -29,22 +29,23 @@ struct PinnedDigest {
 
 // The digest's own text on a fixed, hand-made input (tests/unit/evaluation/pinned_digest_test.cpp):
 // moves with the line format, the canonical result text or the parameter lines, never with the simulation.
-inline constexpr PinnedDigest kFixedInput{"fixed input: one parameter line, three hand-made results, one error",
-                                          "87750b25ca4813813d0f0b5718eca042f217352d0ee5a68dd55dc2a2a99174a6"};
-// The same for the smallest input, hand-checkable: `printf 'p\n7\t{}\n' | sha256sum`.
-inline constexpr PinnedDigest kDocumentedLines{"parameter line \"p\", job 7 with the text {}",
-                                               "283071f2a410649851047434d4b945e85c885db24b8564e7a52c5def0fe1db79"};
+inline constexpr PinnedDigest kFixedInput{"fixed input: seed 1, one condition, one logic with a parameter, three hand-made results, one error",
+                                          "f3190e5b76befe4e7fa2efddb778a8fdc1f7116e296f0cb8549123ecf5443beb"};
+// The same for the smallest input, hand-checkable:
+//   printf '["cafarm results digest",2]\n["campaign",0,0,0.0]\n7\t{}\n' | sha256sum
+inline constexpr PinnedDigest kDocumentedLines{"no labels, job 7 with the text {}",
+                                               "b38bbf00467cdd2e2a54df1dc88345a5eefc593ea98f6b0916fd78a69c742700"};
 // Shipped sweeps small enough for CI (tests/functional/sim/pinned_digest_test.cpp): move with the
 // simulation as well. They are the bits of the default build (deploy/build.sh: GCC, Release);
 // deploy/sanitize.sh's clang build leaves them out. `cafarm simulate --sweep F --digest` printed the
 // same values (F: the shipped file with `count = 400`; the test's tp40 sweep written to a file).
 inline constexpr PinnedDigest kTable45Slice{
     "examples/thesis/table-4-5.toml, its first 400 encounters (CAS-30-500, cooperative-1 and non-cooperative-1)",
-    "7c41081bd2b8fbf00d5d2475c766821d4c69181ba57fcb3d54c3ee9ba19f7d28"};
+    "ead058119e175224afd324d5225d126f9a499daa537cc013ac5eaa37a28f6a4e"};
 inline constexpr PinnedDigest kTp40{
     "tp40: 40 encounters of seed 1, CAS-30-500-TP, noise level 3, no FOR (the planner's profiling sweep, "
     "docs/deliberative.md)",
-    "da84f22662263b5f56c8bac0f1c49dcd7940f448b88f779efb918b1f4200176c"};
+    "6ecede876553cf975dca17f06b028a3527ab41248612788c3734ea0e406bd5d4"};
 
 // The planner inputs of Chapter 5's case collection (PinnedSweepDigest.PlannerCasesOf190Encounters,
 // tests/functional/sim/planner_cases_test.cpp):

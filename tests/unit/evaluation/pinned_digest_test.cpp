@@ -1,7 +1,8 @@
 // The results digest against literal values (issue 32, item 1): the text it
-// hashes ("<job>\t<canonical result>\n" after "<parameter line>\n", README
-// "digest") and the canonical result's own text are pinned, so a change of
-// either fails here. The update procedure is in tests/pinned_digests.hpp.
+// hashes (digest version 2: its version line and the label lines, then
+// "<job>\t<canonical result>\n" per job, docs/schema.md "Digest") and the
+// canonical result's own text are pinned, so a change of either fails here.
+// The update procedure is in tests/pinned_digests.hpp.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -60,8 +61,13 @@ TEST(PinnedDigest, TheCanonicalResultTextIsPinned) {
 }
 
 TEST(PinnedDigest, TheDigestOfAFixedInputIsPinned) {
-  ResultsDigest digest;
-  digest.add_parameter_line(R"(logic CAS-30-500: {"detection.distance_threshold_m":152.4})");
+  DigestLabels labels;
+  labels.seed = 1;
+  labels.encounter_count = 4;
+  labels.step_s = 0.1;
+  labels.conditions.push_back({"cooperative-1", false, true, 1.0, false, false, nullptr});
+  labels.logics.push_back(DigestLabels::logic("CAS-30-500", "baseline", {{"detection.distance_threshold_m", 152.4}}));
+  ResultsDigest digest(labels);
   const std::vector<JobResult> results = fixed_results();
   for (std::size_t job = 0; job < results.size(); ++job) digest.add(job, results[job]);
   digest.add(3, "error: the worker running it was lost 3 times");
@@ -72,8 +78,7 @@ TEST(PinnedDigest, TheDigestOfAFixedInputIsPinned) {
 
 // The digest is SHA-256 of exactly that text: the same value from the text written out by hand.
 TEST(PinnedDigest, IsTheSha256OfTheDocumentedLines) {
-  ResultsDigest digest;
-  digest.add_parameter_line("p");
+  ResultsDigest digest(DigestLabels{});  // its two lines: ["cafarm results digest",2] and ["campaign",0,0,0.0]
   digest.add(7, "{}");
   const std::string now = digest.hex();
   EXPECT_EQ(now, pinned::kDocumentedLines.sha256) << pinned::kDocumentedLines.name << ": now: " << now
