@@ -2,7 +2,8 @@
 # The launchers of deploy/ end to end (issue 12, item 10; issue 13, item 2),
 # with stand-ins for ssh and Slurm's commands that run everything on this machine:
 #   1. deploy/launch-hosts.sh refuses to start without identities (-k), and
-#      with -k none passes its -s ssh options to every ssh call, says loudly
+#      with -k none passes its -s ssh options to every ssh call and its -P
+#      plug-in directory to every worker, says loudly
 #      that DDS Security is off and runs a campaign to the in-process digest;
 #   2. as root: launch-hosts.sh secured (the default), the coordinator and two
 #      worker hosts in network namespaces of their own joined by a bridge (ssh
@@ -76,14 +77,18 @@ if (cd "$work" && "$source/deploy/launch-hosts.sh" -c "$source/deploy/dds/loopba
   fail "launch-hosts.sh started a farm without -k"
 fi
 grep -q -- "-k CERTS is required" "$work/refused.out" || { cat "$work/refused.out"; fail "no word of the missing -k"; }
+mkdir -p "$work/plug ins"
 (cd "$work" && "$source/deploy/launch-hosts.sh" -c "$source/deploy/dds/loopback.xml" -k none -H "hostA" -n 2 -b "$cafarm" \
-   -s "-p 2222 -l tester" sweep.toml ssh.db > ssh.out 2> ssh.err) || { cat "$work/ssh.err"; fail "launch-hosts.sh"; }
+   -s "-p 2222 -l tester" -P "$work/plug ins" sweep.toml ssh.db > ssh.out 2> ssh.err) || { cat "$work/ssh.err"; fail "launch-hosts.sh"; }
 grep -q -- "-o BatchMode=yes -p 2222 -l tester hostA" "$work/ssh.log" || { cat "$work/ssh.log"; fail "the -s options did not reach ssh"; }
+# -P: every worker's --plugin-dir, quoted for the remote shell (issue 26, item 3).
+grep -qF -- "--plugin-dir $(printf '%q' "$work/plug ins") --id hostA.w" "$work/ssh.log" ||
+  { cat "$work/ssh.log"; fail "-P did not reach the workers as --plugin-dir"; }
 [ "$(grep -c . "$work/ssh.log")" -ge 2 ] || fail "expected ssh calls to start and to stop the workers"
 grep -q "WARNING: DDS Security is OFF" "$work/ssh.err" || { cat "$work/ssh.err"; fail "-k none did not say security is off"; }
 got=$("$cafarm" digest --db "$work/ssh.db")
 [ "$got" = "$expected" ] || fail "launch-hosts.sh digest $got, in-process $expected"
-echo "launch-hosts.sh: refuses without -k; -k none warns, -s options passed to ssh, digest = in-process"
+echo "launch-hosts.sh: refuses without -k; -k none warns, -s options passed to ssh, -P to the workers, digest = in-process"
 
 # 2. launch-hosts.sh secured, three hosts in network namespaces (root only).
 if [ "$(id -u)" -eq 0 ] && ip netns list > /dev/null 2>&1; then
