@@ -239,7 +239,7 @@ bool file_exists(const std::string& path, off_t* size) {
                        : S_ISCHR(st.st_mode) ? "a character device"
                        : S_ISBLK(st.st_mode) ? "a block device"
                        : S_ISSOCK(st.st_mode) ? "a socket"
-                                              : "not a file";
+                                              : "another kind of file";
     throw StoreError(path + ": not a regular file (" + kind + "); a cafarm store is an SQLite file");
   }
   if (size != nullptr) *size = st.st_size;

@@ -7,7 +7,6 @@
 #include <mutex>
 #include <thread>
 
-
 namespace cafarm {
 
 void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
