@@ -1415,5 +1415,36 @@ TEST_F(FarmBadInput, DigestAndReportRefuseAStoreWithMissingOrInconsistentResults
   EXPECT_NE(r.err.find("values out of their range"), std::string::npos) << r.err;
 }
 
+// Issue 26, item 7: the two logics' names swapped in a finished farm store
+// (every metric then shown against the other logic) made neither `digest`
+// nor `report` say anything. Now, swapped in the logics table alone, both
+// refuse naming it; swapped in the stored sweep too (the store agrees with
+// itself), the digest is no longer the in-process one: a digest kept
+// elsewhere shows the change.
+TEST_F(FarmE2E, SwappedLogicNamesAreNamedOrChangeTheDigest) {
+  const std::string s = sweep("labels", 30, "\"none\", \"CAS-30-500\"");
+  const std::string db = path("labels.db");
+  const Outcome ran = cmd({"run", s, "--db", db, "--workers", "1", "--progress", "none"}, true);
+  ASSERT_EQ(ran.status, 0) << ran.err;
+  const std::string expected = sim_digest(s);
+  ASSERT_EQ(digest(db), expected);
+  ASSERT_NO_FATAL_FAILURE(sql(db, "UPDATE logics SET name = 'x' WHERE logic_id = 0; "
+                                  "UPDATE logics SET name = 'none' WHERE logic_id = 1; "
+                                  "UPDATE logics SET name = 'CAS-30-500' WHERE logic_id = 0"));
+  for (const char* command : {"digest", "report"}) {
+    const Outcome o = cmd({command, "--db", db});
+    EXPECT_EQ(o.status, 1) << command << ": " << o.out;
+    EXPECT_NE(o.err.find("logic 0 is 'CAS-30-500' in the logics table and 'none' in the stored sweep"), std::string::npos)
+        << command << ": " << o.err;
+  }
+  ASSERT_NO_FATAL_FAILURE(sql(db, "UPDATE campaigns SET sweep_json = replace(sweep_json, "
+                                  "'[\"none\",\"CAS-30-500\"]', '[\"CAS-30-500\",\"none\"]')"));
+  ASSERT_EQ(value(db, "SELECT instr(sweep_json, '[\"CAS-30-500\",\"none\"]') > 0 FROM campaigns"), 1);
+  const Outcome swapped = cmd({"digest", "--db", db});
+  ASSERT_EQ(swapped.status, 0) << swapped.err;
+  EXPECT_NE(trim(swapped.out), expected);
+  EXPECT_EQ(cmd({"report", "--db", db}).status, 0);
+}
+
 }  // namespace
 }  // namespace cafarm::e2e
