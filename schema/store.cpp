@@ -227,6 +227,11 @@ class TotalsAdder {
   std::map<GroupKey, GroupTotals> groups_;
 };
 
+// How long a statement waits for another connection's lock [ms]; creating a
+// campaign waits longer (create_campaign).
+constexpr int kLockWaitMs = 10'000;
+constexpr int kCreateLockWaitMs = 120'000;
+
 // Whether `path` exists; throws StoreError for anything but a regular file
 // (symbolic links followed): reading a FIFO's header would wait for a writer
 // for ever (issue 26, item 8: `cafarm merge` of a FIFO hung).
@@ -287,7 +292,7 @@ Store::Store(const std::string& path, Mode mode) : path_(path), mode_(mode) {
     db_ = nullptr;
     throw StoreError(path + ": cannot open: " + message);
   }
-  sqlite3_busy_timeout(db_, 10000);
+  sqlite3_busy_timeout(db_, kLockWaitMs);
   try {
     // A file with no table yet (another process creating the same store has
     // just made it) is created here too; init_schema sorts out who goes first.
@@ -535,6 +540,15 @@ std::int64_t Store::create_campaign(const Sweep& sweep, const EncounterSampler& 
                                     bool refuse_unfinished) {
   if (mode_ == Mode::read_only) throw StoreError(path_ + ": opened read-only");
   std::int64_t id = 0;
+  // Another creator's transaction holds the write lock while it expands its
+  // sweep (36.7 s at 10^7 encounters, docs/farm.md): wait for it, so that this
+  // one then finds its campaign and refuses with the resume hint instead of
+  // "database is locked" after the usual 10 s.
+  sqlite3_busy_timeout(db_, kCreateLockWaitMs);
+  struct RestoreTimeout {
+    sqlite3* db;
+    ~RestoreTimeout() { sqlite3_busy_timeout(db, kLockWaitMs); }
+  } restore{db_};
   in_transaction([&] {
     // Under the write lock: a look before it would let two creators both see none.
     if (const auto open = refuse_unfinished ? unfinished_campaign_of(sweep, part) : std::nullopt)
