@@ -698,15 +698,36 @@ void add_farm_commands(CLI::App& app) {
   }
   // ---------------------------------------------------------------- query
   {
-    auto* cmd = app.add_subcommand("query", "Run one read-only SQL statement on a store and print CSV (header first); writes are refused");
-    cmd->footer("Example:\n  cafarm query --db campaign.db \"SELECT condition, logic, n, rr, pr_nmac FROM metrics\"");
+    // The significant digits of a REAL without --exact: 0.015, not 0.014999999999999999.
+    constexpr int kQueryDigits = 10;
+    auto* cmd = app.add_subcommand("query", "Run one read-only SQL statement on a store and print CSV (header first); writes are refused. Every table and view with a campaign_id column holds one campaign's rows only: the latest, or --campaign N; --all-campaigns for every campaign's");
+    cmd->footer("Examples:\n  cafarm query --db campaign.db \"SELECT condition, logic, n, rr, pr_nmac FROM metrics\"\n"
+                "  cafarm query --db campaign.db --all-campaigns \"SELECT campaign_id, condition, logic, rr FROM metrics\"");
     auto db = std::make_shared<std::string>();
     auto sql = std::make_shared<std::string>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    auto campaign = std::make_shared<std::int64_t>(0);
+    auto all = std::make_shared<bool>(false);
+    auto exact = std::make_shared<bool>(false);
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("sql", *sql, "SQL statement (tables and views: docs/schema.md)")->required();
+    auto* one = cmd->add_option("--campaign", *campaign, "only this campaign's rows (default: the latest campaign's)")
+                    ->check(CLI::PositiveNumber);
+    cmd->add_flag("--all-campaigns", *all, "every campaign's rows (tell them apart by campaign_id)")->excludes(one);
+    cmd->add_flag("--exact", *exact,
+                  "print every REAL with 17 significant digits, which read back to the same double (default: " +
+                      std::to_string(kQueryDigits) + ")");
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
-      s.query_csv(*sql, std::cout);
+      store::Store::QueryOptions options;
+      options.significant_digits = *exact ? 17 : kQueryDigits;
+      // A store without campaigns has nothing to mix: the statement runs as it is.
+      if (!*all && (*campaign > 0 || s.latest_campaign())) {
+        options.campaign = pick_campaign(s, *campaign, false);
+        if (*campaign == 0 && s.campaign_count() > 1)
+          std::cerr << "cafarm: query: campaign " << *options.campaign
+                    << " (the latest; --campaign N for another, --all-campaigns for every one)" << std::endl;
+      }
+      s.query_csv(*sql, std::cout, options);
     });
   }
   // ---------------------------------------------------------------- migrate

@@ -124,7 +124,7 @@ void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes
   for (std::uint64_t job = 0; job < outcomes.size(); ++job) {
     nlohmann::json line = {{"job", job}, {"spec", sweep.job(job)}};
     if (outcomes[job].error.empty()) {
-      line["result"] = outcomes[job].result;
+      line["result"] = result_output_json(outcomes[job].result);  // null where the run has no value
       const RouteDeviation& d = outcomes[job].deviation;
       // How far the avoidance took the host from its route (null without an alert).
       line["route_deviation"] = d.alert ? nlohmann::json{{"mean_m", d.mean_m}, {"max_m", d.max_m},

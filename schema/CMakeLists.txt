@@ -1,5 +1,5 @@
 # cafarm_store: the versioned SQLite schema (schema_v1.sql and the upgrades to
-# versions 2 to 8, schema_v2.sql .. schema_v8.sql, embedded at build time)
+# versions 2 to 9, schema_v2.sql .. schema_v9.sql, embedded at build time)
 # and the campaign store library used by the coordinator and the CLI.
 find_package(SQLite3 REQUIRED)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v1.sql CAFARM_SCHEMA_V1_SQL)
@@ -10,6 +10,7 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v5.sql CAFARM_SCHEMA_V5_SQL)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v6.sql CAFARM_SCHEMA_V6_SQL)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v7.sql CAFARM_SCHEMA_V7_SQL)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v8.sql CAFARM_SCHEMA_V8_SQL)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema_v9.sql CAFARM_SCHEMA_V9_SQL)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/schema_v1.sql
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v2.sql
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v3.sql
@@ -17,7 +18,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v5.sql
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v6.sql
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v7.sql
-                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v8.sql)
+                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v8.sql
+                                                                 ${CMAKE_CURRENT_SOURCE_DIR}/schema_v9.sql)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/schema_sql.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/schema_sql.hpp @ONLY)
 add_library(cafarm_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp)
 target_include_directories(cafarm_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

@@ -114,13 +114,19 @@ const std::string& result_columns() {
 
 // The result a row's typed columns hold, read from column `first` on in
 // result_columns()' order. A REAL column gives back the double it was given
-// (schema_v8.sql); NULL is what SQLite keeps of a NaN.
+// (schema_v8.sql). NULL is a field without a value (result_field_has_value,
+// schema_v9.sql: JobResult's default, which the canonical text writes as it
+// always did) or else what SQLite keeps of a NaN. `alert` comes before the
+// fields that can lack a value.
 JobResult result_from_row(const Stmt& row, int first) {
   JobResult r;
+  static const JobResult defaults;
   int column = first;
-  for_each_result_field(r, [&](const char*, auto& value) {
+  for_each_result_field(r, defaults, [&](const char* name, auto& value, const auto& fallback) {
     using T = std::decay_t<decltype(value)>;
-    if constexpr (std::is_same_v<T, Outcome>)
+    if (row.null(column) && !r.alert && result_field_describes_alert(name))
+      value = fallback;
+    else if constexpr (std::is_same_v<T, Outcome>)
       value = outcome_from_name(row.text(column));
     else if constexpr (std::is_same_v<T, bool>)
       value = row.i64(column) != 0;
@@ -407,6 +413,7 @@ void Store::init_schema() {
     rewrite_checks();
     exec(detail::kSchemaV7Sql);
     drop_result_text();
+    exec(detail::kSchemaV9Sql);
   });
   if (made_by_another && check_header() < kSchemaVersion) migrate_older();
 }
@@ -428,6 +435,7 @@ void Store::migrate_older() {
     if (version < 6) rewrite_checks();
     if (version < 7) exec(detail::kSchemaV7Sql);
     if (version < 8) drop_result_text();
+    if (version < 9) exec(detail::kSchemaV9Sql);
   });
   migrated_ = version < kSchemaVersion;
 }
@@ -611,6 +619,12 @@ std::optional<std::int64_t> Store::latest_campaign() const {
   Stmt s(db_, "SELECT max(campaign_id) FROM campaigns");
   if (!s.step() || s.null(0)) return std::nullopt;
   return s.i64(0);
+}
+
+std::uint64_t Store::campaign_count() const {
+  Stmt s(db_, "SELECT count(*) FROM campaigns");
+  s.step();
+  return static_cast<std::uint64_t>(s.i64(0));
 }
 
 std::optional<std::int64_t> Store::latest_unfinished_campaign() const {
@@ -849,8 +863,10 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
         if (r.ok) {
           ins.bind_null(6);
           int column = 7;
-          for_each_result_field(r.result, [&](const char*, const auto& value) {
-            if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Outcome>)
+          for_each_result_field(r.result, [&](const char* name, const auto& value) {
+            if (!result_field_has_value(r.result, name))
+              ins.bind_null(column++);  // schema_v9.sql: NULL where the run has no value
+            else if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Outcome>)
               ins.bind(column++, std::string(outcome_name(value)));
             else
               ins.bind(column++, value);
@@ -1332,6 +1348,11 @@ std::vector<std::string> Store::inconsistencies(std::int64_t id) const {
         "OR feedback_availability < 0 OR feedback_availability > 1 OR feedback_error < 0 OR min_horizontal_m < 0 "
         "OR min_vertical_m < 0 OR (alert AND conflicts < 1) OR (NOT alert AND conflicts <> 0))",
         "result(s) with values out of their range (conflicts, feedback availability in [0, 1], separations >= 0)");
+  // schema_v9.sql: NULL only where a run has no value, which an alerted run always has.
+  check("SELECT count(*), min(job) FROM results WHERE campaign_id = ? AND error IS NULL AND alert AND "
+        "(clear_of_conflict IS NULL OR feedback_availability IS NULL OR feedback_error IS NULL OR first_alert_s IS NULL "
+        "OR first_alert_tcpa_s IS NULL OR first_alert_range_h_m IS NULL OR first_alert_range_v_m IS NULL)",
+        "alerted result(s) without a first-alert, conflict or feedback value (NULL)");
   // The totals the views read (schema_v4.sql) against a new sum of the
   // results (seconds at 10^6 results: both sides are summed once): counts
   // exactly, sums to 1e-9 (relative), as a running sum depends on the order
@@ -1414,7 +1435,44 @@ std::vector<nlohmann::json> Store::metrics(std::int64_t id) const {
   return rows;
 }
 
-void Store::query_csv(const std::string& sql, std::ostream& out) const {
+void Store::query_csv(const std::string& sql, std::ostream& out, const QueryOptions& options) const {
+  if (options.significant_digits < 1 || options.significant_digits > 17)
+    throw StoreError("query: significant digits " + std::to_string(options.significant_digits) + ": allowed 1 to 17");
+  struct DropShadows {
+    const Store& store;
+    bool active;
+    ~DropShadows() {
+      if (!active) return;
+      try {
+        std::vector<std::string> views;
+        {
+          Stmt temp(store.db_, "SELECT name FROM temp.sqlite_master WHERE type = 'view'");
+          while (temp.step()) views.push_back(temp.text(0));
+        }
+        for (const std::string& v : views)
+          sqlite3_exec(store.db_, ("DROP VIEW temp.\"" + v + "\"").c_str(), nullptr, nullptr, nullptr);
+      } catch (const StoreError&) {
+        // Only this connection sees them; they go with it.
+      }
+    }
+  } drop_shadows{*this, options.campaign.has_value()};
+  if (options.campaign) {
+    campaign(*options.campaign);  // throws if absent
+    // Unqualified names find the temp schema first, so these views stand in
+    // for main's tables and views; main's own views keep reading main's
+    // tables. Dropped when the query ends (drop_shadows), so a Store can run several.
+    std::vector<std::string> names;
+    {
+      Stmt objects(db_,
+                   "SELECT m.name FROM main.sqlite_master m WHERE m.type IN ('table', 'view') AND m.name <> 'campaigns' AND "
+                   "EXISTS (SELECT 1 FROM pragma_table_info(m.name) p WHERE p.name = 'campaign_id') ORDER BY m.name");
+      while (objects.step()) names.push_back(objects.text(0));
+    }
+    for (const std::string& name : names)
+      exec(("CREATE TEMP VIEW \"" + name + "\" AS SELECT * FROM main.\"" + name +
+            "\" WHERE campaign_id = " + std::to_string(*options.campaign))
+               .c_str());
+  }
   sqlite3_stmt* raw = nullptr;
   const char* tail = nullptr;
   if (sqlite3_prepare_v2(db_, sql.c_str(), static_cast<int>(sql.size()), &raw, &tail) != SQLITE_OK)
@@ -1449,7 +1507,7 @@ void Store::query_csv(const std::string& sql, std::ostream& out) const {
       if (c) out << ",";
       if (sqlite3_column_type(raw, c) == SQLITE_FLOAT) {
         char buf[32];
-        std::snprintf(buf, sizeof buf, "%.17g", sqlite3_column_double(raw, c));
+        std::snprintf(buf, sizeof buf, "%.*g", options.significant_digits, sqlite3_column_double(raw, c));
         out << buf;
       } else if (sqlite3_column_type(raw, c) != SQLITE_NULL) {
         const auto* p = sqlite3_column_text(raw, c);

@@ -1,7 +1,7 @@
 #pragma once
 // The campaign store: one SQLite file (WAL mode) holding campaigns, their
 // encounter database, conditions, logics, job table, results and the workers
-// seen (schema_v1.sql .. schema_v7.sql, docs/schema.md), and per-(condition,
+// seen (schema_v1.sql .. schema_v9.sql, docs/schema.md), and per-(condition,
 // logic) totals of the results, kept by write() and retry_failed(), which the
 // metric views read instead of the results (schema_v4.sql). The coordinator
 // is its only writer; `status`, `query`, `digest` and `report` open it read-only.
@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <map>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -29,7 +30,7 @@ struct sqlite3_stmt;
 
 namespace cafarm::store {
 
-inline constexpr int kSchemaVersion = 8;
+inline constexpr int kSchemaVersion = 9;
 inline constexpr int kApplicationId = 0x43414652;  // "CAFR"
 // The page size of a new store [bytes] (an existing one keeps its own).
 inline constexpr int kPageSizeBytes = 16384;
@@ -213,6 +214,7 @@ class Store {
   std::optional<std::int64_t> unfinished_campaign_of(const Sweep& sweep,
                                                     std::optional<CampaignPart> part = std::nullopt) const;
   std::optional<std::int64_t> latest_campaign() const;
+  std::uint64_t campaign_count() const;
   std::optional<std::int64_t> latest_unfinished_campaign() const;
   CampaignInfo campaign(std::int64_t id) const;  // throws StoreError if absent
   // State of every job of the campaign (index = job number; `outside` for the jobs of other parts).
@@ -250,7 +252,16 @@ class Store {
 
   // Runs one read-only statement and writes CSV (header line first) to out.
   // Refuses statements that would write (sqlite3_stmt_readonly) and more than one statement.
-  void query_csv(const std::string& sql, std::ostream& out) const;
+  // With options.campaign, every table and view with a campaign_id column but
+  // `campaigns` (the list to choose from) is, for the statement, only that
+  // campaign's rows (a TEMP view of the same name shadows it: `cafarm
+  // query`'s default, so campaigns are never mixed).
+  struct QueryOptions {
+    std::optional<std::int64_t> campaign;  // empty: every campaign's rows
+    int significant_digits = 17;            // of a REAL value; 17 gives back the double exactly
+  };
+  void query_csv(const std::string& sql, std::ostream& out) const { query_csv(sql, out, QueryOptions{}); }
+  void query_csv(const std::string& sql, std::ostream& out, const QueryOptions& options) const;
 
  private:
   void exec(const char* sql) const;
@@ -268,7 +279,7 @@ class Store {
   void init_schema();
   std::int64_t table_count() const;  // entries of sqlite_master
   void set_wal_mode();
-  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v7.sql), in one transaction.
+  // Runs the upgrades an older store lacks (schema_v2.sql .. schema_v9.sql), in one transaction.
   void migrate_older();
   // Runs `sql`, an edit of sqlite_master under writable_schema, then bumps
   // schema_version so every connection reloads the tables' text.

@@ -2,6 +2,8 @@
 
 #include "core/json_integer.hpp"
 
+#include <array>
+#include <bit>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -165,10 +167,46 @@ void to_json(nlohmann::json& j, const JobResult& r) {
   });
 }
 
+bool result_field_describes_alert(std::string_view name) {
+  static constexpr std::array<std::string_view, 7> kAlertFields = {
+      "clear_of_conflict",  "feedback_availability", "feedback_error",       "first_alert_s",
+      "first_alert_tcpa_s", "first_alert_range_h_m", "first_alert_range_v_m"};
+  for (const std::string_view field : kAlertFields)
+    if (field == name) return true;
+  return false;
+}
+
+bool result_field_has_value(const JobResult& r, std::string_view name) {
+  if (r.alert || !result_field_describes_alert(name)) return true;
+  static const JobResult defaults;
+  bool at_default = false;
+  for_each_result_field(r, defaults, [&](const char* field, const auto& value, const auto& fallback) {
+    if (field != name) return;
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>)
+      at_default = std::bit_cast<std::uint64_t>(value) == std::bit_cast<std::uint64_t>(fallback);  // not -0.0 for 0.0
+    else
+      at_default = value == fallback;
+  });
+  return !at_default;
+}
+
+nlohmann::json result_output_json(const JobResult& r) {
+  nlohmann::json j = r;
+  for_each_result_field(r, [&](const char* name, const auto&) {
+    if (!result_field_has_value(r, name)) j[name] = nullptr;
+  });
+  return j;
+}
+
 void from_json(const nlohmann::json& j, JobResult& r) {
-  for_each_result_field(r, [&](const char* name, auto& value) {
+  static const JobResult defaults;
+  const bool alert = j.at("alert").get<bool>();
+  for_each_result_field(r, defaults, [&](const char* name, auto& value, const auto& fallback) {
     using T = std::decay_t<decltype(value)>;
-    if constexpr (std::is_same_v<T, Outcome>)
+    // A field without a value (result_output_json): JobResult's default.
+    if (!alert && result_field_describes_alert(name) && j.at(name).is_null())
+      value = fallback;
+    else if constexpr (std::is_same_v<T, Outcome>)
       value = outcome_from_name(j.at(name).get<std::string>());
     else if constexpr (std::is_same_v<T, int>)
       value = json_integer<int>(j, name);

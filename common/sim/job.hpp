@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -157,6 +158,20 @@ template <class R, class F>
 void for_each_result_field(R& r, F&& f) {
   for_each_result_field(r, r, [&](const char* name, auto& field, auto&) { f(name, field); });
 }
+
+// The fields a result has no value for. Those that describe alerts
+// (clear_of_conflict, feedback_availability, feedback_error and the
+// first_alert_* geometry, §4.3.1 and §6.3.1) have none for a run without an
+// alert, while they hold JobResult's defaults (a run that gave another value
+// keeps it). JobResult holds the defaults, so the canonical text (the digest,
+// evaluation/digest.hpp) writes what it always wrote; the store keeps NULL
+// (schema_v9.sql) and gives the default back, and the JSON outputs write null
+// (result_output_json; from_json reads null back as the default).
+bool result_field_describes_alert(std::string_view name);
+bool result_field_has_value(const JobResult& r, std::string_view name);
+// to_json with null for every field that has no value: the result in the
+// JSON the commands print and write (`simulate --results`, `trace`).
+nlohmann::json result_output_json(const JobResult& r);
 
 // What makes a result impossible (empty: none): an outcome that disagrees with
 // its NA / alert / NMAC flags (Table 4.1), conflicts below 0, an alert with no

@@ -182,7 +182,7 @@ void write_plans_csv(std::ostream& out, const JobTrace& trace) {
 nlohmann::json trace_json(const JobSpec& spec, const JobResult& result, const JobTrace& trace, TraceRuns runs) {
   nlohmann::json j;
   j["spec"] = spec;
-  j["result"] = result;
+  j["result"] = result_output_json(result);  // null where the run has no value
   j["frame"] = "NED: n north, e east, d down [m], velocities [m/s], angles [rad], time [s]";
   const auto& columns = step_columns();
   for (const bool equipped : {false, true}) {

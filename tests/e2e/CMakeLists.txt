@@ -5,6 +5,7 @@
 find_package(SQLite3 REQUIRED)
 add_executable(cafarm_e2e_tests farm_e2e_test.cpp store_test.cpp simulate_cli_test.cpp trace_cli_test.cpp job_cost_test.cpp
                                  lease_test.cpp identity_test.cpp plugin_e2e_test.cpp)
+target_sources(cafarm_e2e_tests PRIVATE cli_test.cpp)
 target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQLite3 GTest::gtest GTest::gtest_main)
 # The rogue participant (rogue_participant.hpp) is built from the IDL's generated C
 # types; their code is compiled once, in cafarm_bus.

@@ -195,7 +195,20 @@ void exec_sql(const std::string& path, const std::string& sql) {
 
 // Takes a store back to an older schema version, as that cafarm left it:
 // what each later upgrade added is removed, results and jobs stay.
+// The placeholders version 8 stored where a run has no value (schema_v9.sql made them NULL).
+const char* const kVersion8Placeholders =
+    "UPDATE results SET clear_of_conflict = coalesce(clear_of_conflict, 1), "
+    "feedback_availability = coalesce(feedback_availability, 0.0), feedback_error = coalesce(feedback_error, 0.0), "
+    "first_alert_s = coalesce(first_alert_s, -1.0), first_alert_tcpa_s = coalesce(first_alert_tcpa_s, 0.0), "
+    "first_alert_range_h_m = coalesce(first_alert_range_h_m, 0.0), "
+    "first_alert_range_v_m = coalesce(first_alert_range_v_m, 0.0) WHERE error IS NULL AND alert = 0;"
+    "PRAGMA user_version = 8;";
+
 void downgrade(const std::string& path, int version) {
+  if (version >= 8) {
+    exec_sql(path, kVersion8Placeholders);
+    return;
+  }
   // Version 7 kept each result's canonical text beside its typed columns
   // (schema_v8.sql dropped it), and told a success by it.
   std::vector<std::pair<std::int64_t, std::uint64_t>> successes;
@@ -210,7 +223,7 @@ void downgrade(const std::string& path, int version) {
     sqlite3_finalize(st);
     sqlite3_close(h);
   }
-  std::string sql = "ALTER TABLE results ADD COLUMN canonical TEXT;";
+  std::string sql = std::string(kVersion8Placeholders) + "ALTER TABLE results ADD COLUMN canonical TEXT;";
   {
     const Store current(path, Store::Mode::read_only);
     for (const auto& [id, job] : successes)
@@ -1292,6 +1305,95 @@ TEST_F(StoreV4Test, AVersion7StoreWhoseTextDisagreesWithItsColumnsIsNotUpgraded)
     EXPECT_NE(what.find("the store is unchanged"), std::string::npos) << what;
   }
   expect_same_rows(snapshot(), before, 0.0, "the store after the refused upgrade");
+}
+
+// Issue 27, item 2: a run without an alert has no first alert (time, tcpa,
+// ranges), no conflict to clear and no feedback; the store holds NULL for
+// them, not a 0 that avg() would read as a measurement. The result read back
+// (and so the digest) is the one written, and a version-8 store's
+// placeholders become NULL on upgrade, its digest and views unchanged.
+TEST_F(StoreV4Test, FieldsWithoutValueAreNullAndAVersion8StoreIsUpgradedWithTheSameDigest) {
+  std::vector<JobResult> written(sweep_.job_count());
+  ResultsDigest expected;
+  std::string digest_before;
+  std::vector<nlohmann::json> metrics_before;
+  {
+    Store store(path_, Store::Mode::create);
+    const std::int64_t id = store.create_campaign(sweep_, {});
+    WriteBatch batch;
+    for (std::uint64_t job = 0; job < sweep_.job_count(); ++job) {
+      JobResult& r = written[job];
+      r.min_horizontal_m = 10.0 + job;
+      r.min_vertical_m = 3.0;
+      r.nmac_unequipped = job % 4 == 1;
+      if (job % 3 == 0) {  // alerted: every value, a tcpa of exactly 0 too
+        r.alert = true;
+        r.conflicts = 1;
+        r.first_alert_s = 12.0 + job;
+        r.first_alert_tcpa_s = job % 2 == 0 ? 0.0 : 20.0 + 0.5 * job;
+        r.first_alert_range_h_m = 900.0;
+        r.first_alert_range_v_m = 40.0;
+        r.feedback_availability = 0.75;
+        r.feedback_error = job % 2 == 0 ? 0.0 : 0.1;
+        r.clear_of_conflict = job % 2 == 0;
+      }
+      r.nmac = r.nmac_unequipped && !r.alert;  // missed detections
+      r.outcome = classify_outcome(r.nmac_unequipped, r.alert, r.nmac);
+      StoredResult stored;
+      stored.job = job;
+      stored.worker_id = "w";
+      stored.ok = true;
+      stored.result = r;
+      batch.results.push_back(stored);
+      expected.add(job, r);
+    }
+    store.write(id, batch);
+    EXPECT_EQ(store.digest(id), expected.hex());
+    digest_before = store.digest(id);
+    metrics_before = store.metrics(id);
+  }
+  const std::string alert_fields =
+      "first_alert_s, first_alert_tcpa_s, first_alert_range_h_m, first_alert_range_v_m, feedback_availability, "
+      "feedback_error, clear_of_conflict";
+  auto counts = [&] {
+    sqlite3* h = nullptr;
+    EXPECT_EQ(sqlite3_open_v2(path_.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    // Rows without an alert with a non-NULL alert field; rows with an alert with a NULL one; the mean tcpa.
+    const Rows rows = rows_of(
+        h, "SELECT (SELECT count(*) FROM results WHERE alert = 0 AND coalesce(" + alert_fields +
+               ") IS NOT NULL), (SELECT count(*) FROM results WHERE alert = 1 AND (first_alert_s IS NULL OR "
+               "first_alert_tcpa_s IS NULL OR first_alert_range_h_m IS NULL OR first_alert_range_v_m IS NULL OR "
+               "feedback_availability IS NULL OR feedback_error IS NULL OR clear_of_conflict IS NULL)), "
+               "(SELECT count(first_alert_tcpa_s) FROM results), (SELECT count(*) FROM results WHERE alert = 1)");
+    sqlite3_close(h);
+    return std::vector<std::int64_t>{rows.at(0).at(0).integer, rows.at(0).at(1).integer, rows.at(0).at(2).integer,
+                                     rows.at(0).at(3).integer};
+  };
+  std::vector<std::int64_t> c = counts();
+  EXPECT_EQ(c[0], 0) << "a run without an alert keeps a placeholder";
+  EXPECT_EQ(c[1], 0) << "an alerted run lost a value";
+  EXPECT_EQ(c[2], c[3]) << "avg(first_alert_tcpa_s) must average the alerted runs only";
+  {
+    const Store read(path_, Store::Mode::read_only);
+    for (std::uint64_t job = 0; job < written.size(); ++job)
+      EXPECT_EQ(read.stored_result(1, job)->result, written[job]) << job;
+  }
+  // A version-8 store (placeholders) is upgraded to the NULLs, digest, views and results unchanged.
+  ASSERT_NO_FATAL_FAILURE(downgrade(path_, 8));
+  EXPECT_GT(counts()[0], 0);
+  expect_refused_read_only(path_, 8);
+  {
+    Store upgraded(path_, Store::Mode::read_write);
+    EXPECT_TRUE(upgraded.migrated());
+    EXPECT_EQ(upgraded.digest(1), digest_before);
+    EXPECT_EQ(upgraded.metrics(1), metrics_before);
+    EXPECT_TRUE(upgraded.inconsistencies(1).empty());
+    for (std::uint64_t job = 0; job < written.size(); ++job)
+      EXPECT_EQ(upgraded.stored_result(1, job)->result, written[job]) << job;
+  }
+  c = counts();
+  EXPECT_EQ(c[0], 0);
+  EXPECT_EQ(c[1], 0);
 }
 
 // Every double a result can carry comes back from its REAL column bit for

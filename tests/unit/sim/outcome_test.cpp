@@ -107,4 +107,46 @@ TEST(JobSpecJson, WholeNumbersOutOfRangeOrNotWholeAreRefusedNamingTheField) {
   EXPECT_THROW((void)r.get<JobResult>(), std::invalid_argument);
 }
 
+// A missed detection (no alert) has no first alert, no conflict to clear and
+// no feedback: those fields are null in the JSON outputs, not 0 as if
+// measured, and read back as the placeholders the canonical text writes.
+TEST(ResultOutput, FieldsWithoutValueAreNullAndReadBackAsThePlaceholders) {
+  JobResult md;
+  md.nmac_unequipped = true;
+  md.nmac = true;
+  md.outcome = Outcome::md;
+  md.min_horizontal_m = 12.5;
+  const nlohmann::json j = result_output_json(md);
+  for (const char* key : {"first_alert_s", "first_alert_tcpa_s", "first_alert_range_h_m", "first_alert_range_v_m",
+                          "feedback_availability", "feedback_error", "clear_of_conflict"}) {
+    EXPECT_TRUE(j.at(key).is_null()) << key << " = " << j.at(key);
+    EXPECT_FALSE(result_field_has_value(md, key)) << key;
+  }
+  for (const char* key : {"min_horizontal_m", "min_vertical_m", "conflicts", "nmac", "outcome", "host_turning"}) {
+    EXPECT_FALSE(j.at(key).is_null()) << key;
+    EXPECT_TRUE(result_field_has_value(md, key)) << key;
+  }
+  EXPECT_EQ(j.get<JobResult>(), md);
+  EXPECT_EQ(nlohmann::json(md).at("first_alert_tcpa_s"), 0.0);  // the canonical form keeps the placeholder
+
+  // An alerted run has every value, a first alert at tcpa 0 too.
+  JobResult cd = md;
+  cd.nmac = false;
+  cd.alert = true;
+  cd.conflicts = 1;
+  cd.outcome = Outcome::cd;
+  cd.first_alert_s = 20.0;
+  EXPECT_TRUE(result_field_has_value(cd, "first_alert_tcpa_s"));
+  EXPECT_EQ(result_output_json(cd), nlohmann::json(cd));
+  // A run without an alert that holds another value than the placeholder keeps it.
+  JobResult odd = md;
+  odd.clear_of_conflict = false;
+  EXPECT_TRUE(result_field_has_value(odd, "clear_of_conflict"));
+  EXPECT_EQ(result_output_json(odd).at("clear_of_conflict"), false);
+  // null is no value only where a field can lack one.
+  nlohmann::json bad = result_output_json(md);
+  bad["min_horizontal_m"] = nullptr;
+  EXPECT_ANY_THROW((void)bad.get<JobResult>());
+}
+
 }  // namespace cafarm

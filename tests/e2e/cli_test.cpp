@@ -1,0 +1,105 @@
+// End-to-end tests of the command line's contract across commands (issue 27):
+// exit statuses (README, "Exit status"), what `run --workers 0` says, one
+// metric table for `simulate` and `report`, `query` on one campaign at a
+// time and its digits, `status`'s jobs per worker.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "e2e_support.hpp"
+#include "store.hpp"
+#include "sweep/sweep.hpp"
+
+namespace {
+
+using cafarm::e2e::CliRun;
+
+CliRun cafarm(const std::string& arguments) { return cafarm::e2e::shell(std::string(CAFARM_BIN) + " " + arguments); }
+// The same with stdout alone (shell() adds stderr).
+CliRun stdout_of(const std::string& arguments) {
+  return cafarm::e2e::shell("{ " + std::string(CAFARM_BIN) + " " + arguments + " 2>/dev/null; }");
+}
+
+// A store of two campaigns of one sweep (2 conditions x 2 logics x 5 encounters),
+// every job of the first a CR, of the second every job of logic 1 a CD.
+std::string two_campaign_store(const std::string& path) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  cafarm::Sweep sweep;
+  sweep.name = "two";
+  sweep.encounter_count = 5;
+  sweep.seed = 3;
+  cafarm::ConditionSpec a, b;
+  a.name = "cooperative-0";
+  b.name = "noisy-1";
+  b.noise = true;
+  b.noise_level = 1.0;
+  sweep.conditions = {a, b};
+  sweep.logics = {cafarm::SweepLogic{"none", "", {}}, cafarm::SweepLogic{"CAS-30-500", "", {}}};
+  cafarm::store::Store store(path, cafarm::store::Store::Mode::create);
+  for (int campaign = 0; campaign < 2; ++campaign) {
+    const std::int64_t id = store.create_campaign(sweep, {});
+    cafarm::store::WriteBatch batch;
+    for (std::uint64_t job = 0; job < sweep.job_count(); ++job) {
+      cafarm::store::StoredResult r;
+      r.job = job;
+      r.worker_id = "w";
+      r.ok = true;
+      r.result.min_horizontal_m = 1000.0;
+      if (campaign == 1 && (job / sweep.encounter_count) % 2 == 1) {
+        r.result.nmac_unequipped = true;
+        r.result.alert = true;
+        r.result.conflicts = 1;
+        r.result.first_alert_s = 10.0;
+        r.result.outcome = cafarm::Outcome::cd;
+      }
+      batch.results.push_back(r);
+    }
+    // The worker's own counter lags: its last status (after its 40th job) never came.
+    cafarm::store::WorkerRow w;
+    w.worker_id = "w";
+    w.host = "h";
+    w.pid = 1;
+    w.state = "left";
+    w.jobs_done = campaign == 0 ? 20 : 39;
+    batch.workers.push_back(w);
+    store.write(id, batch);
+    store.mark_finished(id);
+  }
+  return path;
+}
+
+TEST(CliQuery, DefaultsToTheLatestCampaignAndNeverMixesCampaigns) {
+  const std::string db = two_campaign_store("/tmp/cafarm-cli-query-" + std::to_string(getpid()) + ".db");
+  // The README's example: one campaign's rows, the latest's, not both.
+  const CliRun latest = cafarm("query --db " + db + " \"SELECT campaign_id, condition, logic, cd FROM metrics\"");
+  ASSERT_EQ(latest.exit_code, 0) << latest.out;
+  EXPECT_NE(latest.out.find("2,cooperative-0,CAS-30-500,5\n"), std::string::npos) << latest.out;
+  EXPECT_EQ(latest.out.find("\n1,"), std::string::npos) << latest.out;
+  EXPECT_NE(latest.out.find("campaign 2 (the latest"), std::string::npos) << latest.out;  // said on stderr
+  // Tables too, and a join of a table and a view.
+  EXPECT_EQ(stdout_of("query --db " + db + " \"SELECT count(*) FROM results\"").out, "count(*)\n20\n");
+  EXPECT_EQ(stdout_of("query --db " + db + " --campaign 1 \"SELECT sum(cd) FROM metrics\"").out,
+            "sum(cd)\n0\n");
+  EXPECT_EQ(cafarm("query --db " + db + " --all-campaigns \"SELECT count(*) FROM results\"").out, "count(*)\n40\n");
+  EXPECT_EQ(cafarm("query --db " + db + " --all-campaigns \"SELECT count(*) FROM metrics\"").out, "count(*)\n8\n");
+  // The campaigns table lists every campaign to choose from.
+  EXPECT_EQ(stdout_of("query --db " + db + " \"SELECT count(*) FROM campaigns\"").out, "count(*)\n2\n");
+  EXPECT_EQ(cafarm("query --db " + db + " --campaign 3 \"SELECT 1\"").exit_code, 1);
+  EXPECT_EQ(cafarm("query --db " + db + " --campaign 1 --all-campaigns \"SELECT 1\"").exit_code, 2);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+}
+
+TEST(CliQuery, PrintsTenSignificantDigitsUnlessExact) {
+  const std::string db = two_campaign_store("/tmp/cafarm-cli-digits-" + std::to_string(getpid()) + ".db");
+  EXPECT_EQ(stdout_of("query --db " + db + " \"SELECT 0.015 AS x, 1.0 / 3 AS y, 5 AS n\"").out,
+            "x,y,n\n0.015,0.3333333333,5\n");
+  EXPECT_EQ(stdout_of("query --db " + db + " --exact \"SELECT 0.015 AS x, 1.0 / 3 AS y\"").out,
+            "x,y\n0.014999999999999999,0.33333333333333331\n");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+}
+
+}  // namespace
