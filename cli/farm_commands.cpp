@@ -64,8 +64,7 @@ constexpr const char* kInlineLoopback =
 // --dds-config wins, then CYCLONEDDS_URI, then the project's loopback.xml.
 void ensure_dds_config(const std::string& explicit_config) {
   if (!explicit_config.empty()) {
-    struct stat st {};
-    if (stat(explicit_config.c_str(), &st) != 0) throw std::runtime_error(explicit_config + ": no such DDS configuration file");
+    // Checked when parsed (BusFlags::add).
     const std::string uri = explicit_config.rfind("file://", 0) == 0 ? explicit_config : "file://" + explicit_config;
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
     return;
@@ -111,8 +110,14 @@ struct BusFlags {
         ->check([](const std::string& v) { return v.empty() ? std::string("farm name \"\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -") : bus::farm_name_error(v); });
     app->add_option("--liveliness", liveliness_s, "worker liveliness lease [s]: a dead worker is noticed after about this long")
         ->check(CLI::Range(0.1, 600.0));
+    // A missing file is a usage error (exit 2), as every command's (README, "Exit status").
     app->add_option("--dds-config", dds_config,
-                    "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else deploy/dds/loopback.xml)");
+                    "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else deploy/dds/loopback.xml)")
+        ->check([](const std::string& v) {
+          struct stat st {};
+          const std::string file = v.rfind("file://", 0) == 0 ? v.substr(7) : v;
+          return stat(file.c_str(), &st) == 0 ? std::string() : v + ": no such DDS configuration file";
+        });
   }
   bool secured() const { return !security.empty() && security != kSecurityOff; }
   bus::BusOptions options() const {
@@ -455,6 +460,15 @@ std::optional<CampaignPart> read_part(const std::string& text, const Sweep& swee
   return parse_campaign_part(text, sweep.encounter_count, "--part");
 }
 
+// What a coordinator without local workers waits for (run --workers 0).
+std::string external_workers_text(const BusFlags& bus) {
+  std::string worker = "cafarm worker";
+  if (!bus.farm.empty()) worker += " --farm " + bus.farm;
+  if (bus.domain >= 0) worker += " --domain " + std::to_string(bus.domain);
+  return "no local workers (--workers 0): waiting for workers on the DDS domain; start them with `" + worker +
+         "` on this or other hosts";
+}
+
 // run and resume: coordinate with `local_workers` worker processes of this
 // binary beside the coordinator (0: only the workers already on the domain),
 // stop them when the campaign is done, then print the metric table.
@@ -485,9 +499,12 @@ void add_farm_commands(CLI::App& app) {
     auto workers = std::make_shared<int>(default_worker_count());
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
-    cmd->add_option("sweep", *sweep_path, "sweep file (TOML, docs/sweeps.md)")->required();
+    cmd->add_option("sweep", *sweep_path, "sweep file (TOML, docs/sweeps.md)")->required()->check(CLI::ExistingFile);
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
-    cmd->add_option("--workers", *workers, "local worker processes (default: number of cores)")->check(CLI::Range(0, 1024));
+    cmd->add_option("--workers", *workers,
+                    "local worker processes (default: number of cores); 0 starts none: the coordinator then waits for "
+                    "workers started separately (`cafarm worker`, with the same --farm and --domain) on the DDS domain")
+        ->check(CLI::Range(0, 1024));
     auto force_new = std::make_shared<bool>(false);
     cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
     auto part = std::make_shared<std::string>();
@@ -503,6 +520,7 @@ void add_farm_commands(CLI::App& app) {
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
       const std::int64_t id = new_campaign(s, sweep, *workers, *force_new, campaign_part);
+      if (*workers == 0) std::cerr << "cafarm: " << external_workers_text(*bus) << std::endl;
       coordinate_and_report(s, id, *workers, *bus, *coord);
     });
   }
@@ -514,7 +532,7 @@ void add_farm_commands(CLI::App& app) {
     auto db = std::make_shared<std::string>();
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
-    cmd->add_option("sweep", *sweep_path, "sweep file (TOML)")->required();
+    cmd->add_option("sweep", *sweep_path, "sweep file (TOML)")->required()->check(CLI::ExistingFile);
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
     auto force_new = std::make_shared<bool>(false);
     cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
@@ -609,7 +627,7 @@ void add_farm_commands(CLI::App& app) {
     auto workers = std::make_shared<int>(0);
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest unfinished; with --retry-failed the latest)")
         ->check(CLI::PositiveNumber);
     auto retry = std::make_shared<bool>(false);
@@ -633,11 +651,11 @@ void add_farm_commands(CLI::App& app) {
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
-      if (cmd->count("--workers") == 0)
-        std::cerr << "cafarm: campaign " << id
-                  << (local > 0 ? " was started by `cafarm run`: starting " + std::to_string(local) +
-                                      " local worker(s) as it did (--workers N to change)"
-                                : ": using the workers on the domain (--workers N to start local ones)")
+      if (local > 0 && cmd->count("--workers") == 0)
+        std::cerr << "cafarm: campaign " << id << " was started by `cafarm run`: starting " << local
+                  << " local worker(s) as it did (--workers N to change)" << std::endl;
+      if (local == 0)
+        std::cerr << "cafarm: campaign " << id << ": " << external_workers_text(*bus) << " (--workers N to start local ones)"
                   << std::endl;
       coordinate_and_report(s, id, local, *bus, *coord);
     });
@@ -648,7 +666,7 @@ void add_farm_commands(CLI::App& app) {
     cmd->footer("Example:\n  cafarm status --db campaign.db");
     auto db = std::make_shared<std::string>();
     auto campaign = std::make_shared<std::int64_t>(0);
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
@@ -735,7 +753,7 @@ void add_farm_commands(CLI::App& app) {
     auto* cmd = app.add_subcommand("migrate", "Upgrade a store of an older schema version to this cafarm's (results kept; docs/schema.md)");
     cmd->footer("Example:\n  cafarm migrate --db campaign.db");
     auto db = std::make_shared<std::string>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->callback([=] {
       const store::Store s(*db, store::Store::Mode::read_write);
       std::cout << *db << (s.migrated() ? ": upgraded to schema version " : ": already at schema version ")
@@ -798,7 +816,7 @@ void add_farm_commands(CLI::App& app) {
     cmd->footer("Example:\n  cafarm digest --db campaign.db");
     auto db = std::make_shared<std::string>();
     auto campaign = std::make_shared<std::int64_t>(0);
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
@@ -827,7 +845,7 @@ void add_farm_commands(CLI::App& app) {
     auto html = std::make_shared<std::string>();
     auto figures = std::make_shared<std::string>();
     auto planner_cases = std::make_shared<std::string>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->add_flag("--json", *json, "one JSON object per (condition, logic) row, the columns of the view `metrics`");
     cmd->add_option("--html", *html, "also write one self-contained HTML report (provenance, metrics, figures, failed jobs) to FILE");

@@ -14,6 +14,10 @@
 #include "farm_commands.hpp"
 #endif
 
+namespace {
+constexpr int kExitUsage = 2;  // README, "Exit status"
+}  // namespace
+
 int main(int argc, char** argv) {
   cafarm::keep_freed_memory();  // core/allocator.hpp
   CLI::App app{
@@ -50,7 +54,7 @@ int main(int argc, char** argv) {
     if (!found) {
       cafarm::cli::print_error(std::string("unknown command '") + argv[1] + "'; the commands are: " + known +
                                " (cafarm --help)");
-      return 2;
+      return kExitUsage;
     }
   }
   try {
@@ -58,7 +62,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::RuntimeError& e) {
     return e.get_exit_code();  // the command has already said what went wrong
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // Help and --version are CLI11's exit 0; every other parse error (a bad
+    // flag, a value out of range, a missing argument, a file named that does
+    // not exist) is a usage error: 2, not CLI11's own codes above 100 (README, "Exit status").
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitUsage;
   } catch (const std::exception& e) {
     cafarm::cli::print_error(e.what());
     return 1;

@@ -24,6 +24,86 @@ CliRun stdout_of(const std::string& arguments) {
   return cafarm::e2e::shell("{ " + std::string(CAFARM_BIN) + " " + arguments + " 2>/dev/null; }");
 }
 
+// Every usage error is 2, whatever CLI11's own code for it is (106 for a
+// missing argument, 105 for a failed check, 109 for an extra one, ...).
+TEST(CliExit, UsageErrorsExit2InEveryCommand) {
+  const CliRun none = cafarm("");
+  EXPECT_EQ(none.exit_code, 2) << none.out;
+  for (const char* command : {"simulate", "plan", "planner-cases", "bench planner", "trace", "logics", "run",
+                              "coordinator", "worker", "resume", "status", "query", "migrate", "merge", "digest",
+                              "report"}) {
+    const CliRun bad = cafarm(std::string(command) + " --no-such-flag");
+    EXPECT_EQ(bad.exit_code, 2) << command << ": " << bad.out;
+    // The flag is named, or first the required argument that is missing.
+    EXPECT_NE(bad.out.find("Run with --help"), std::string::npos) << command << ": " << bad.out;
+  }
+  // A required argument missing.
+  for (const char* command : {"run", "coordinator", "resume", "status", "query", "migrate", "merge", "digest", "report"}) {
+    const CliRun missing = cafarm(command);
+    EXPECT_EQ(missing.exit_code, 2) << command << ": " << missing.out;
+  }
+  // A value out of its range, and flags that cannot go together.
+  EXPECT_EQ(cafarm("simulate --encounters 0").exit_code, 2);
+  EXPECT_EQ(cafarm("run x.toml --db x.db --workers -1").exit_code, 2);
+  EXPECT_EQ(cafarm("simulate --sweep " + std::string(CAFARM_SOURCE_DIR) + "/examples/default.toml --seed 3").exit_code, 2);
+  // Help is no error.
+  EXPECT_EQ(cafarm("run --help").exit_code, 0);
+}
+
+TEST(CliExit, AMissingFileExits2InEveryCommandAndIsNamed) {
+  const std::string dir = "/tmp/cafarm-cli-" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::string missing = dir + "/nosuch";
+  const std::vector<std::string> lines = {
+      "simulate --sweep " + missing + ".toml",
+      "simulate --plugin " + missing + ".so",
+      "planner-cases " + missing + ".toml --out " + dir + "/cases.json",
+      "bench planner --cases " + missing + ".json",
+      "trace --sweep " + missing + ".toml --encounter 0 --condition c --logic none",
+      "trace --db " + missing + ".db --job 0",
+      "run " + missing + ".toml --db " + dir + "/new.db",
+      "coordinator " + missing + ".toml --db " + dir + "/new.db",
+      "worker --dds-config " + missing + ".xml",
+      "resume --db " + missing + ".db",
+      "status --db " + missing + ".db",
+      "query --db " + missing + ".db \"SELECT 1\"",
+      "migrate --db " + missing + ".db",
+      "merge --db " + dir + "/out.db " + missing + ".db",
+      "digest --db " + missing + ".db",
+      "report --db " + missing + ".db",
+  };
+  for (const std::string& line : lines) {
+    const CliRun run = cafarm(line);
+    EXPECT_EQ(run.exit_code, 2) << line << ": " << run.out;
+    EXPECT_NE(run.out.find(missing), std::string::npos) << line << ": " << run.out;
+  }
+  // Nothing was created for a command that refused its input.
+  EXPECT_FALSE(std::filesystem::exists(dir + "/new.db"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out.db"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliRunWorkers, ZeroIsDocumentedAndSaysOnStartThatItWaitsForExternalWorkers) {
+  const CliRun help = cafarm("run --help");
+  EXPECT_NE(help.out.find("0 starts none"), std::string::npos) << help.out;
+  const std::string dir = "/tmp/cafarm-cli-w0-" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  cafarm::e2e::write_file(dir + "/s.toml",
+                          "name = \"w0\"\nlogics = [\"none\"]\n[encounters]\ncount = 2\nseed = 1\n"
+                          "[[conditions]]\nname = \"cooperative-0\"\n");
+  // No worker joins: the coordinator waits; the test stops it after its start-up lines.
+  cafarm::e2e::Process p = cafarm::e2e::spawn(
+      {CAFARM_BIN, "run", dir + "/s.toml", "--db", dir + "/s.db", "--workers", "0", "--domain", "217", "--farm",
+       "w0test", "--progress", "none"},
+      dir, "run");
+  EXPECT_TRUE(cafarm::e2e::eventually(
+      [&] { return p.err().find("waiting for workers") != std::string::npos; }, 30.0))
+      << p.err();
+  EXPECT_NE(p.err().find("cafarm worker --farm w0test --domain 217"), std::string::npos) << p.err();
+  cafarm::e2e::stop(p);
+  std::filesystem::remove_all(dir);
+}
+
 // A store of two campaigns of one sweep (2 conditions x 2 logics x 5 encounters),
 // every job of the first a CR, of the second every job of logic 1 a CD.
 std::string two_campaign_store(const std::string& path) {
