@@ -28,6 +28,7 @@
 
 #include "coordinator.hpp"
 #include "core/build_info.hpp"
+#include "evaluation/metrics.hpp"
 #include "evaluation/subsets.hpp"
 #include "core/data_dir.hpp"
 #include "store.hpp"
@@ -304,7 +305,7 @@ void print_report(const store::Store& s, std::int64_t id, bool json) {
   if (json) {
     for (const auto& r : rows) std::cout << r.dump() << "\n";
   } else {
-    std::cout << store::format_metric_table(rows);
+    std::cout << format_metric_table(rows);  // evaluation/metrics.hpp, as `simulate` prints it
   }
 }
 

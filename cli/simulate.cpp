@@ -108,14 +108,6 @@ Sweep sweep_from_flags(const SimulateOptions& o) {
   }
 }
 
-// A metric for the text table: 4 decimals, or NULL when it has no denominator.
-std::string number_or_null(const nlohmann::json& v) {
-  if (v.is_null()) return "NULL";
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.4f", v.get<double>());
-  return buffer;
-}
-
 // --results: one line per job in job order, {"job", "spec", "result", "route_deviation"} or {"job", "spec", "error"},
 // for analyses the metric table does not give (miss-distance quantiles, first-alert geometry).
 void write_job_lines(const Sweep& sweep, const std::vector<JobOutcome>& outcomes, const std::string& path) {
@@ -203,27 +195,23 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   out["failed_jobs"] = failed;
   if (o.json) {
     std::cout << out.dump(2) << "\n";
-  } else if (sweep_mode) {
-    std::printf("%-22s %-16s %6s %6s %6s %8s %8s %8s\n", "condition", "logic", "n", "nmac", "alerts", "RR", "Pr(NM)",
-                "Pr(UA)");
-    for (const auto& row : out["results"])
-      std::printf("%-22s %-16s %6llu %6llu %6llu %8s %8s %8s\n", row["condition"].get<std::string>().c_str(),
-                  row["logic"].get<std::string>().c_str(), row["n"].get<unsigned long long>(),
-                  row["nmac"].get<unsigned long long>(), row["alerts"].get<unsigned long long>(),
-                  number_or_null(row["rr"]).c_str(), number_or_null(row["pr_nmac"]).c_str(),
-                  number_or_null(row["pr_ua"]).c_str());
-  } else if (out["pr_nmac"].is_null()) {
-    std::printf("encounters 0 (every job failed): Pr(NM) = NULL\n");
   } else {
-    std::printf("encounters %llu, NMAC %llu, Pr(NM) = %.4f [%.4f, %.4f] (Wilson 95%%)\n",
-                out["n"].get<unsigned long long>(), out["nmac"].get<unsigned long long>(), out["pr_nmac"].get<double>(),
-                out["pr_nmac_ci95"][0].get<double>(), out["pr_nmac_ci95"][1].get<double>());
-    for (const char* who : {"intruder", "host"})
-      std::printf("%-9s turning %llu, horizontally accelerating %llu, vertically accelerating %llu, manoeuvring %llu\n",
-                  who, out[who]["turning"].get<unsigned long long>(),
-                  out[who]["horizontally_accelerating"].get<unsigned long long>(),
-                  out[who]["vertically_accelerating"].get<unsigned long long>(),
-                  out[who]["manoeuvring"].get<unsigned long long>());
+    // The metric table of `cafarm report` (evaluation/metrics.hpp): one format for both.
+    std::vector<nlohmann::json> rows;
+    if (sweep_mode) {
+      rows.assign(out["results"].begin(), out["results"].end());
+    } else {
+      rows.push_back(out);
+      rows.back()["condition"] = sweep.conditions.front().name;
+    }
+    std::cout << format_metric_table(rows);
+    if (!sweep_mode)
+      for (const char* who : {"intruder", "host"})
+        std::printf("%-9s turning %llu, horizontally accelerating %llu, vertically accelerating %llu, manoeuvring %llu\n",
+                    who, out[who]["turning"].get<unsigned long long>(),
+                    out[who]["horizontally_accelerating"].get<unsigned long long>(),
+                    out[who]["vertically_accelerating"].get<unsigned long long>(),
+                    out[who]["manoeuvring"].get<unsigned long long>());
   }
   return failed == 0 ? 0 : 3;  // README "Exit status": finished with failed jobs
 }

@@ -1518,40 +1518,4 @@ void Store::query_csv(const std::string& sql, std::ostream& out, const QueryOpti
   }
 }
 
-std::string format_metric_table(const std::vector<nlohmann::json>& rows) {
-  std::ostringstream s;
-  // A metric without a denominator (NULL in the view) prints as NULL, never as 0.
-  auto num = [](const nlohmann::json& row, const std::string& key) -> std::string {
-    const auto it = row.find(key);
-    if (it == row.end() || it->is_null()) return "NULL";
-    std::ostringstream v;
-    v << std::fixed << std::setprecision(4) << it->get<double>();
-    return v.str();
-  };
-  auto count = [](const nlohmann::json& row, const char* key) {
-    const auto it = row.find(key);
-    return it == row.end() || it->is_null() ? std::int64_t{0} : it->get<std::int64_t>();
-  };
-  s << std::left << std::setw(18) << "condition" << std::setw(18) << "logic" << std::right << std::setw(7) << "n"
-    << std::setw(6) << "CR" << std::setw(6) << "CD" << std::setw(6) << "FA" << std::setw(6) << "MD" << std::setw(6)
-    << "IN" << std::setw(6) << "LA" << std::setw(7) << "NMres" << "  " << std::setw(24) << "RR [95% CI]"
-    << std::setw(24) << "Pr(NMAC) [95% CI]" << std::setw(24) << "Pr(UA) [95% CI]" << std::setw(8) << "Pr(SC)"
-    << std::setw(8) << "Pr(CoC)" << std::setw(8) << "E(ava)" << std::setw(8) << "E(err)" << "\n";
-  auto ci = [&](const nlohmann::json& row, const std::string& key) {
-    const std::string value = num(row, key);
-    if (value == "NULL") return value;
-    return value + " [" + num(row, key + "_ci95_lo") + "," + num(row, key + "_ci95_hi") + "]";
-  };
-  for (const auto& row : rows) {
-    s << std::left << std::setw(18) << row.value("condition", "") << std::setw(18) << row.value("logic", "")
-      << std::right << std::setw(7) << count(row, "n") << std::setw(6) << count(row, "cr") << std::setw(6)
-      << count(row, "cd") << std::setw(6) << count(row, "fa") << std::setw(6) << count(row, "md") << std::setw(6)
-      << count(row, "in") << std::setw(6) << count(row, "la") << std::setw(7) << count(row, "nm_res") << "  "
-      << std::setw(24) << ci(row, "rr") << std::setw(24) << ci(row, "pr_nmac") << std::setw(24) << ci(row, "pr_ua")
-      << std::setw(8) << num(row, "pr_sc") << std::setw(8) << num(row, "pr_coc") << std::setw(8) << num(row, "e_ava")
-      << std::setw(8) << num(row, "e_err") << "\n";
-  }
-  return s.str();
-}
-
 }  // namespace cafarm::store

@@ -323,7 +323,4 @@ class BackgroundCheckpoints {
   std::unique_ptr<Impl> impl_;
 };
 
-// Formats a metrics row (from Store::metrics) as one line of the metric table.
-std::string format_metric_table(const std::vector<nlohmann::json>& rows);
-
 }  // namespace cafarm::store

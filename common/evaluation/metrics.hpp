@@ -4,6 +4,8 @@
 // same numbers from the store; tests hold the two to each other.
 #include <array>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -77,5 +79,13 @@ Metrics compute_metrics(const OutcomeCounts& counts);
 // denominator is 0 (no necessary alert, no alert, no result) and the
 // feedback means without an alert are null, never 0.
 nlohmann::json metrics_row(const OutcomeCounts& counts);
+
+// The metric table `cafarm report`, `run` and `simulate` print: one line per
+// row (condition, logic, the counts, RR, Pr(NMAC) and Pr(UA) with their
+// Wilson 95% intervals, Pr(SC), Pr(CoC), E(ava), E(err); NULL where a metric
+// has no denominator). A row is metrics_row's with "condition" and "logic"
+// (intervals as key_ci95 arrays) or a row of the store's view `metrics`
+// (key_ci95_lo, key_ci95_hi).
+std::string format_metric_table(const std::vector<nlohmann::json>& rows);
 
 }  // namespace cafarm

@@ -104,6 +104,37 @@ TEST(CliRunWorkers, ZeroIsDocumentedAndSaysOnStartThatItWaitsForExternalWorkers)
   std::filesystem::remove_all(dir);
 }
 
+// `simulate` prints the table `report` prints (logic, RR, Pr(NMAC), Wilson
+// intervals), byte for byte for the same sweep run through the farm; and
+// the farm's digest is the in-process one.
+TEST(CliTable, SimulateAndReportPrintOneTable) {
+  const std::string dir = "/tmp/cafarm-cli-table-" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::string sweep = dir + "/t.toml";
+  cafarm::e2e::write_file(sweep,
+                          "name = \"table\"\nlogics = [\"none\", \"CAS-30-500\"]\n[encounters]\ncount = 40\nseed = 5\n"
+                          "[[conditions]]\nname = \"cooperative-0\"\n[[conditions]]\nname = \"noisy-1\"\nnoise_level = 1.0\n");
+  const CliRun simulated = stdout_of("simulate --sweep " + sweep + " --threads 2 --quiet");
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.out;
+  for (const char* word : {"logic", "CAS-30-500", "RR [95% CI]", "Pr(NMAC) [95% CI]", "Pr(UA) [95% CI]", "E(err)"})
+    EXPECT_NE(simulated.out.find(word), std::string::npos) << word << " in\n" << simulated.out;
+  EXPECT_EQ(simulated.out.find("Pr(NM) "), std::string::npos) << simulated.out;
+  const CliRun ran = stdout_of("run " + sweep + " --db " + dir + "/t.db --workers 2 --domain 219 --progress none");
+  ASSERT_EQ(ran.exit_code, 0) << ran.out;
+  EXPECT_EQ(ran.out, simulated.out);
+  const CliRun reported = stdout_of("report --db " + dir + "/t.db");
+  ASSERT_EQ(reported.exit_code, 0) << reported.out;
+  EXPECT_EQ(reported.out, simulated.out);
+  EXPECT_EQ(cafarm("digest --db " + dir + "/t.db").out, cafarm("simulate --sweep " + sweep + " --digest --quiet").out);
+  // One logic without a sweep: the same table, its one row named by the logic, then Table 4.2's counts.
+  const CliRun one = cafarm("simulate --encounters 40 --seed 5 --logic CAS-30-500 --quiet");
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  EXPECT_EQ(one.out.rfind(simulated.out.substr(0, simulated.out.find('\n') + 1), 0), 0u) << one.out;
+  EXPECT_NE(one.out.find("command-line      CAS-30-500"), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("intruder  turning"), std::string::npos) << one.out;
+  std::filesystem::remove_all(dir);
+}
+
 // A store of two campaigns of one sweep (2 conditions x 2 logics x 5 encounters),
 // every job of the first a CR, of the second every job of logic 1 a CD.
 std::string two_campaign_store(const std::string& path) {
