@@ -701,14 +701,23 @@ void add_farm_commands(CLI::App& app) {
       const auto workers = s.workers();
       const double now =
           std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+      // Each worker's jobs of this campaign, counted from the stored results (the
+      // worker's own counters lag its last status message, lost to a SIGINT).
+      auto counted = s.results_by_worker(id);
       std::cout << "workers: " << workers.size() << "\n";
       for (const auto& w : workers) {
         // A worker is only as current as the coordinator that heard it: without one, or unheard for a lease, it is gone.
         const bool active_state = w.state == "idle" || w.state == "busy";
         const std::string state = active_state && (!live || now - w.last_seen > 60.0) ? "gone (was " + w.state + ")" : w.state;
+        const auto jobs = counted[w.worker_id];
+        counted.erase(w.worker_id);
         std::cout << "  " << w.worker_id << "  host " << w.host << "  pid " << w.pid << "  " << state << "  jobs "
-                  << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << fixed_text(w.busy_s, 1) << " s\n";
+                  << jobs.first + jobs.second << " (" << jobs.second << " failed)  busy " << fixed_text(w.busy_s, 1)
+                  << " s\n";
       }
+      for (const auto& [worker, jobs] : counted)  // results of a worker the workers table does not hold
+        std::cout << "  " << worker << "  (no worker row)  jobs " << jobs.first + jobs.second << " (" << jobs.second
+                  << " failed)\n";
       const auto failed = s.failed_jobs(id, 50);
       std::cout << "failed jobs: " << p.failed << (p.failed > failed.size() ? " (first 50 shown)" : "") << "\n";
       for (const auto& f : failed)

@@ -1068,6 +1068,17 @@ std::vector<WorkerRow> Store::workers() const {
   return out;
 }
 
+std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> Store::results_by_worker(std::int64_t id) const {
+  std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> out;
+  Stmt s(db_,
+         "SELECT worker_id, sum(error IS NULL), sum(error IS NOT NULL) FROM results WHERE campaign_id = ? "
+         "GROUP BY worker_id");
+  s.bind(1, id);
+  while (s.step())
+    out[s.text(0)] = {static_cast<std::uint64_t>(s.i64(1)), static_cast<std::uint64_t>(s.i64(2))};
+  return out;
+}
+
 std::vector<FailedJob> Store::failed_jobs(std::int64_t id, std::size_t limit) const {
   const CampaignInfo c = campaign(id);
   std::vector<FailedJob> out;

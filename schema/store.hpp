@@ -234,6 +234,10 @@ class Store {
 
   Progress progress(std::int64_t id) const;
   std::vector<WorkerRow> workers() const;
+  // This campaign's stored results per worker id: (successes, failures). What
+  // `status` counts: a worker's own counters (WorkerRow) lag its last status
+  // message, which a worker stopped by SIGINT may never send.
+  std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> results_by_worker(std::int64_t id) const;
   std::vector<FailedJob> failed_jobs(std::int64_t id, std::size_t limit) const;
   // SHA-256 over "<job>\t<canonical>\n" (failed jobs: "error: <message>") in job order,
   // the canonical text made from each row's typed columns (schema_v8.sql).

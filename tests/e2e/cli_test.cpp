@@ -204,6 +204,17 @@ TEST(CliQuery, DefaultsToTheLatestCampaignAndNeverMixesCampaigns) {
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
 }
 
+// After a SIGINT the workers' counters can lag the results (891 against 892
+// done): status counts each worker's jobs of the campaign from its results.
+TEST(CliStatus, CountsEachWorkersJobsOfTheCampaignFromItsResults) {
+  const std::string db = two_campaign_store("/tmp/cafarm-cli-status-" + std::to_string(getpid()) + ".db");
+  const CliRun status = cafarm("status --db " + db);
+  ASSERT_EQ(status.exit_code, 0) << status.out;
+  EXPECT_NE(status.out.find("jobs: 20 total, 20 done, 0 failed"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("  w  host h  pid 1  left  jobs 20 (0 failed)"), std::string::npos) << status.out;
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+}
+
 TEST(CliQuery, PrintsTenSignificantDigitsUnlessExact) {
   const std::string db = two_campaign_store("/tmp/cafarm-cli-digits-" + std::to_string(getpid()) + ".db");
   EXPECT_EQ(stdout_of("query --db " + db + " \"SELECT 0.015 AS x, 1.0 / 3 AS y, 5 AS n\"").out,
