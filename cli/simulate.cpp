@@ -138,8 +138,8 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   run_options.route_deviation = !o.results_file.empty();
   // Progress on stderr (progress.hpp); stdout keeps only the result.
   ProgressLine progress("simulate", "jobs", o.quiet);
-  run_options.progress = [&progress](std::uint64_t done, std::uint64_t total) {
-    if (done < total) progress.update(done, total);
+  run_options.progress = [&progress](std::uint64_t done, std::uint64_t total, std::optional<double> eta_s) {
+    if (done < total) progress.update(done, total, eta_s);
   };
   const std::vector<JobOutcome> outcomes = run_sweep_in_process(sweep, run_options);
   progress.finish(outcomes.size());

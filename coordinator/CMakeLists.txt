@@ -1,7 +1,6 @@
 # cafarm_coordinator: campaign expansion, job assignment over DDS, results into
 # the store. cafarm_farm: the umbrella the CLI and the farm_ benchmarks link.
 add_library(cafarm_coordinator STATIC ${CMAKE_CURRENT_SOURCE_DIR}/coordinator.cpp
-                                      ${CMAKE_CURRENT_SOURCE_DIR}/job_cost.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/leases.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/store_writer.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/encounter_sampler.cpp)

@@ -1,5 +1,5 @@
 #include "coordinator.hpp"
-#include "job_cost.hpp"
+#include "sweep/job_cost.hpp"
 #include "leases.hpp"
 #include "store_writer.hpp"
 
@@ -79,6 +79,17 @@ class Coordinator {
       if (states[j] == store::JobState::failed) ++failed_;
     }
     done_at_start_ = done_;
+    // The first pending job of every (condition, logic) goes out first, so each
+    // group's cost is known to the ETA (JobCostModel) from the start: an
+    // expensive logic late in the sweep is otherwise unseen until it begins
+    // (issue 27: an ETA of 10.7 s at 5 s for a run that took 26.4 s).
+    const std::uint64_t encounters = campaign_.sweep.encounter_count;
+    for (std::uint64_t first = 0; first < states_.size(); first += encounters)
+      for (std::uint64_t j = first; j < first + encounters && j < states_.size(); ++j)
+        if (states_[j] == kPending) {
+          retry_.push_back(j);
+          break;
+        }
     // One live coordinator per campaign: a second one refuses, naming the first.
     lock_token_ = store_.acquire_coordinator(id, store::local_host_name(), static_cast<std::int64_t>(getpid()));
     // Leases of an earlier coordinator are unknown here: those jobs are pending again.

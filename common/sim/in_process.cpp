@@ -3,18 +3,31 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <mutex>
 #include <thread>
 
 #include "evaluation/digest.hpp"
+#include "sweep/job_cost.hpp"
 
 namespace cafarm {
+
+std::uint64_t run_order(const Sweep& sweep, std::uint64_t k) {
+  const std::uint64_t groups = sweep.group_count(), encounters = sweep.encounter_count;
+  if (k < groups) return k * encounters;  // the first encounter of group k
+  const std::uint64_t m = k - groups;     // then encounters 1.. of each group
+  return (m / (encounters - 1)) * encounters + m % (encounters - 1) + 1;
+}
 
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options) {
   const std::uint64_t total = sweep.job_count();
   std::vector<JobOutcome> outcomes(total);
   std::atomic<std::uint64_t> next{0}, done{0};
+  // Jobs finished since the progress thread last looked, for the cost model.
+  std::mutex finished_mutex;
+  std::vector<std::uint64_t> finished;
   auto work = [&] {
-    for (std::uint64_t job = next++; job < total; job = next++) {
+    for (std::uint64_t k = next++; k < total; k = next++) {
+      const std::uint64_t job = run_order(sweep, k);
       const auto start = std::chrono::steady_clock::now();
       try {
         if (options.route_deviation) {
@@ -28,6 +41,10 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
         outcomes[job].error = e.what();
       }
       outcomes[job].elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (options.progress) {
+        const std::lock_guard<std::mutex> lock(finished_mutex);
+        finished.push_back(job);
+      }
       ++done;
     }
   };
@@ -35,12 +52,27 @@ std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcess
   std::vector<std::thread> pool;
   if (options.progress) {
     // All threads work; the calling thread only reports progress.
+    JobCostModel cost(sweep);
+    for (std::uint64_t job = 0; job < total; ++job) cost.add_remaining(job);
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::uint64_t> seen;
+    auto learn = [&] {
+      {
+        const std::lock_guard<std::mutex> lock(finished_mutex);
+        seen.swap(finished);
+      }
+      for (const std::uint64_t job : seen) cost.observe(job, outcomes[job].elapsed_s);  // written before the push
+      seen.clear();
+    };
     for (int i = 0; i < threads; ++i) pool.emplace_back(work);
     while (done.load() < total) {
-      options.progress(done.load(), total);
+      learn();
+      const std::uint64_t now_done = done.load();
+      options.progress(now_done, total,
+                       cost.eta_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    options.progress(total, total);
+    options.progress(total, total, 0.0);
   } else {
     for (int i = 1; i < threads; ++i) pool.emplace_back(work);
     work();

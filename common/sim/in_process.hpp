@@ -4,6 +4,7 @@
 // count or on scheduling.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,8 +17,11 @@ namespace cafarm {
 
 struct InProcessOptions {
   int threads = 1;
-  // Called now and then from the calling thread with (done, total).
-  std::function<void(std::uint64_t, std::uint64_t)> progress;
+  // Called now and then from the calling thread with (done, total, the
+  // remaining time [s]): the ETA of the jobs' observed cost per (condition,
+  // logic) and the jobs left of each (sweep/job_cost.hpp, as the farm's
+  // coordinator estimates it); nothing before the first job is done.
+  std::function<void(std::uint64_t, std::uint64_t, std::optional<double>)> progress;
   // Also measure each job's route deviation (sim/trace.hpp; runs every job with a trace).
   bool route_deviation = false;
 };
@@ -30,7 +34,13 @@ struct JobOutcome {
   double elapsed_s = 0.0;    // wall time inside run_job [s], as a worker reports it
 };
 
+// The jobs run in run_order: the first encounter of every (condition, logic)
+// first, then the rest in job order, so that each group's cost is known for
+// the ETA from the start (an expensive logic last in the sweep would
+// otherwise be unseen until it begins). Results never depend on the order.
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options);
+// The job run k-th of a sweep's job_count() jobs.
+std::uint64_t run_order(const Sweep& sweep, std::uint64_t k);
 
 // Counts per (condition, logic) in sweep order: index c * logics + l.
 // Failed jobs are left out of the counts (and reported by the caller).

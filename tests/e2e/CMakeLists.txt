@@ -3,7 +3,7 @@
 # SQLite file. Labelled e2e. Each test runs in a private network namespace when
 # run as root, so no packet can leave the machine.
 find_package(SQLite3 REQUIRED)
-add_executable(cafarm_e2e_tests farm_e2e_test.cpp store_test.cpp simulate_cli_test.cpp trace_cli_test.cpp job_cost_test.cpp
+add_executable(cafarm_e2e_tests farm_e2e_test.cpp store_test.cpp simulate_cli_test.cpp trace_cli_test.cpp
                                  lease_test.cpp identity_test.cpp plugin_e2e_test.cpp)
 target_sources(cafarm_e2e_tests PRIVATE cli_test.cpp)
 target_link_libraries(cafarm_e2e_tests PRIVATE cafarm_farm cafarm_sim SQLite::SQLite3 GTest::gtest GTest::gtest_main)

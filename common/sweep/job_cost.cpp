@@ -1,8 +1,8 @@
-#include "job_cost.hpp"
+#include "sweep/job_cost.hpp"
 
 #include <stdexcept>
 
-namespace cafarm::farm {
+namespace cafarm {
 
 JobCostModel::JobCostModel(const Sweep& sweep) : numbering_(sweep.numbering()), groups_(sweep.group_count()) {
   if (sweep.conditions.empty() || sweep.logics.empty() || sweep.encounter_count == 0)
@@ -62,4 +62,4 @@ std::optional<double> JobCostModel::eta_s(double wall_elapsed_s) const {
   return *remaining * wall_elapsed_s / busy_s_;
 }
 
-}  // namespace cafarm::farm
+}  // namespace cafarm

@@ -1,10 +1,10 @@
-// The coordinator's cost model for the ETA (coordinator/job_cost.hpp): analytic
-// cases, no processes (it lives in the farm library, hence in this binary).
+// The cost model of the ETAs (sweep/job_cost.hpp: the coordinator's and `simulate`'s): analytic
+// cases, no processes.
 #include <gtest/gtest.h>
 
-#include "job_cost.hpp"
+#include "sweep/job_cost.hpp"
 
-namespace cafarm::farm {
+namespace cafarm {
 namespace {
 
 // A sweep of that many conditions, logics and encounters (all the model reads of it).
@@ -64,4 +64,4 @@ TEST(JobCostModel, AnUnseenLogicTakesTheMeanOfEveryObservedJob) {
 }
 
 }  // namespace
-}  // namespace cafarm::farm
+}  // namespace cafarm

@@ -15,7 +15,7 @@
 
 #include "sweep/sweep.hpp"
 
-namespace cafarm::farm {
+namespace cafarm {
 
 class JobCostModel {
  public:
@@ -54,4 +54,4 @@ class JobCostModel {
   double busy_s_ = 0.0;
 };
 
-}  // namespace cafarm::farm
+}  // namespace cafarm
