@@ -1163,7 +1163,10 @@ TEST_F(FarmBadInput, MalformedSweepsAreRefusedAndChangeNothing) {
     expect_refused(cmd({"run", file, "--db", fresh, "--workers", "1"}, true), c.needle);
     EXPECT_FALSE(std::filesystem::exists(fresh)) << "a refused sweep must not create " << fresh;
   }
-  expect_refused(cmd({"run", path("missing.toml"), "--db", db_}, true), "cannot open");
+  // A missing sweep is a usage error as in every command (exit 2, README "Exit status"), naming the file.
+  const Outcome missing = cmd({"run", path("missing.toml"), "--db", db_}, true);
+  EXPECT_EQ(missing.status, 2) << missing.err;
+  EXPECT_NE(missing.err.find("File does not exist: " + path("missing.toml")), std::string::npos) << missing.err;
   EXPECT_TRUE(read_file(db_) == bytes_);
 }
 
