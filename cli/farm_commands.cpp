@@ -29,6 +29,7 @@
 
 #include "coordinator.hpp"
 #include "core/build_info.hpp"
+#include "evaluation/metrics.hpp"
 #include "evaluation/subsets.hpp"
 #include "core/data_dir.hpp"
 #include "core/validation.hpp"
@@ -68,8 +69,7 @@ constexpr const char* kInlineLoopback =
 // --dds-config wins, then CYCLONEDDS_URI, then the project's loopback.xml.
 void ensure_dds_config(const std::string& explicit_config) {
   if (!explicit_config.empty()) {
-    struct stat st {};
-    if (stat(explicit_config.c_str(), &st) != 0) throw std::runtime_error(explicit_config + ": no such DDS configuration file");
+    // Checked when parsed (BusFlags::add).
     const std::string uri = explicit_config.rfind("file://", 0) == 0 ? explicit_config : "file://" + explicit_config;
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
     return;
@@ -115,8 +115,14 @@ struct BusFlags {
         ->check([](const std::string& v) { return v.empty() ? std::string("farm name \"\": allowed 1 to 40 characters of A-Z a-z 0-9 _ -") : bus::farm_name_error(v); });
     app->add_option("--liveliness", liveliness_s, "worker liveliness lease [s]: a dead worker is noticed after about this long")
         ->check(CLI::Range(0.1, 600.0));
+    // A missing file is a usage error (exit 2), as every command's (README, "Exit status").
     app->add_option("--dds-config", dds_config,
-                    "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else deploy/dds/loopback.xml)");
+                    "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else deploy/dds/loopback.xml)")
+        ->check([](const std::string& v) {
+          struct stat st {};
+          const std::string file = v.rfind("file://", 0) == 0 ? v.substr(7) : v;
+          return stat(file.c_str(), &st) == 0 ? std::string() : v + ": no such DDS configuration file";
+        });
   }
   bool secured() const { return !security.empty() && security != kSecurityOff; }
   bus::BusOptions options() const {
@@ -330,7 +336,7 @@ void print_report(const store::Store& s, std::int64_t id, bool json) {
   if (json) {
     for (const auto& r : rows) std::cout << r.dump() << "\n";
   } else {
-    std::cout << store::format_metric_table(rows);
+    std::cout << format_metric_table(rows);  // evaluation/metrics.hpp, as `simulate` prints it
   }
 }
 
@@ -506,6 +512,15 @@ std::vector<std::string> plugin_directories(const Sweep& sweep) {
   return dirs;
 }
 
+// What a coordinator without local workers waits for (run --workers 0).
+std::string external_workers_text(const BusFlags& bus) {
+  std::string worker = "cafarm worker";
+  if (!bus.farm.empty()) worker += " --farm " + bus.farm;
+  if (bus.domain >= 0) worker += " --domain " + std::to_string(bus.domain);
+  return "no local workers (--workers 0): waiting for workers on the DDS domain; start them with `" + worker +
+         "` on this or other hosts";
+}
+
 // run and resume: coordinate with `local_workers` worker processes of this
 // binary beside the coordinator (0: only the workers already on the domain),
 // stop them when the campaign is done, then print the metric table.
@@ -536,9 +551,12 @@ void add_farm_commands(CLI::App& app) {
     auto workers = std::make_shared<int>(default_worker_count());
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
-    cmd->add_option("sweep", *sweep_path, "sweep file (TOML, docs/sweeps.md)")->required();
+    cmd->add_option("sweep", *sweep_path, "sweep file (TOML, docs/sweeps.md)")->required()->check(CLI::ExistingFile);
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
-    cmd->add_option("--workers", *workers, "local worker processes (default: number of cores)")->check(CLI::Range(0, 1024));
+    cmd->add_option("--workers", *workers,
+                    "local worker processes (default: number of cores); 0 starts none: the coordinator then waits for "
+                    "workers started separately (`cafarm worker`, with the same --farm and --domain) on the DDS domain")
+        ->check(CLI::Range(0, 1024));
     auto force_new = std::make_shared<bool>(false);
     cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
     auto part = std::make_shared<std::string>();
@@ -554,6 +572,7 @@ void add_farm_commands(CLI::App& app) {
       install_stop_handlers();
       store::Store s(*db, store::Store::Mode::create);
       const std::int64_t id = new_campaign(s, sweep, *workers, *force_new, campaign_part);
+      if (*workers == 0) std::cerr << "cafarm: " << external_workers_text(*bus) << std::endl;
       coordinate_and_report(s, id, *workers, *bus, *coord);
     });
   }
@@ -565,7 +584,7 @@ void add_farm_commands(CLI::App& app) {
     auto db = std::make_shared<std::string>();
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
-    cmd->add_option("sweep", *sweep_path, "sweep file (TOML)")->required();
+    cmd->add_option("sweep", *sweep_path, "sweep file (TOML)")->required()->check(CLI::ExistingFile);
     cmd->add_option("--db", *db, "SQLite store (created if missing; a new campaign is added)")->required();
     auto force_new = std::make_shared<bool>(false);
     cmd->add_flag("--new-campaign", *force_new, "start a new campaign even if the store holds an unfinished one of this sweep");
@@ -667,7 +686,7 @@ void add_farm_commands(CLI::App& app) {
     auto workers = std::make_shared<int>(0);
     auto bus = std::make_shared<BusFlags>();
     auto coord = std::make_shared<CoordinatorFlags>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest unfinished; with --retry-failed the latest)")
         ->check(CLI::PositiveNumber);
     auto retry = std::make_shared<bool>(false);
@@ -691,11 +710,11 @@ void add_farm_commands(CLI::App& app) {
       data_location();  // every farm role reads the models' data: refuse to start without it
       ensure_dds_config(bus->dds_config);
       install_stop_handlers();
-      if (cmd->count("--workers") == 0)
-        std::cerr << "cafarm: campaign " << id
-                  << (local > 0 ? " was started by `cafarm run`: starting " + std::to_string(local) +
-                                      " local worker(s) as it did (--workers N to change)"
-                                : ": using the workers on the domain (--workers N to start local ones)")
+      if (local > 0 && cmd->count("--workers") == 0)
+        std::cerr << "cafarm: campaign " << id << " was started by `cafarm run`: starting " << local
+                  << " local worker(s) as it did (--workers N to change)" << std::endl;
+      if (local == 0)
+        std::cerr << "cafarm: campaign " << id << ": " << external_workers_text(*bus) << " (--workers N to start local ones)"
                   << std::endl;
       coordinate_and_report(s, id, local, *bus, *coord);
     });
@@ -706,7 +725,7 @@ void add_farm_commands(CLI::App& app) {
     cmd->footer("Example:\n  cafarm status --db campaign.db");
     auto db = std::make_shared<std::string>();
     auto campaign = std::make_shared<std::int64_t>(0);
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
@@ -747,14 +766,23 @@ void add_farm_commands(CLI::App& app) {
       const auto workers = s.workers();
       const double now =
           std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+      // Each worker's jobs of this campaign, counted from the stored results (the
+      // worker's own counters lag its last status message, lost to a SIGINT).
+      auto counted = s.results_by_worker(id);
       std::cout << "workers: " << workers.size() << "\n";
       for (const auto& w : workers) {
         // A worker is only as current as the coordinator that heard it: without one, or unheard for a lease, it is gone.
         const bool active_state = w.state == "idle" || w.state == "busy";
         const std::string state = active_state && (!live || now - w.last_seen > 60.0) ? "gone (was " + w.state + ")" : w.state;
+        const auto jobs = counted[w.worker_id];
+        counted.erase(w.worker_id);
         std::cout << "  " << printable(w.worker_id) << "  host " << printable(w.host) << "  pid " << w.pid << "  " << state << "  jobs "
-                  << w.jobs_done << " (" << w.jobs_failed << " failed)  busy " << fixed_text(w.busy_s, 1) << " s\n";
+                  << jobs.first + jobs.second << " (" << jobs.second << " failed)  busy " << fixed_text(w.busy_s, 1)
+                  << " s\n";
       }
+      for (const auto& [worker, jobs] : counted)  // results of a worker the workers table does not hold
+        std::cout << "  " << printable(worker) << "  (no worker row)  jobs " << jobs.first + jobs.second << " (" << jobs.second
+                  << " failed)\n";
       const auto failed = s.failed_jobs(id, 50);
       std::cout << "failed jobs: " << p.failed << (p.failed > failed.size() ? " (first 50 shown)" : "") << "\n";
       for (const auto& f : failed)
@@ -764,15 +792,36 @@ void add_farm_commands(CLI::App& app) {
   }
   // ---------------------------------------------------------------- query
   {
-    auto* cmd = app.add_subcommand("query", "Run one read-only SQL statement on a store and print CSV (header first); writes are refused");
-    cmd->footer("Example:\n  cafarm query --db campaign.db \"SELECT condition, logic, n, rr, pr_nmac FROM metrics\"");
+    // The significant digits of a REAL without --exact: 0.015, not 0.014999999999999999.
+    constexpr int kQueryDigits = 10;
+    auto* cmd = app.add_subcommand("query", "Run one read-only SQL statement on a store and print CSV (header first); writes are refused. Every table and view with a campaign_id column holds one campaign's rows only: the latest, or --campaign N; --all-campaigns for every campaign's");
+    cmd->footer("Examples:\n  cafarm query --db campaign.db \"SELECT condition, logic, n, rr, pr_nmac FROM metrics\"\n"
+                "  cafarm query --db campaign.db --all-campaigns \"SELECT campaign_id, condition, logic, rr FROM metrics\"");
     auto db = std::make_shared<std::string>();
     auto sql = std::make_shared<std::string>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    auto campaign = std::make_shared<std::int64_t>(0);
+    auto all = std::make_shared<bool>(false);
+    auto exact = std::make_shared<bool>(false);
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("sql", *sql, "SQL statement (tables and views: docs/schema.md)")->required();
+    auto* one = cmd->add_option("--campaign", *campaign, "only this campaign's rows (default: the latest campaign's)")
+                    ->check(CLI::PositiveNumber);
+    cmd->add_flag("--all-campaigns", *all, "every campaign's rows (tell them apart by campaign_id)")->excludes(one);
+    cmd->add_flag("--exact", *exact,
+                  "print every REAL with 17 significant digits, which read back to the same double (default: " +
+                      std::to_string(kQueryDigits) + ")");
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
-      s.query_csv(*sql, std::cout);
+      store::Store::QueryOptions options;
+      options.significant_digits = *exact ? 17 : kQueryDigits;
+      // A store without campaigns has nothing to mix: the statement runs as it is.
+      if (!*all && (*campaign > 0 || s.latest_campaign())) {
+        options.campaign = pick_campaign(s, *campaign, false);
+        if (*campaign == 0 && s.campaign_count() > 1)
+          std::cerr << "cafarm: query: campaign " << *options.campaign
+                    << " (the latest; --campaign N for another, --all-campaigns for every one)" << std::endl;
+      }
+      s.query_csv(*sql, std::cout, options);
     });
   }
   // ---------------------------------------------------------------- migrate
@@ -780,7 +829,7 @@ void add_farm_commands(CLI::App& app) {
     auto* cmd = app.add_subcommand("migrate", "Upgrade a store of an older schema version to this cafarm's (results kept; docs/schema.md)");
     cmd->footer("Example:\n  cafarm migrate --db campaign.db");
     auto db = std::make_shared<std::string>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->callback([=] {
       const store::Store s(*db, store::Store::Mode::read_write);
       std::cout << *db << (s.migrated() ? ": upgraded to schema version " : ": already at schema version ")
@@ -843,7 +892,7 @@ void add_farm_commands(CLI::App& app) {
     cmd->footer("Example:\n  cafarm digest --db campaign.db");
     auto db = std::make_shared<std::string>();
     auto campaign = std::make_shared<std::int64_t>(0);
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->callback([=] {
       store::Store s(*db, store::Store::Mode::read_only);
@@ -872,7 +921,7 @@ void add_farm_commands(CLI::App& app) {
     auto html = std::make_shared<std::string>();
     auto figures = std::make_shared<std::string>();
     auto planner_cases = std::make_shared<std::string>();
-    cmd->add_option("--db", *db, "SQLite store")->required();
+    cmd->add_option("--db", *db, "SQLite store")->required()->check(CLI::ExistingFile);
     cmd->add_option("--campaign", *campaign, "campaign id (default: the latest)")->check(CLI::PositiveNumber);
     cmd->add_flag("--json", *json, "one JSON object per (condition, logic) row, the columns of the view `metrics`");
     cmd->add_option("--html", *html, "also write one self-contained HTML report (provenance, metrics, figures, failed jobs) to FILE");

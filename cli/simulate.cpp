@@ -120,20 +120,12 @@ Sweep sweep_from_flags(const SimulateOptions& o) {
   }
 }
 
-// A metric for the text table: 4 decimals, or NULL when it has no denominator.
-std::string number_or_null(const nlohmann::json& v) {
-  if (v.is_null()) return "NULL";
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.4f", v.get<double>());
-  return buffer;
-}
-
 // --results: one line per job in job order, {"job", "spec", "result", "route_deviation"} or {"job", "spec", "error"},
 // for analyses the metric table does not give (miss-distance quantiles, first-alert geometry).
 void write_job_line(std::ofstream& out, const Sweep& sweep, std::uint64_t job, const JobOutcome& outcome) {
   nlohmann::json line = {{"job", job}, {"spec", sweep.job(job)}};
   if (outcome.error.empty()) {
-    line["result"] = outcome.result;
+    line["result"] = result_output_json(outcome.result);  // null where the run has no value
     const RouteDeviation& d = outcome.deviation;
     // How far the avoidance took the host from its route (null without an alert).
     line["route_deviation"] = d.alert ? nlohmann::json{{"mean_m", d.mean_m}, {"max_m", d.max_m},
@@ -153,8 +145,8 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   run_options.route_deviation = !o.results_file.empty();
   // Progress on stderr (progress.hpp); stdout keeps only the result.
   ProgressLine progress("simulate", "jobs", o.quiet);
-  run_options.progress = [&progress](std::uint64_t done, std::uint64_t total) {
-    if (done < total) progress.update(done, total);
+  run_options.progress = [&progress](std::uint64_t done, std::uint64_t total, std::optional<double> eta_s) {
+    if (done < total) progress.update(done, total, eta_s);
   };
   std::ofstream results;
   if (!o.results_file.empty()) {
@@ -217,27 +209,23 @@ int run(const SimulateOptions& o, bool sweep_mode) {
   out["failed_jobs"] = failed;
   if (o.json) {
     std::cout << out.dump(2) << "\n";
-  } else if (sweep_mode) {
-    std::printf("%-22s %-16s %6s %6s %6s %8s %8s %8s\n", "condition", "logic", "n", "nmac", "alerts", "RR", "Pr(NM)",
-                "Pr(UA)");
-    for (const auto& row : out["results"])
-      std::printf("%-22s %-16s %6llu %6llu %6llu %8s %8s %8s\n", printable(row["condition"].get<std::string>()).c_str(),
-                  printable(row["logic"].get<std::string>()).c_str(), row["n"].get<unsigned long long>(),
-                  row["nmac"].get<unsigned long long>(), row["alerts"].get<unsigned long long>(),
-                  number_or_null(row["rr"]).c_str(), number_or_null(row["pr_nmac"]).c_str(),
-                  number_or_null(row["pr_ua"]).c_str());
-  } else if (out["pr_nmac"].is_null()) {
-    std::printf("encounters 0 (every job failed): Pr(NM) = NULL\n");
   } else {
-    std::printf("encounters %llu, NMAC %llu, Pr(NM) = %.4f [%.4f, %.4f] (Wilson 95%%)\n",
-                out["n"].get<unsigned long long>(), out["nmac"].get<unsigned long long>(), out["pr_nmac"].get<double>(),
-                out["pr_nmac_ci95"][0].get<double>(), out["pr_nmac_ci95"][1].get<double>());
-    for (const char* who : {"intruder", "host"})
-      std::printf("%-9s turning %llu, horizontally accelerating %llu, vertically accelerating %llu, manoeuvring %llu\n",
-                  who, out[who]["turning"].get<unsigned long long>(),
-                  out[who]["horizontally_accelerating"].get<unsigned long long>(),
-                  out[who]["vertically_accelerating"].get<unsigned long long>(),
-                  out[who]["manoeuvring"].get<unsigned long long>());
+    // The metric table of `cafarm report` (evaluation/metrics.hpp): one format for both.
+    std::vector<nlohmann::json> rows;
+    if (sweep_mode) {
+      rows.assign(out["results"].begin(), out["results"].end());
+    } else {
+      rows.push_back(out);
+      rows.back()["condition"] = sweep.conditions.front().name;
+    }
+    std::cout << format_metric_table(rows);
+    if (!sweep_mode)
+      for (const char* who : {"intruder", "host"})
+        std::printf("%-9s turning %llu, horizontally accelerating %llu, vertically accelerating %llu, manoeuvring %llu\n",
+                    who, out[who]["turning"].get<unsigned long long>(),
+                    out[who]["horizontally_accelerating"].get<unsigned long long>(),
+                    out[who]["vertically_accelerating"].get<unsigned long long>(),
+                    out[who]["manoeuvring"].get<unsigned long long>());
   }
   return failed == 0 ? 0 : 3;  // README "Exit status": finished with failed jobs
 }

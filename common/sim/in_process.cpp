@@ -5,33 +5,56 @@
 #include <condition_variable>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <utility>
+
+#include "sweep/job_cost.hpp"
 
 namespace cafarm {
+
+std::uint64_t run_order(const Sweep& sweep, std::uint64_t k) {
+  const std::uint64_t groups = sweep.group_count(), encounters = sweep.encounter_count;
+  if (k < groups) return k * encounters;  // the first encounter of group k
+  const std::uint64_t m = k - groups;     // then encounters 1.. of each group
+  return (m / (encounters - 1)) * encounters + m % (encounters - 1) + 1;
+}
 
 void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
                           const std::function<void(std::uint64_t job, const JobOutcome& outcome)>& consume) {
   const std::uint64_t total = sweep.job_count();
+  const std::uint64_t groups = sweep.group_count(), encounters = sweep.encounter_count;
   const int threads = std::max(1, options.threads);
-  // Slot job % window holds job's outcome from when it is run until it is consumed.
+  // The first job of each group runs first (run_order) and waits in a probe
+  // slot of its own until it is consumed; the others run in job order, slot
+  // job % window holding an outcome from when it is run until it is consumed.
+  // The lowest job not yet consumed is always inside the window, so the
+  // threads never all wait for room.
   const std::uint64_t window = std::max<std::uint64_t>(4096, 64 * static_cast<std::uint64_t>(threads));
   struct Slot {
     JobOutcome outcome;
     bool ready = false;
   };
+  std::vector<Slot> probes(static_cast<std::size_t>(groups));
   std::vector<Slot> slots(static_cast<std::size_t>(std::min(window, std::max<std::uint64_t>(total, 1))));
+  auto is_probe = [&](std::uint64_t job) { return job % encounters == 0; };
+  auto slot_of = [&](std::uint64_t job) -> Slot& {
+    return is_probe(job) ? probes[static_cast<std::size_t>(job / encounters)] : slots[job % slots.size()];
+  };
   std::mutex mutex;
   std::condition_variable ready_cv, room_cv;
-  std::uint64_t next = 0, consumed = 0;
+  std::uint64_t next = 0, consumed = 0, done = 0;
   bool stop = false;
+  // (job, elapsed) of the jobs finished since the calling thread last looked, for the ETA's cost model.
+  std::vector<std::pair<std::uint64_t, double>> finished;
   auto work = [&] {
     for (;;) {
       std::uint64_t job = 0;
       {
         std::unique_lock<std::mutex> lock(mutex);
         if (stop || next >= total) return;
-        job = next++;
-        room_cv.wait(lock, [&] { return stop || job < consumed + slots.size(); });
+        job = run_order(sweep, next++);
+        if (!is_probe(job)) room_cv.wait(lock, [&] { return stop || job < consumed + slots.size(); });
         if (stop) return;
       }
       JobOutcome outcome;
@@ -50,7 +73,9 @@ void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
       outcome.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       {
         const std::lock_guard<std::mutex> lock(mutex);
-        Slot& slot = slots[job % slots.size()];
+        if (options.progress) finished.emplace_back(job, outcome.elapsed_s);
+        ++done;
+        Slot& slot = slot_of(job);
         slot.outcome = std::move(outcome);
         slot.ready = true;
       }
@@ -68,24 +93,42 @@ void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
     for (auto& t : pool) t.join();
   };
   try {
-    auto last_progress = std::chrono::steady_clock::now();
-    auto report = [&](std::uint64_t done) {
+    // The ETA: the observed cost per (condition, logic) and the jobs left of
+    // each (sweep/job_cost.hpp, as the farm's coordinator estimates it).
+    std::optional<JobCostModel> cost;
+    if (options.progress) {
+      cost.emplace(sweep);
+      for (std::uint64_t job = 0; job < total; ++job) cost->add_remaining(job);
+    }
+    const auto started = std::chrono::steady_clock::now();
+    auto last_progress = started;
+    std::vector<std::pair<std::uint64_t, double>> seen;
+    // Called without the lock held.
+    auto report = [&] {
       if (!options.progress || std::chrono::steady_clock::now() - last_progress < std::chrono::milliseconds(50)) return;
-      options.progress(done, total);
+      std::uint64_t now_done = 0;
+      {
+        const std::lock_guard<std::mutex> lock(mutex);
+        seen.swap(finished);
+        now_done = done;
+      }
+      for (const auto& [job, elapsed_s] : seen) cost->observe(job, elapsed_s);
+      seen.clear();
       last_progress = std::chrono::steady_clock::now();
+      options.progress(now_done, total, cost->eta_s(std::chrono::duration<double>(last_progress - started).count()));
     };
     for (std::uint64_t job = 0; job < total; ++job) {
-      Slot& slot = slots[job % slots.size()];
+      Slot& slot = slot_of(job);
       {
         std::unique_lock<std::mutex> lock(mutex);
         while (!slot.ready) {
           ready_cv.wait_for(lock, std::chrono::milliseconds(50));
           lock.unlock();
-          report(job);
+          report();
           lock.lock();
         }
       }
-      report(job);
+      report();
       // The slot is this thread's until it is handed back below.
       consume(job, slot.outcome);
       {
@@ -101,7 +144,7 @@ void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
     throw;
   }
   finish();
-  if (options.progress) options.progress(total, total);
+  if (options.progress) options.progress(total, total, 0.0);
 }
 
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options) {

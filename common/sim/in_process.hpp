@@ -4,6 +4,7 @@
 // count or on scheduling.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,8 +18,11 @@ namespace cafarm {
 
 struct InProcessOptions {
   int threads = 1;
-  // Called now and then from the calling thread with (done, total).
-  std::function<void(std::uint64_t, std::uint64_t)> progress;
+  // Called now and then from the calling thread with (done, total, the
+  // remaining time [s]): the ETA of the jobs' observed cost per (condition,
+  // logic) and the jobs left of each (sweep/job_cost.hpp, as the farm's
+  // coordinator estimates it); nothing before the first job is done.
+  std::function<void(std::uint64_t, std::uint64_t, std::optional<double>)> progress;
   // Also measure each job's route deviation (sim/trace.hpp; runs every job with a trace).
   bool route_deviation = false;
 };
@@ -32,7 +36,11 @@ struct JobOutcome {
 };
 
 // Runs every job of the sweep and hands each outcome to `consume`, on the
-// calling thread and in job order. The threads run at most a window of jobs
+// calling thread and in job order. The jobs run in run_order: the first
+// encounter of every (condition, logic) first, then the rest in job order, so
+// that each group's cost is known for the ETA from the start (an expensive
+// logic last in the sweep would otherwise be unseen until it begins); results
+// never depend on the order. The threads run at most a window of jobs
 // (a few thousand) ahead of the last outcome consumed, so memory stays flat
 // whatever the job count (issue 26, item 8: 5 x 10^7 jobs held every
 // outcome, 8.6 GB). An exception from `consume` stops the run and propagates.
@@ -40,6 +48,8 @@ void run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options,
                           const std::function<void(std::uint64_t job, const JobOutcome& outcome)>& consume);
 // The same, every outcome kept (for sweeps of a size that fits).
 std::vector<JobOutcome> run_sweep_in_process(const Sweep& sweep, const InProcessOptions& options);
+// The job run k-th of a sweep's job_count() jobs.
+std::uint64_t run_order(const Sweep& sweep, std::uint64_t k);
 
 // What is kept of a sweep's outcomes as they go by in job order: counts per
 // (condition, logic) in sweep order (index c * logics + l; failed jobs left
