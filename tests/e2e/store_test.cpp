@@ -1416,7 +1416,7 @@ TEST_F(StoreV4Test, AVersion7StoreWhoseTextDisagreesWithItsColumnsIsNotUpgraded)
 // placeholders become NULL on upgrade, its digest and views unchanged.
 TEST_F(StoreV4Test, FieldsWithoutValueAreNullAndAVersion8StoreIsUpgradedWithTheSameDigest) {
   std::vector<JobResult> written(sweep_.job_count());
-  ResultsDigest expected;
+  ResultsDigest expected(sweep_.digest_labels());
   std::string digest_before;
   std::vector<nlohmann::json> metrics_before;
   {
