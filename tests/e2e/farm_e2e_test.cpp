@@ -1559,5 +1559,39 @@ TEST_F(FarmBadInput, DigestAndReportRefuseAStoreWithMissingOrInconsistentResults
   EXPECT_NE(r.err.find("values out of their range"), std::string::npos) << r.err;
 }
 
+// Issue 26: finished means every job done with its result or failed with its
+// reason, whatever the counters or finished_at say. A store as a coordinator
+// before the fix left it (a result lost, its job still leased, the campaign
+// marked finished): `status` says it is not finished and how to continue, and
+// plain `resume` picks it up and runs the job again. A job counted done whose
+// result is missing: the coordinator does not mark the campaign finished and
+// exits 1 naming it.
+TEST_F(FarmBadInput, ACampaignIsFinishedOnlyWhenEveryJobHasItsResult) {
+  const std::string lost = path("lost.db");
+  std::filesystem::copy_file(db_, lost);
+  sql(lost, "DELETE FROM results WHERE job = 3; UPDATE jobs SET state = 'leased' WHERE job = 3");
+  const Outcome status = cmd({"status", "--db", lost});
+  ASSERT_EQ(status.status, 0) << status.err;
+  EXPECT_NE(status.out.find("marked finished, but not finished"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("1 job(s) neither done nor failed (first: job 3)"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("continue with: cafarm resume --db " + lost + " --campaign 1"), std::string::npos) << status.out;
+  const Outcome resumed = cmd({"resume", "--db", lost, "--workers", "1", "--progress", "log"}, true, 120.0);
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("40 jobs, 39 already recorded"), std::string::npos) << resumed.err;
+  EXPECT_EQ(value(lost, "SELECT count(*) FROM results"), 40);
+
+  const std::string counted = path("counted.db");
+  std::filesystem::copy_file(db_, counted);
+  sql(counted, "DELETE FROM results WHERE job = 5; UPDATE campaigns SET finished_at = NULL");
+  const Outcome refused = cmd({"resume", "--db", counted, "--workers", "1"}, true, 120.0);
+  EXPECT_EQ(refused.status, 1) << refused.err;
+  EXPECT_NE(refused.err.find("campaign 1 is not finished: every job was counted, but the store has\n"
+                             "  1 job(s) recorded as done or failed have no result (first: job 5)\n"
+                             "continue with: cafarm resume --db " + counted + " --campaign 1"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_EQ(value(counted, "SELECT count(*) FROM campaigns WHERE finished_at IS NULL"), 1);
+}
+
 }  // namespace
 }  // namespace cafarm::e2e
