@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Fuzzes the text a campaign takes from outside (issue 13) with libFuzzer:
-# the sweep parser, the worker's job-spec parser and the coordinator's check
-# of a result's typed fields, each for SECONDS (default 60), with AddressSanitizer and
+# Fuzzes what a campaign takes from outside (issues 13 and 26) with libFuzzer:
+# the sweep parser, the worker's job-spec parser, the coordinator's check of a
+# result's typed fields and time, the coordinator's check of a worker status
+# and the worker's intake of a job batch, each for SECONDS (default 60), with AddressSanitizer and
 # UndefinedBehaviorSanitizer on the instrumented simulation library
 # (deploy/sanitized-build.sh: clang, Debian's libclang-rt-14-dev); the
 # seed corpora are in tests/fuzz/corpus/. Any crash, hang (> 10 s on one
@@ -15,10 +16,10 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   echo "fuzz.sh: SECONDS must be a whole number >= 1, got '$seconds'" >&2
   exit 2
 fi
-deploy/sanitized-build.sh fuzz_sweep fuzz_job_spec fuzz_result
+deploy/sanitized-build.sh fuzz_sweep fuzz_job_spec fuzz_result fuzz_status fuzz_job_batch
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 status=0
-for target in sweep job_spec result; do
+for target in sweep job_spec result status job_batch; do
   corpus="build-sanitize/corpus-$target"   # grows from the checked-in seeds; the seeds stay unchanged
   mkdir -p "$corpus"
   echo "fuzz.sh: fuzz_$target for $seconds s"

@@ -1,46 +1,25 @@
-// A result as the coordinator receives it off the bus (farm.idl JobResult:
-// typed fields, any bits; coordinator/coordinator.cpp accept): checked for
-// impossible values and, when it passes, made canonical. Two properties: any
+// A result as the coordinator receives it off the bus (farm.idl Result and
+// JobResult: typed fields, any bits; coordinator/coordinator.cpp accept):
+// checked for impossible values and times (bus::result_sample_problems) and,
+// when it passes, made canonical. Two properties: any
 // field values are a result or a rejection (no crash, no exception), and the
 // canonical text of an accepted result reads back to the same result (the
 // store keeps only that text for the digest).
 #include <cstddef>
 #include <cstdint>
+#include <cmath>
 #include <cstdlib>
-#include <cstring>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "evaluation/digest.hpp"
+#include "fuzz_fields.hpp"
+#include "samples.hpp"
 #include "sim/job.hpp"
 
-namespace {
-
-// Takes the next field's bytes from the input (zeros once it is used up).
-class Fields {
- public:
-  Fields(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
-  template <typename T>
-  T next() {
-    unsigned char bytes[sizeof(T)] = {};
-    for (unsigned char& b : bytes) b = at_ < size_ ? data_[at_++] : 0;
-    T value;
-    std::memcpy(&value, bytes, sizeof(T));
-    return value;
-  }
-  bool flag() { return (next<std::uint8_t>() & 1u) != 0; }  // the deserializer admits only 0 and 1
-
- private:
-  const std::uint8_t* data_;
-  std::size_t size_;
-  std::size_t at_ = 0;
-};
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  Fields f(data, size);
+  cafarm::fuzz::Fields f(data, size);
   cafarm::JobResult r;
   r.nmac_unequipped = f.flag();
   r.nmac = f.flag();
@@ -64,7 +43,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   r.intruder_turning = f.flag();
   r.intruder_horizontally_accelerating = f.flag();
   r.intruder_vertically_accelerating = f.flag();
-  if (!cafarm::result_problems(r).empty()) return 0;  // refused
+  // The whole result sample (issue 26, item 2): its time inside run_job against its lease's age too.
+  cafarm::bus::Result sample;
+  sample.ok = true;
+  sample.result = r;
+  sample.elapsed_s = f.next<double>();
+  const double lease_age_s = f.next<double>();
+  const bool refused = !cafarm::bus::result_sample_problems(sample, lease_age_s).empty();
+  const bool possible_time = std::isfinite(sample.elapsed_s) && sample.elapsed_s >= 0.0 &&
+                             sample.elapsed_s <= cafarm::bus::longest_elapsed_s(lease_age_s);
+  if (refused != (!cafarm::result_problems(r).empty() || !possible_time))
+    std::abort();  // refused exactly for an impossible result or a time it cannot have taken
+  if (refused) return 0;
   const std::string text = cafarm::canonical_result(r);
   if (!(nlohmann::json::parse(text).get<cafarm::JobResult>() == r)) std::abort();  // the stored text must be the result
   return 0;
