@@ -56,6 +56,12 @@ const char* state_text(bus::WorkerState s) {
 // The longest error text of a failed job the store keeps [characters].
 constexpr std::size_t kMaxErrorText = 4096;
 
+// An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
+std::string bounded_error(const std::string& error) {
+  return error.size() <= kMaxErrorText ? error
+                                       : error.substr(0, kMaxErrorText) + "... (" + std::to_string(error.size()) + " bytes)";
+}
+
 class Coordinator {
  public:
   Coordinator(store::Store& store, std::int64_t id, const CoordinatorOptions& options)
@@ -508,6 +514,7 @@ class Coordinator {
     // Only the worker holding the job's lease answers it, under that lease (issue 13:
     // strangers raced every job with forged results). A late answer of a lease that
     // expired or was taken back is not stored either: the job is out again elsewhere.
+    if (!leases_.held_by(job, worker, lease_id) && count_late_failure(job, worker, lease_id, r)) return;
     if (!leases_.held_by(job, worker, lease_id))
       return reject(worker, "job " + std::to_string(job) + " is not leased to it under lease " +
                                 std::to_string(lease_id) + " (a stranger's, or a late answer of an expired or earlier lease)");
@@ -541,50 +548,18 @@ class Coordinator {
     if (r.ok) {
       stored.result = r.result;
     } else {
-      // An error text is a message, not a payload: the store keeps its first kMaxErrorText characters.
-      stored.error = r.error.size() <= kMaxErrorText
-                         ? r.error
-                         : r.error.substr(0, kMaxErrorText) + "... (" + std::to_string(r.error.size()) + " bytes)";
+      stored.error = bounded_error(r.error);
     }
     unbatch(job, *leases_.find(job));
     leases_.release(job);
     if (!r.ok) {
-      ++failures_of_[worker];
-      last_error_of_[worker] = stored.error;
-      std::set<std::string>& tried = failed_on_[job];
-      tried.insert(worker);
-      // Its lost workers count as attempts too (lost_holder).
-      const std::size_t attempts = tried.size() + (lost_holders_.count(job) ? lost_holders_[job] : 0);
-      const bool again = attempts < options_.max_attempts;
-      const bool another = again && eligible_worker_for(job);
-      if (failed_logged_ < 20) {
-        ++failed_logged_;
-        log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(attempts) + " of " +
-            std::to_string(options_.max_attempts) + "): " + r.error +
-            (another ? "; re-issuing it to another worker"
-             : again ? "; re-issuing it if a worker that may run it joins within " +
-                           std::to_string(static_cast<int>(kRejoinGraceS)) + " s"
-                     : ""));
-      }
-      quarantine_if_failing(worker);
-      if (again) {
-        // None may run it now: a replacement (a worker that stopped itself at a job's time
-        // limit, restarted by `run` or its service) gets kRejoinGraceS to join (record_unrunnable_failures).
+      if (!failure_is_final(job, worker, stored)) {
         states_[job] = kPending;
         retry_.push_back(job);
         pending_write_.requeued.push_back(job);
         ++reissued_;
         last_failure_[job] = std::move(stored);
         return;
-      }
-      last_failure_.erase(job);
-      if (tried.size() > 1) {
-        std::string on;
-        for (const std::string& w : tried) on += (on.empty() ? "" : ", ") + w;
-        stored.error += " (failed on " + std::to_string(tried.size()) + " workers: " + on + ")";
-      }
-      if (const auto lost = lost_holders_.find(job); lost != lost_holders_.end()) {
-        stored.error += " (and its worker was lost " + std::to_string(lost->second) + " times before)";
       }
     } else {
       ++successes_of_[worker];
@@ -600,6 +575,75 @@ class Coordinator {
     else
       cost_.forget(job);
     pending_write_.results.push_back(std::move(stored));
+  }
+
+  // Counts `worker`'s failure of `job` (error in `stored`) as an attempt and
+  // against the worker (quarantine). True when it was the last attempt
+  // (max_attempts, with the job's lost workers): `stored.error` then names the
+  // workers; else the job is to run again on a worker that has not failed it
+  // (a replacement, say of a worker that stopped itself at a job's time limit,
+  // gets kRejoinGraceS to join: record_unrunnable_failures).
+  bool failure_is_final(std::uint64_t job, const std::string& worker, store::StoredResult& stored) {
+    ++failures_of_[worker];
+    last_error_of_[worker] = stored.error;
+    std::set<std::string>& tried = failed_on_[job];
+    tried.insert(worker);
+    // Its lost workers count as attempts too (lost_holder).
+    const std::size_t attempts = tried.size() + (lost_holders_.count(job) ? lost_holders_[job] : 0);
+    const bool again = attempts < options_.max_attempts;
+    const bool another = again && eligible_worker_for(job);
+    if (failed_logged_ < 20) {
+      ++failed_logged_;
+      log("job " + std::to_string(job) + " failed on " + worker + " (attempt " + std::to_string(attempts) + " of " +
+          std::to_string(options_.max_attempts) + "): " + stored.error +
+          (another ? "; re-issuing it to another worker"
+           : again ? "; re-issuing it if a worker that may run it joins within " +
+                         std::to_string(static_cast<int>(kRejoinGraceS)) + " s"
+                   : ""));
+    }
+    quarantine_if_failing(worker);
+    if (again) return false;
+    last_failure_.erase(job);
+    if (tried.size() > 1) {
+      std::string on;
+      for (const std::string& w : tried) on += (on.empty() ? "" : ", ") + w;
+      stored.error += " (failed on " + std::to_string(tried.size()) + " workers: " + on + ")";
+    }
+    if (const auto lost = lost_holders_.find(job); lost != lost_holders_.end())
+      stored.error += " (and its worker was lost " + std::to_string(lost->second) + " times before)";
+    return true;
+  }
+
+  // A failure that the worker of an expired lease reports under it, late: a
+  // job past its time limit on a worker whose lease was the shorter (one on
+  // probation keeps the cost lease, 10 s at least, and a replacement is on
+  // probation). It is an attempt all the same, or a job that never returns
+  // would be handed out for ever; no more than that worker's timely error
+  // would be (a stranger gains nothing by answering late). The job is out
+  // again already; on its last attempt it is recorded at once, taken from
+  // whoever holds it now (that one's answer is then a duplicate).
+  bool count_late_failure(std::uint64_t job, const std::string& worker, std::uint64_t lease_id, const bus::Result& r) {
+    const auto expired = expired_holders_.find(job);
+    if (r.ok || r.error.empty() || expired == expired_holders_.end() || expired->second.erase({worker, lease_id}) == 0 ||
+        r.encounter_index != campaign_.sweep.numbering().encounter(job))
+      return false;
+    store::StoredResult stored;
+    stored.job = job;
+    stored.worker_id = worker;
+    stored.elapsed_s = std::isfinite(r.elapsed_s) && r.elapsed_s >= 0.0 ? r.elapsed_s : 0.0;
+    stored.ok = false;
+    stored.error = bounded_error(r.error);
+    if (!failure_is_final(job, worker, stored)) {
+      last_failure_[job] = std::move(stored);
+      return true;
+    }
+    if (const Lease* now = leases_.find(job)) {
+      const Lease holder = *now;
+      unbatch(job, holder);
+      leases_.release(job);
+    }
+    record_failed(std::move(stored));
+    return true;
   }
 
   // A re-issued failed job that no live worker may run any more (the others
@@ -842,6 +886,7 @@ class Coordinator {
     for (std::uint64_t job : expired) {
       const Lease lease = *leases_.find(job);
       if (auto w = workers_.find(lease.worker_id); w != workers_.end()) w->second.expired_leases.insert(lease.lease_id);
+      expired_holders_[job].insert({lease.worker_id, lease.lease_id});  // count_late_failure
       unbatch(job, lease);
       // A hung worker is not counted against the job (lost_holder): a silent
       // stranger holding its probation job must not be able to fail it.
@@ -904,6 +949,8 @@ class Coordinator {
   // How long after a job's time limit its worker's "timed out" answer may take to arrive [s].
   static constexpr double kTimedOutAnswerS = 5.0;
   std::unordered_map<std::uint64_t, Clock::time_point> rejoin_grace_until_;
+  // job -> (worker, lease id) of its leases that expired: a failure they report late is an attempt.
+  std::unordered_map<std::uint64_t, std::set<std::pair<std::string, std::uint64_t>>> expired_holders_;
   std::map<std::string, std::string> last_error_of_;  // worker -> the error of its last failed job
   std::optional<Clock::time_point> all_quarantined_since_;  // record_jobs_nobody_may_run
   std::set<std::uint64_t> isolated_;                     // jobs of lost batches: handed out one at a time

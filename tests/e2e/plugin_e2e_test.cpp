@@ -146,26 +146,28 @@ TEST_F(PluginE2E, ASegfaultingPluginFailsItsJobsAfterThreeCrashesAndTheRestCompl
 
 // Issue 26, item 5: a plug-in that never returns on some encounters (at 100 %
 // of a core, as a plug-in's endless loop does). Each such job passes its time
-// limit (--job-timeout 2); its worker answers it "timed out after 2 s" and
+// limit (--job-timeout 12); its worker answers it "timed out after 12 s" and
 // stops itself, `run` starts another in its place, the job goes to another
 // worker, and after max_attempts (3) it is recorded as failed with that
 // reason; every other job completes with the in-process result, and the
-// campaign ends with exit 3 (finished with failed jobs). (Before: 40 of 200
-// done after 150 s, both workers at 100 %, nothing recorded, until SIGINT.)
+// campaign ends with exit 3 (finished with failed jobs). 12 s is longer than
+// the lease of a replacement, on probation (10 s): its answer comes after its
+// lease expired and counts all the same. (Before: 40 of 200 done after 150 s,
+// both workers at 100 %, nothing recorded, until SIGINT.)
 TEST_F(PluginE2E, AJobThatNeverReturnsTimesOutOnThreeWorkersAndIsRecordedAsFailed) {
   const std::string crash = "crash_modulus = 6\ncrash_residue = 1\n";
   const CrashSet hanging = list_crash_set(crash);
   ASSERT_EQ(hanging.jobs.size(), 2u) << "the test plug-in's crash set for seed 11 changed";
   const std::string s = sweep("hang", kPlugin, crash + "crash_as_hang = true\n");
   const std::string db = path("hang.db");
-  const Outcome o = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "log", "--job-timeout", "2"}, 170.0);
+  const Outcome o = cmd({"run", s, "--db", db, "--workers", "2", "--progress", "log", "--job-timeout", "12"}, 170.0);
   EXPECT_EQ(o.status, 3) << o.err;
   EXPECT_NE(o.err.find("finished with 2 failed job(s) of 20"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("stopped itself: a job passed its time limit; starting another"), std::string::npos) << o.err;
   const std::vector<std::string> failed = column(db, "SELECT job FROM jobs WHERE state = 'failed' ORDER BY job");
   EXPECT_EQ(std::set<std::string>(failed.begin(), failed.end()), hanging.jobs);
   for (const std::string& error : column(db, "SELECT error FROM results WHERE error IS NOT NULL")) {
-    EXPECT_NE(error.find("timed out after 2 s"), std::string::npos) << error;
+    EXPECT_NE(error.find("timed out after 12 s"), std::string::npos) << error;
     EXPECT_NE(error.find("(failed on 3 workers: "), std::string::npos) << error;
   }
   expect_the_rest_done_as_in_process(db, hanging);
