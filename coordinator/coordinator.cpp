@@ -925,6 +925,7 @@ class Coordinator {
          << std::setprecision(1) << rate << " jobs/s | ETA " << eta_text(remaining, elapsed)
          << " | workers " << alive;
     if (duplicates_ > 0) line << " | duplicates " << duplicates_;
+    if (status_refused_ > 0) line << " | status samples refused " << status_refused_;
     if (style_ == ProgressStyle::tty) {
       out_ << "\r\033[K" << line.str();
       if (final_line) out_ << "\n";

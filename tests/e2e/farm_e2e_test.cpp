@@ -1204,6 +1204,7 @@ TEST_P(SampleChecks, StatusSamplesWithBadNumbersAreRefusedAndTheCampaignComplete
     EXPECT_NE(log.find("refused a status sample of worker " + f.rogue_prefix + field), std::string::npos)
         << field << " in:\n" << log;
   EXPECT_NE(log.find("5 status samples refused"), std::string::npos) << log;
+  EXPECT_NE(log.find("| status samples refused 5"), std::string::npos) << "the progress line counts them:\n" << log;
   EXPECT_EQ(value(db, "SELECT count(*) FROM workers WHERE worker_id LIKE '%bad-%'"), 0);
   expect_exactly_one_result_per_job(db, 30);
   EXPECT_EQ(digest(db), expected);
