@@ -205,8 +205,8 @@ HostReference HostAircraft::reference(const HostState& state, const ManoeuvreCom
   const double vv = clamp_to(command.vertical_speed_mps, p.protect_vertical_speed_min_mps,
                              p.protect_vertical_speed_max_mps);
   HostReference r;
-  const double va_lo = std::max(p.protect_airspeed_min_mps, p.airspeed_min_mps);
-  const double va_hi = std::min(p.protect_airspeed_max_mps, p.airspeed_max_mps);
+  const double va_lo = p.reference_airspeed_min_mps();
+  const double va_hi = p.reference_airspeed_max_mps();
   double v_up = vv;  // air-relative vertical speed, up positive
   if (no_wind_) {
     // V_a = sqrt(Vg^2 + Vv^2), chi_a = chi (eq. 3.4.24 with no wind).

@@ -14,6 +14,7 @@
 // then the controls are held constant while RK4 integrates the dynamics.
 // Coefficients not printed in Table B.1: ../shared/reference/js31.md and
 // docs/assumptions/aircraft.md.
+#include <algorithm>
 #include <limits>
 #include <string>
 #include <vector>
@@ -91,6 +92,11 @@ struct HostParams {
   double nav_sigma_position_m = 5.0;                 // per NED axis
   double nav_sigma_velocity_mps = 0.1;               // per NED axis
   double nav_sigma_attitude_rad = 0.2 * units::deg;  // roll, pitch, yaw
+
+  // The airspeeds the autopilot's reference can take: the envelope protection
+  // within the aircraft's limits (eq. 3.4.7, Table 3.7).
+  double reference_airspeed_min_mps() const { return std::max(protect_airspeed_min_mps, airspeed_min_mps); }
+  double reference_airspeed_max_mps() const { return std::min(protect_airspeed_max_mps, airspeed_max_mps); }
 
   // Empty when valid; otherwise one readable message per offending field.
   std::vector<std::string> validate() const;

@@ -1,6 +1,8 @@
-/* cafarm/logic_plugin.h compiles as strict C99 (-std=c99 -pedantic-errors):
- * every type and constant a plug-in uses, in a translation unit of its own. */
+/* cafarm/logic_plugin.h and cafarm/logic_plugin_parameters.h compile as
+ * strict C99 (-std=c99 -pedantic-errors): every type, constant and function a
+ * plug-in uses, in a translation unit of its own. */
 #include <cafarm/logic_plugin.h>
+#include <cafarm/logic_plugin_parameters.h>
 
 #include <string.h>
 
@@ -17,5 +19,12 @@ int cafarm_header_c99_check(void) {
   table.name = "c99";
   in.track.status = CAFARM_TRACK_PREDICTED;
   out.mode = CAFARM_MODE_ESTIMATED_CONFLICT_RESOLUTION;
-  return (int)table.abi_version + in.track.status + out.mode;
+  {
+    const char* allowed[] = {"gain"};
+    char unknown[16];
+    double gain = 1.0;
+    const int found = cafarm_parameter_number("{\"gain\":2}", "gain", &gain);
+    const int keys = cafarm_parameters_unknown_key("{\"gain\":2}", allowed, 1, unknown, sizeof unknown);
+    return (int)table.abi_version + in.track.status + out.mode + found + keys + (int)gain;
+  }
 }

@@ -8,11 +8,14 @@
  *                                       first input hashes to R modulo M (a deterministic subset)
  *   ... with "crash_as_error": true     returns an error there instead ("would crash"), to list them
  *   {"bad_mode": true}                  returns mode 7 (out of range)
+ *   {"zero_command_s": T}               from time T resolves (mode 1) with a zeroed command
+ *                                       (0 m/s ground speed: outside the host's envelope)
  *   {"fail_slowly_s": T}                fails its first update after sleeping T seconds (jobs that fail, slowly)
  * Built with -DTEST_PLUGIN_ABI=N it claims ABI version N; with
  * -DTEST_PLUGIN_NO_ENTRY it exports no entry symbol. */
 #define _POSIX_C_SOURCE 200809L /* nanosleep */
 #include <cafarm/logic_plugin.h>
+#include <cafarm/logic_plugin_parameters.h>
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,7 +29,7 @@
 struct cafarm_logic {
   double period_s;
   int crash_as_error, bad_mode;
-  double fail_slowly_s;
+  double fail_slowly_s, zero_command_s;
   long crash_modulus, crash_residue;
   int updates;
   char error[128];
@@ -34,19 +37,14 @@ struct cafarm_logic {
 
 static _Thread_local char create_error[128];
 
-/* The number after "key": in a compact JSON object (the host hands canonical JSON); `fallback` without it. */
+/* The value of `key` (cafarm/logic_plugin_parameters.h), `fallback` without it. */
 static double number_of(const char* json, const char* key, double fallback) {
-  char pattern[64];
-  snprintf(pattern, sizeof pattern, "\"%s\":", key);
-  const char* at = strstr(json, pattern);
-  return at != NULL ? strtod(at + strlen(pattern), NULL) : fallback;
+  double v = fallback;
+  cafarm_parameter_number(json, key, &v);
+  return v;
 }
 
-static int flag_of(const char* json, const char* key) {
-  char pattern[64];
-  snprintf(pattern, sizeof pattern, "\"%s\":true", key);
-  return strstr(json, pattern) != NULL;
-}
+static int flag_of(const char* json, const char* key) { return number_of(json, key, 0.0) != 0.0; }
 
 static cafarm_logic* create(const char* parameters_json) {
   if (flag_of(parameters_json, "refuse")) {
@@ -64,6 +62,7 @@ static cafarm_logic* create(const char* parameters_json) {
   l->crash_as_error = flag_of(parameters_json, "crash_as_error");
   l->bad_mode = flag_of(parameters_json, "bad_mode");
   l->fail_slowly_s = number_of(parameters_json, "fail_slowly_s", 0.0);
+  l->zero_command_s = number_of(parameters_json, "zero_command_s", -1.0);
   return l;
 }
 
@@ -97,6 +96,13 @@ static int update(cafarm_logic* l, const cafarm_logic_input* in, cafarm_logic_ou
   out->command = in->nominal;
   out->mode = l->bad_mode ? 7 : CAFARM_MODE_CONFLICT_DETECTION;
   out->all_cleared = 1;
+  if (l->zero_command_s >= 0.0 && in->time_s >= l->zero_command_s) {
+    memset(&out->command, 0, sizeof out->command);
+    out->mode = CAFARM_MODE_CONFLICT_RESOLUTION;
+    out->alert = out->resolving = 1;
+    out->conflicts_detected = 1;
+    out->all_cleared = 0;
+  }
   return 0;
 }
 

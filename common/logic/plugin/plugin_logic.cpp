@@ -18,7 +18,9 @@
 
 #include <cafarm/logic_plugin.h>
 
+#include "core/validation.hpp"   // number_text
 #include "evaluation/digest.hpp"  // hex_text
+#include "host/host.hpp"          // the envelope a flown command must keep
 
 namespace cafarm {
 
@@ -142,6 +144,32 @@ void check_flag(const Library& lib, std::int32_t value, const char* field, doubl
                        std::to_string(value) + ": allowed 0 or 1");
 }
 
+// A command the host autopilot would silently clamp into its envelope
+// (host.cpp, HostAircraft::reference) is refused instead, naming the field:
+// the commanded airspeed sqrt(Vg^2 + Vv^2) within the reference airspeeds,
+// Vv within the vertical-speed protection. A field equal to the nominal
+// command's passes: the encounter model may fly slightly outside (a host
+// descending at 2300 ft/min, Table 3.7) and a plug-in may pass it through.
+void check_envelope(const Library& lib, const cafarm_manoeuvre_command& c, const cafarm_manoeuvre_command& nominal,
+                    double time_s) {
+  static const HostParams host;  // every campaign flies the thesis's Jetstream 31 (host_registry)
+  auto refuse = [&](const std::string& field, double value, const std::string& allowed) {
+    fail(lib.path, "update() at t = " + std::to_string(time_s) + " s returned " + field + " = " + number_text(value) +
+                       " in a mode other than conflict detection, where the host flies it: outside the host's envelope, "
+                       "allowed " + allowed);
+  };
+  const double lo = host.reference_airspeed_min_mps(), hi = host.reference_airspeed_max_mps();
+  const double airspeed = std::hypot(c.ground_speed_mps, c.vertical_speed_mps);
+  if (c.ground_speed_mps != nominal.ground_speed_mps && !(c.ground_speed_mps >= 0.0 && airspeed >= lo && airspeed <= hi))
+    refuse("command.ground_speed_mps", c.ground_speed_mps,
+           ">= 0 with an airspeed sqrt(ground_speed^2 + vertical_speed^2) in [" + number_text(lo) + ", " +
+               number_text(hi) + "] m/s (it is " + number_text(airspeed) + " m/s)");
+  const double vs_lo = host.protect_vertical_speed_min_mps, vs_hi = host.protect_vertical_speed_max_mps;
+  if (c.vertical_speed_mps != nominal.vertical_speed_mps && !(c.vertical_speed_mps >= vs_lo && c.vertical_speed_mps <= vs_hi))
+    refuse("command.vertical_speed_mps", c.vertical_speed_mps,
+           "[" + number_text(vs_lo) + ", " + number_text(vs_hi) + "] m/s (positive up)");
+}
+
 // Hands an instance back to the plug-in that made it.
 struct Destroy {
   const cafarm_logic_plugin* table = nullptr;
@@ -200,6 +228,7 @@ class PluginLogic : public CollisionAvoidanceLogic {
     if (o.mode < CAFARM_MODE_CONFLICT_DETECTION || o.mode > CAFARM_MODE_ESTIMATED_CONFLICT_RESOLUTION)
       fail(lib_->path, "update() at t = " + std::to_string(time_s) + " s returned mode = " + std::to_string(o.mode) +
                            ": allowed 0..3 (CAFARM_MODE_*)");
+    if (o.mode != CAFARM_MODE_CONFLICT_DETECTION) check_envelope(*lib_, o.command, c.nominal, time_s);
     check_flag(*lib_, o.alert, "alert", time_s);
     check_flag(*lib_, o.resolving, "resolving", time_s);
     check_flag(*lib_, o.all_cleared, "all_cleared", time_s);

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <cafarm/logic_plugin_parameters.h>
+
 #include "evaluation/digest.hpp"
 #include "logic/plugin/plugin_logic.hpp"
 #include "sim/job.hpp"
@@ -102,6 +104,56 @@ TEST(PluginLogic, AFileOfAnotherHashIsRefusedNamingBoth) {
 TEST(PluginLogic, OutputsOutOfRangeFailTheJobWithTheReason) {
   const std::string e = error_of([] { run_job(plugin_job(0, R"({"bad_mode":true})")); });
   EXPECT_NE(e.find("returned mode = 7: allowed 0..3"), std::string::npos) << e;
+}
+
+// Issue 27 item 9: a command the host flies (any mode but conflict detection)
+// outside its envelope fails the job naming the field, instead of being
+// clamped into it and flown (a zeroed command flew north at the lowest speed).
+TEST(PluginLogic, AFlownCommandOutsideTheEnvelopeFailsTheJobNamingTheField) {
+  const std::string e = error_of([] { run_job(plugin_job(0, R"({"zero_command_s":10})")); });
+  EXPECT_NE(e.find("update() at t = 10.0"), std::string::npos) << e;
+  EXPECT_NE(e.find("returned command.ground_speed_mps = 0 in a mode other than conflict detection"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("outside the host's envelope, allowed >= 0 with an airspeed"), std::string::npos) << e;
+  // The same command while only detecting is not flown, so not refused.
+  EXPECT_NO_THROW(run_job(plugin_job(0, "{}")));
+}
+
+// cafarm/logic_plugin_parameters.h: the flat reader C plug-ins get instead of a JSON parser.
+TEST(PluginParameters, ReadsNumbersAndBooleansRefusesOtherTypesUnknownKeysAndMalformedText) {
+  const char* json = R"({"gain":2.5,"on":true,"off":false,"name":"x","nested":{"gain":9,"s":"}"},"list":[1,{"a":2}],)"
+                     R"("neg":-1e-3, "esc\"aped":1})";
+  double v = 7.0;
+  EXPECT_EQ(cafarm_parameter_number(json, "gain", &v), CAFARM_PARAMETER_OK);
+  EXPECT_EQ(v, 2.5);
+  EXPECT_EQ(cafarm_parameter_number(json, "on", &v), CAFARM_PARAMETER_OK);
+  EXPECT_EQ(v, 1.0);
+  EXPECT_EQ(cafarm_parameter_number(json, "off", &v), CAFARM_PARAMETER_OK);
+  EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(cafarm_parameter_number(json, "neg", &v), CAFARM_PARAMETER_OK);
+  EXPECT_EQ(v, -1e-3);
+  v = 7.0;
+  EXPECT_EQ(cafarm_parameter_number(json, "missing", &v), CAFARM_PARAMETER_ABSENT);
+  EXPECT_EQ(v, 7.0);
+  EXPECT_EQ(cafarm_parameter_number(json, "s", &v), CAFARM_PARAMETER_ABSENT);  // nested keys are not top-level
+  for (const char* other : {"name", "nested", "list"})
+    EXPECT_EQ(cafarm_parameter_number(json, other, &v), CAFARM_PARAMETER_NOT_A_NUMBER) << other;
+  EXPECT_EQ(cafarm_parameter_number("{}", "gain", &v), CAFARM_PARAMETER_ABSENT);
+  EXPECT_EQ(cafarm_parameter_number(" { \"gain\" : 3 } ", "gain", &v), CAFARM_PARAMETER_OK);
+  EXPECT_EQ(v, 3.0);
+  for (const char* bad : {"", "[]", "{", "{\"gain\":}", "{\"gain\" 1}", "{\"gain\":1,}", "{\"gain\":1} x", "{\"a\":\"open}"})
+    EXPECT_EQ(cafarm_parameter_number(bad, "gain", &v), CAFARM_PARAMETER_MALFORMED) << bad;
+  const char* allowed[] = {"gain", "on"};
+  char unknown[8];
+  EXPECT_EQ(cafarm_parameters_unknown_key(R"({"gain":1,"on":true})", allowed, 2, unknown, sizeof unknown),
+            CAFARM_PARAMETER_OK);
+  EXPECT_EQ(cafarm_parameters_unknown_key(R"({"gain":1,"gian":2})", allowed, 2, unknown, sizeof unknown),
+            CAFARM_PARAMETER_UNKNOWN_KEY);
+  EXPECT_STREQ(unknown, "gian");
+  EXPECT_EQ(cafarm_parameters_unknown_key(R"({"a_very_long_key":1})", allowed, 2, unknown, sizeof unknown),
+            CAFARM_PARAMETER_UNKNOWN_KEY);
+  EXPECT_STREQ(unknown, "a_very_");  // truncated to the buffer
+  EXPECT_EQ(cafarm_parameters_unknown_key("{", allowed, 2, unknown, sizeof unknown), CAFARM_PARAMETER_MALFORMED);
 }
 
 // A file replaced under a running process (renamed over, as install(1) does)

@@ -4,7 +4,8 @@
  * cafarm_logic_plugin_entry(), that returns a table of functions. cafarm's
  * worker and `cafarm simulate` load it with dlopen, check abi_version and
  * struct_size, make one logic instance per encounter run with create() from
- * the sweep's [logics.parameters] table (as a JSON object), call update()
+ * the sweep's [logics.parameters] table (as a JSON object; a C plug-in reads
+ * a flat one with cafarm/logic_plugin_parameters.h), call update()
  * every update_period_s() of simulation time, and destroy() it after the run.
  * The same inputs and outputs as cafarm's C++ CollisionAvoidanceLogic
  * (common/logic/logic.hpp), as plain C structs. docs/plugins.md walks through
@@ -87,12 +88,31 @@ typedef struct cafarm_logic_input {
   cafarm_manoeuvre_command nominal; /* the encounter model's command for this instant */
 } cafarm_logic_input;
 
-/* Filled by update(); cafarm zeroes it before each call. */
+/* Filled by update(); cafarm zeroes it before each call. What is read when:
+ *   mode      at every update; it decides what the host flies from this update
+ *             until the next one:
+ *             CAFARM_MODE_CONFLICT_DETECTION: the live nominal command of every
+ *               simulation step (input.nominal as it changes); `command` is not
+ *               flown (it must still be finite);
+ *             any other mode: `command`, held until the next update. Its
+ *               ground speed must give an airspeed sqrt(Vg^2 + Vv^2) within
+ *               the host's envelope and its vertical speed the host's
+ *               vertical-speed limits (Table 3.7: 137-290 kt within the
+ *               aircraft's 70-150 m/s, +-2000 ft/min), unless the field equals
+ *               the nominal command's; otherwise the job fails naming the field
+ *               (a zeroed command is never flown). Any finite track angle.
+ *   alert, conflicts_detected, all_cleared: at every update, for the outcome
+ *             (Table 4.1) and the features N_con and CoC (§4.3.1).
+ *   resolving at every update: the steps from one with resolving = 1 to the
+ *             next update are the ones the feedback features lambda_ava and
+ *             lambda_err cover (eq. 4.3.1-4.3.4); it does not decide what is flown.
+ *   has_intruder_estimate and the intruder fields: while resolving = 1, the
+ *             state the logic used, compared with the truth for lambda_err. */
 typedef struct cafarm_logic_output {
-  cafarm_manoeuvre_command command; /* what the host flies until the next update (finite values) */
+  cafarm_manoeuvre_command command; /* flown while mode is not CONFLICT_DETECTION (above); always finite */
   int32_t mode;                     /* CAFARM_MODE_* */
   int32_t alert;                    /* 1: an alert is active at this update */
-  int32_t resolving;                /* 1: between conflict detection and clearance */
+  int32_t resolving;                /* 1: between conflict detection and clearance (feedback features only) */
   int32_t conflicts_detected;       /* conflicts detected so far in this run (>= 0, never decreasing) */
   int32_t all_cleared;              /* 1: every detected conflict has been cleared */
   int32_t has_intruder_estimate;    /* 1: the intruder fields below are the state the logic used */
