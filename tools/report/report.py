@@ -332,8 +332,9 @@ def figure_soc(campaign):
     return fig
 
 
-NOISE_METRICS = (("pr_nmac", "Pr(NMAC)"), ("rr", "risk ratio RR"), ("pr_ua", "Pr(UA)"), ("e_ava", "E(ava)"),
-                 ("e_err", "E(err)"), ("pr_sc", "Pr(SC)"), ("pr_coc", "Pr(CoC)"))
+NOISE_METRICS = (("pr_nmac", "Pr(NMAC)"), ("rr", "risk ratio RR"), ("pr_ua", "Pr(UA)"),
+                 ("e_ava", "E(ava) [-], share of steps in the FOR"), ("e_err", "E(err) [-], NRMSE (eq. 4.3.2)"),
+                 ("pr_sc", "Pr(SC)"), ("pr_coc", "Pr(CoC)"))
 
 
 def figure_noise(campaign):
