@@ -1340,3 +1340,35 @@ TEST_F(StoreTest, ATypedResultComesBackBitForBitAndANegativeZeroAsZero) {
 
 }  // namespace
 }  // namespace cafarm::store
+
+namespace cafarm::store {
+namespace {
+
+std::string source_file_text(const std::string& relative) {
+  std::ifstream in(std::string(CAFARM_SOURCE_DIR) + "/" + relative, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Issue 27 item 10: the pages that name the schema version name this build's.
+TEST(SchemaDocs, SchemaMdAndFarmMdNameKSchemaVersion) {
+  const std::string v = std::to_string(kSchemaVersion), previous = std::to_string(kSchemaVersion - 1);
+  const std::string schema = source_file_text("docs/schema.md");
+  ASSERT_FALSE(schema.empty());
+  for (const std::string& phrase :
+       {"# The campaign store (SQLite schema, version " + v + ")", "is the schema version (" + v + ")",
+        "`kSchemaVersion` in `schema/store.hpp` is " + v + " ", "from 1 to " + previous + " (see Versioning)",
+        "A store of an older version, from 1 to " + previous + ", is upgraded", "version " + v + ": "})
+    EXPECT_NE(schema.find(phrase), std::string::npos) << "docs/schema.md does not say: " << phrase;
+  const std::string farm = source_file_text("docs/farm.md");
+  EXPECT_NE(farm.find("`schema/schema_v2.sql` .. `schema/schema_v" + v + ".sql`"), std::string::npos)
+      << "docs/farm.md's Code section lists the upgrades up to another version";
+  // The upgrade file of this version is there, and none beyond it.
+  EXPECT_TRUE(std::filesystem::exists(std::string(CAFARM_SOURCE_DIR) + "/schema/schema_v" + v + ".sql"));
+  EXPECT_FALSE(std::filesystem::exists(std::string(CAFARM_SOURCE_DIR) + "/schema/schema_v" +
+                                       std::to_string(kSchemaVersion + 1) + ".sql"));
+}
+
+}  // namespace
+}  // namespace cafarm::store
