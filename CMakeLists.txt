@@ -56,8 +56,9 @@ endif()
 # (found relative to the binary, core/data_dir.hpp), the DDS configurations in
 # P/share/cafarm/dds, the docs in P/share/doc/cafarm, and cafarm::sim with its
 # headers and a CMake package (find_package(cafarm), examples/out-of-tree/),
-# which also has cafarm::logic_plugin, the plug-in ABI header
-# P/include/cafarm/logic_plugin.h (examples/plugins/vertical-only/).
+# which also has cafarm::logic_plugin, the plug-in ABI headers
+# P/include/cafarm/logic_plugin*.h (examples/plugins/vertical-only/), alone
+# with find_package(cafarm COMPONENTS logic_plugin).
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm)
 install(FILES ${CMAKE_SOURCE_DIR}/deploy/dds/loopback.xml ${CMAKE_SOURCE_DIR}/deploy/dds/lan.xml
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cafarm/dds)
@@ -66,6 +67,7 @@ install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/trace/plot.py DESTINATION ${CMAKE_INS
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 include(CMakePackageConfigHelpers)
+install(EXPORT cafarmLogicPluginTargets NAMESPACE cafarm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cafarm)
 install(EXPORT cafarmTargets NAMESPACE cafarm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cafarm)
 configure_package_config_file(${CMAKE_SOURCE_DIR}/cmake/cafarmConfig.cmake.in
                               ${CMAKE_BINARY_DIR}/cafarmConfig.cmake

@@ -8,8 +8,11 @@ target_include_directories(cafarm_logic_plugin INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/logic/plugin/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(cafarm_logic_plugin PROPERTIES EXPORT_NAME logic_plugin)
 add_library(cafarm::logic_plugin ALIAS cafarm_logic_plugin)
-install(TARGETS cafarm_logic_plugin EXPORT cafarmTargets)
+# An export set of its own: find_package(cafarm COMPONENTS logic_plugin) loads
+# only it, without the simulation library's dependencies (cmake/cafarmConfig.cmake.in).
+install(TARGETS cafarm_logic_plugin EXPORT cafarmLogicPluginTargets)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/logic/plugin/include/cafarm/logic_plugin.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/logic/plugin/include/cafarm/logic_plugin_parameters.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cafarm)
 
 file(GLOB_RECURSE CAFARM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)

@@ -9,7 +9,10 @@
 #      real SQLite store): the same digest both times, equal to the in-process
 #      one, with alerts, and different from the baseline's (CAS-30-500) and the
 #      unequipped run's on the same encounters;
-#   4. the campaign records the plug-in's SHA-256.
+#   4. the campaign records the plug-in's SHA-256;
+#   and docs/plugins.md's CMake snippet, copied from the page, builds the
+#   example with find_package(cafarm COMPONENTS logic_plugin) while every
+#   package of the simulation library is hidden from CMake.
 # Usage: plugin_example_test.sh BUILD_DIR SOURCE_DIR (ctest passes both).
 set -euo pipefail
 build=$1
@@ -22,7 +25,8 @@ fail() { echo "plugin_example_test: FAIL: $*" >&2; exit 1; }
 
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log" || { cat "$work/install.log"; fail "cmake --install"; }
 [ -f "$work/prefix/include/cafarm/logic_plugin.h" ] || fail "the plug-in header is not installed"
-grep -q "cafarm::logic_plugin" "$work/prefix"/lib*/cmake/cafarm/cafarmTargets.cmake || fail "no cafarm::logic_plugin in the CMake package"
+[ -f "$work/prefix/include/cafarm/logic_plugin_parameters.h" ] || fail "the plug-in parameter reader is not installed"
+grep -q "cafarm::logic_plugin" "$work/prefix"/lib*/cmake/cafarm/cafarmLogicPluginTargets.cmake || fail "no cafarm::logic_plugin in the CMake package"
 cafarm="$work/prefix/bin/cafarm"
 unset CAFARM_DATA_DIR
 
@@ -30,6 +34,27 @@ cmake -S "$source/examples/plugins/vertical-only" -B "$work/B" -DCMAKE_PREFIX_PA
   cmake --build "$work/B" >> "$work/B.log" 2>&1 || { cat "$work/B.log"; fail "building the example against the installed package"; }
 plugin="$work/B/vertical_only.so"
 [ -f "$plugin" ] || fail "no $plugin"
+
+# docs/plugins.md's CMake snippet, as printed, builds the example with nothing
+# but the plug-in headers: every package cafarm::sim needs is hidden from CMake.
+mkdir -p "$work/snippet"
+awk '/^```cmake$/ { inside = 1; next } inside && /^```$/ { exit } inside' "$source/docs/plugins.md" > "$work/snippet/CMakeLists.txt"
+grep -q "COMPONENTS logic_plugin" "$work/snippet/CMakeLists.txt" || fail "docs/plugins.md's first cmake block is not the plug-in snippet"
+cp "$source/examples/plugins/vertical-only/vertical_only.cpp" "$work/snippet/"
+hidden=""
+for package in Eigen3 nlohmann_json OpenSSL NLopt PkgConfig; do hidden="$hidden -DCMAKE_DISABLE_FIND_PACKAGE_$package=ON"; done
+# shellcheck disable=SC2086
+cmake -S "$work/snippet" -B "$work/snippet/B" -DCMAKE_PREFIX_PATH="$work/prefix" $hidden > "$work/snippet.log" 2>&1 &&
+  cmake --build "$work/snippet/B" >> "$work/snippet.log" 2>&1 || { cat "$work/snippet.log"; fail "docs/plugins.md's snippet with only the plug-in component"; }
+[ -f "$work/snippet/B/vertical_only.so" ] || fail "the snippet built no vertical_only.so"
+# Without the component the package finds the simulation library's dependencies: hidden, it must fail.
+mkdir -p "$work/whole"
+printf 'cmake_minimum_required(VERSION 3.25)\nproject(whole LANGUAGES CXX)\nfind_package(cafarm 0.1 REQUIRED)\n' > "$work/whole/CMakeLists.txt"
+# shellcheck disable=SC2086
+if cmake -S "$work/whole" -B "$work/whole/B" -DCMAKE_PREFIX_PATH="$work/prefix" $hidden > "$work/whole.log" 2>&1; then
+  fail "find_package(cafarm) without components did not need the simulation library's packages"
+fi
+echo "plug-in snippet: built with the logic_plugin component alone"
 
 common='[encounters]
 count = 40

@@ -10,10 +10,10 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-find_package(cafarm 0.1 REQUIRED)        # cafarm::logic_plugin: the header cafarm/logic_plugin.h
-find_package(nlohmann_json 3 REQUIRED)   # to read the parameters (any JSON reader will do)
+# cafarm::logic_plugin: the headers cafarm/logic_plugin.h and cafarm/logic_plugin_parameters.h, nothing else
+find_package(cafarm 0.1 REQUIRED COMPONENTS logic_plugin)
 add_library(vertical_only MODULE vertical_only.cpp)
-target_link_libraries(vertical_only PRIVATE cafarm::logic_plugin nlohmann_json::nlohmann_json)
+target_link_libraries(vertical_only PRIVATE cafarm::logic_plugin)
 # Only the entry symbol is exported (CAFARM_PLUGIN_EXPORT); no "lib" prefix.
 set_target_properties(vertical_only PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 # Results are compared bit for bit between runs and hosts: no fused multiply-add contraction.

@@ -18,13 +18,13 @@
 //   vertical_speed_mps    (default 5)    climb or descent rate of the resolution [m/s]
 //   update_period_s       (default 0.1)  update interval [s]
 #include <cafarm/logic_plugin.h>
+#include <cafarm/logic_plugin_parameters.h>
 
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -32,35 +32,38 @@ constexpr double kMetresPerFoot = 0.3048;
 
 struct Params {
   double time_threshold_s = 30.0;
-  double distance_threshold_m = 500.0 * kMetresPerFoot;
-  double vertical_threshold_m = 500.0 * kMetresPerFoot;
+  double distance_threshold_ft = 500.0;
+  double vertical_threshold_ft = 500.0;
   double vertical_speed_mps = 5.0;
   double update_period_s = 0.1;
 };
 
-// The parameters from their JSON object; throws std::invalid_argument naming the key.
-Params parse(const char* text) {
-  const nlohmann::json j = nlohmann::json::parse(text);
-  if (!j.is_object()) throw std::invalid_argument("parameters: must be a JSON object");
-  Params p;
-  auto number = [](const nlohmann::json& v, const std::string& key, double lo, double hi) {
-    if (!v.is_number()) throw std::invalid_argument(key + ": must be a number");
-    const double x = v.get<double>();
-    if (!(x > lo && x <= hi))
-      throw std::invalid_argument(key + " = " + v.dump() + ": allowed (" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return x;
+// The parameters from their JSON object (a flat table of numbers, read with
+// cafarm/logic_plugin_parameters.h); throws std::invalid_argument naming the key.
+Params parse(const char* json) {
+  static const char* const kKeys[] = {"time_threshold_s", "distance_threshold_ft", "vertical_threshold_ft",
+                                      "vertical_speed_mps", "update_period_s"};
+  char unknown[64];
+  const int keys = cafarm_parameters_unknown_key(json, kKeys, 5, unknown, sizeof unknown);
+  if (keys == CAFARM_PARAMETER_MALFORMED) throw std::invalid_argument("parameters: must be a JSON object");
+  if (keys == CAFARM_PARAMETER_UNKNOWN_KEY)
+    throw std::invalid_argument(std::string("unknown parameter '") + unknown +
+                                "' (allowed: time_threshold_s, distance_threshold_ft, vertical_threshold_ft, "
+                                "vertical_speed_mps, update_period_s)");
+  // The key's number into `value` (its default when absent), in (lo, hi].
+  auto number = [json](const char* key, double lo, double hi, double& value) {
+    if (cafarm_parameter_number(json, key, &value) == CAFARM_PARAMETER_NOT_A_NUMBER)
+      throw std::invalid_argument(std::string(key) + ": must be a number");
+    if (!(value > lo && value <= hi))
+      throw std::invalid_argument(std::string(key) + " = " + std::to_string(value) + ": allowed (" + std::to_string(lo) +
+                                  ", " + std::to_string(hi) + "]");
   };
-  for (const auto& [key, v] : j.items()) {
-    if (key == "time_threshold_s") p.time_threshold_s = number(v, key, 0.0, 300.0);
-    else if (key == "distance_threshold_ft") p.distance_threshold_m = number(v, key, 0.0, 20000.0) * kMetresPerFoot;
-    else if (key == "vertical_threshold_ft") p.vertical_threshold_m = number(v, key, 0.0, 20000.0) * kMetresPerFoot;
-    else if (key == "vertical_speed_mps") p.vertical_speed_mps = number(v, key, 0.0, 30.0);
-    else if (key == "update_period_s") p.update_period_s = number(v, key, 0.0, 10.0);
-    else
-      throw std::invalid_argument("unknown parameter '" + key +
-                                  "' (allowed: time_threshold_s, distance_threshold_ft, vertical_threshold_ft, "
-                                  "vertical_speed_mps, update_period_s)");
-  }
+  Params p;
+  number("time_threshold_s", 0.0, 300.0, p.time_threshold_s);
+  number("distance_threshold_ft", 0.0, 20000.0, p.distance_threshold_ft);
+  number("vertical_threshold_ft", 0.0, 20000.0, p.vertical_threshold_ft);
+  number("vertical_speed_mps", 0.0, 30.0, p.vertical_speed_mps);
+  number("update_period_s", 0.0, 10.0, p.update_period_s);
   return p;
 }
 
@@ -119,8 +122,9 @@ int update(cafarm_logic* logic, const cafarm_logic_input* in, cafarm_logic_outpu
   const bool known = in->track.status != CAFARM_TRACK_NONE;
   if (known) {
     const Cpa c = cpa(in->host, in->track);
-    const bool conflict = c.time_s >= 0.0 && c.time_s <= p.time_threshold_s && c.horizontal_m < p.distance_threshold_m &&
-                          std::fabs(c.intruder_up_m) < p.vertical_threshold_m;
+    const bool conflict = c.time_s >= 0.0 && c.time_s <= p.time_threshold_s &&
+                          c.horizontal_m < p.distance_threshold_ft * kMetresPerFoot &&
+                          std::fabs(c.intruder_up_m) < p.vertical_threshold_ft * kMetresPerFoot;
     if (!logic->resolving && conflict) {
       logic->resolving = true;
       ++logic->conflicts;
