@@ -132,7 +132,7 @@ def plot(trace, stem):
 
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(f"{stem}.{ext}", dpi=110)
+        fig.savefig(f"{stem}.{ext}", dpi=200)  # print quality for the PNG (the SVG is vector)
     print(f"tools/trace/plot.py: wrote {stem}.png and {stem}.svg")
 
 
