@@ -296,6 +296,11 @@ TEST(ParameterRegistry, KeysNameTheirUnitsAndDefaultsAreValid) {
       EXPECT_TRUE(members.insert(f.member).second) << what << ": member " << f.member << " twice";
       EXPECT_EQ(f.check(f.get(defaults), ""), "") << what << ": the default of " << f.key;
       EXPECT_FALSE(f.doc.empty()) << what << ": " << f.key;
+      // The suffix the unknown-key messages strip and name is the one the key ends with.
+      const std::string own = f.unit.suffix;
+      EXPECT_TRUE(own.empty() == (f.unit.name[0] == '\0')) << what << ": " << f.key;
+      EXPECT_TRUE(own.empty() || (f.key.size() > own.size() && f.key.compare(f.key.size() - own.size(), own.size(), own) == 0))
+          << what << ": " << f.key << " does not end with " << own;
       const auto it = suffixes.find(f.unit.name);
       if (it == suffixes.end()) continue;
       bool named = false;
