@@ -368,8 +368,9 @@ def figure_noise(campaign):
                 if len(xs) < 2:
                     continue
                 label = f"{logic}, {'limited FOR' if for_on else 'no FOR limit'}"
-                h = ax.errorbar(xs, ys, yerr=es, linestyle=style, marker="o", markersize=3, capsize=2, linewidth=1,
-                                color=colours[i % len(colours)])
+                # A marker per logic (hollow), a line style per FOR setting: equal curves stay apart.
+                h = ax.errorbar(xs, ys, yerr=es, linestyle=style, marker=MARKERS[i % len(MARKERS)], markersize=4,
+                                markerfacecolor="none", capsize=2, linewidth=1, color=colours[i % len(colours)])
                 handles.setdefault(label, h)
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("tracker noise level")
