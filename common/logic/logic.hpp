@@ -30,7 +30,7 @@ struct LogicInput {
 };
 
 struct LogicOutput {
-  ManoeuvreCommand command;    // what the host autopilot is to track until the next update
+  ManoeuvreCommand command;    // tracked until the next update unless mode is conflict_detection (then the live nominal)
   LogicMode mode = LogicMode::conflict_detection;
   bool alert = false;          // an alert is active at this update (a conflict is being resolved)
   bool resolving = false;      // between conflict detection k_cd and clearance k_cc (eq. 4.3.1)
