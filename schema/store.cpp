@@ -863,8 +863,8 @@ std::uint64_t Store::write(std::int64_t id, const WriteBatch& batch) {
         if (r.ok) {
           ins.bind_null(6);
           int column = 7;
-          for_each_result_field(r.result, [&](const char* name, const auto& value) {
-            if (!result_field_has_value(r.result, name))
+          for_each_result_value(r.result, [&](const char*, const auto& value, bool has_value) {
+            if (!has_value)
               ins.bind_null(column++);  // schema_v9.sql: NULL where the run has no value
             else if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Outcome>)
               ins.bind(column++, std::string(outcome_name(value)));

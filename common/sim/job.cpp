@@ -3,7 +3,6 @@
 #include "core/json_integer.hpp"
 
 #include <array>
-#include <bit>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -177,23 +176,17 @@ bool result_field_describes_alert(std::string_view name) {
 }
 
 bool result_field_has_value(const JobResult& r, std::string_view name) {
-  if (r.alert || !result_field_describes_alert(name)) return true;
-  static const JobResult defaults;
-  bool at_default = false;
-  for_each_result_field(r, defaults, [&](const char* field, const auto& value, const auto& fallback) {
-    if (field != name) return;
-    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>)
-      at_default = std::bit_cast<std::uint64_t>(value) == std::bit_cast<std::uint64_t>(fallback);  // not -0.0 for 0.0
-    else
-      at_default = value == fallback;
+  bool has_value = true;
+  for_each_result_value(r, [&](const char* field, const auto&, bool has) {
+    if (field == name) has_value = has;
   });
-  return !at_default;
+  return has_value;
 }
 
 nlohmann::json result_output_json(const JobResult& r) {
   nlohmann::json j = r;
-  for_each_result_field(r, [&](const char* name, const auto&) {
-    if (!result_field_has_value(r, name)) j[name] = nullptr;
+  for_each_result_value(r, [&](const char* name, const auto&, bool has_value) {
+    if (!has_value) j[name] = nullptr;
   });
   return j;
 }

@@ -5,10 +5,12 @@
 //
 // A JobSpec is fully resolved (no defaults left to the runner) and is stored
 // with its result; JSON is its wire and storage format.
+#include <bit>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -169,6 +171,21 @@ void for_each_result_field(R& r, F&& f) {
 // (result_output_json; from_json reads null back as the default).
 bool result_field_describes_alert(std::string_view name);
 bool result_field_has_value(const JobResult& r, std::string_view name);
+// Calls f(name, r.field, has_value) for each field, in for_each_result_field's
+// order: one walk (the store's INSERT runs it per result).
+template <class F>
+void for_each_result_value(const JobResult& r, F&& f) {
+  static const JobResult defaults;
+  for_each_result_field(r, defaults, [&](const char* name, const auto& value, const auto& fallback) {
+    using T = std::decay_t<decltype(value)>;
+    bool at_default;
+    if constexpr (std::is_same_v<T, double>)
+      at_default = std::bit_cast<std::uint64_t>(value) == std::bit_cast<std::uint64_t>(fallback);  // -0.0 is not 0.0
+    else
+      at_default = value == fallback;
+    f(name, value, r.alert || !at_default || !result_field_describes_alert(name));
+  });
+}
 // to_json with null for every field that has no value: the result in the
 // JSON the commands print and write (`simulate --results`, `trace`).
 nlohmann::json result_output_json(const JobResult& r);
