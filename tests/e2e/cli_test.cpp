@@ -1,7 +1,8 @@
 // End-to-end tests of the command line's contract across commands (issue 27):
-// exit statuses (README, "Exit status"), what `run --workers 0` says, one
-// metric table for `simulate` and `report`, `query` on one campaign at a
-// time and its digits, `status`'s jobs per worker.
+// exit statuses (README, "Exit status"), what `run --workers 0` says, the
+// coordinator's first jobs (for its ETA), one metric table for `simulate`
+// and `report`, `query` on one campaign at a time and its digits,
+// `status`'s jobs per worker.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -101,6 +102,34 @@ TEST(CliRunWorkers, ZeroIsDocumentedAndSaysOnStartThatItWaitsForExternalWorkers)
       << p.err();
   EXPECT_NE(p.err().find("cafarm worker --farm w0test --domain 217"), std::string::npos) << p.err();
   cafarm::e2e::stop(p);
+  std::filesystem::remove_all(dir);
+}
+
+// The coordinator hands out the first encounter of every (condition, logic)
+// first, so the ETA knows each group's cost from the start: with one slow
+// worker, group 1's first job (job 30) is among the first two results, not
+// after the 30 of group 0.
+TEST(CliRunEta, TheCoordinatorRunsEveryGroupsFirstEncounterFirst) {
+  const std::string dir = "/tmp/cafarm-cli-probe-" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::string db = dir + "/p.db";
+  cafarm::e2e::write_file(dir + "/p.toml",
+                          "name = \"probe\"\nlogics = [\"none\", \"CAS-30-500\"]\n[encounters]\ncount = 30\nseed = 1\n"
+                          "[[conditions]]\nname = \"cooperative-0\"\n");
+  cafarm::e2e::Process coordinator = cafarm::e2e::spawn(
+      {CAFARM_BIN, "coordinator", dir + "/p.toml", "--db", db, "--domain", "218", "--farm", "probe", "--progress", "none"},
+      dir, "coordinator");
+  cafarm::e2e::Process worker = cafarm::e2e::spawn(
+      {CAFARM_BIN, "worker", "--domain", "218", "--farm", "probe", "--throttle", "0.2", "--quiet"}, dir, "worker");
+  auto count = [&](const std::string& where) {
+    const CliRun o = stdout_of("query --db " + db + " \"SELECT count(*) FROM results" + where + "\"");
+    return o.exit_code == 0 && o.out.size() > 9 ? std::atoi(o.out.c_str() + 9) : -1;  // after "count(*)\n"
+  };
+  int recorded = 0;
+  ASSERT_TRUE(cafarm::e2e::eventually([&] { return (recorded = count("")) >= 2; }, 60.0)) << coordinator.err();
+  EXPECT_EQ(count(" WHERE job = 30"), 1) << recorded << " results recorded, job 30 not among them";
+  cafarm::e2e::stop(worker);
+  cafarm::e2e::stop(coordinator);
   std::filesystem::remove_all(dir);
 }
 
