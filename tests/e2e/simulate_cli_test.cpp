@@ -230,13 +230,17 @@ TEST(StoreCli, AFifoOrADirectoryIsRefusedAsAStoreNamingIt) {
   const std::string dir = scratch_dir("fifo");
   const std::string fifo = dir + "/part.db", out = dir + "/out.db";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
-  for (const std::string& command : {"merge --db " + out + " " + fifo, "status --db " + fifo, "digest --db " + dir}) {
+  for (const std::string& command : {"merge --db " + out + " " + fifo, "status --db " + fifo}) {
     const CliRun r = cafarm::e2e::shell("timeout 30 " + std::string(CAFARM_BIN) + " " + command + " 2>&1");
     EXPECT_NE(r.exit_code, 0) << command;
     EXPECT_NE(r.exit_code, 124) << command << ": hung";
     EXPECT_NE(r.out.find(": not a regular file (a "), std::string::npos) << command << ": " << r.out;
   }
   EXPECT_FALSE(std::filesystem::exists(out));
+  // A directory as --db of a command that reads a store is a usage error (exit 2, README) naming it.
+  const CliRun r = cafarm::e2e::shell("timeout 30 " + std::string(CAFARM_BIN) + " digest --db " + dir + " 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("directory: " + dir), std::string::npos) << r.out;
 }
 
 // Issue 26, item 8: names with terminal escape sequences are printed escaped

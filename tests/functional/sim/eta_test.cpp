@@ -61,7 +61,9 @@ TEST(InProcessEta, TwoGroupsOfVeryDifferentCostAreEstimatedByTheirOwnCost) {
   int judged = 0;
   for (const Sample& s : samples) {
     if (s.done < 2) continue;  // both groups' first jobs (run first) not yet done
-    if (s.done + 3 > sweep.job_count()) continue;  // the last jobs: too short to judge
+    // The last jobs: too few to judge (one planning encounter costs from under a millisecond to
+    // tens of them, so the mean of the group says little of the last few).
+    if (s.done + 8 > sweep.job_count()) continue;
     ASSERT_TRUE(s.eta_s.has_value()) << s.done;
     const double left_s = std::chrono::duration<double>(end - s.at).count();
     EXPECT_GT(*s.eta_s, left_s / 3.0) << "at " << s.done << " jobs done: ETA " << *s.eta_s << " s, left " << left_s << " s";
