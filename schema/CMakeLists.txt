@@ -21,6 +21,19 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v8.sql
                                                                  ${CMAKE_CURRENT_SOURCE_DIR}/schema_v9.sql)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/schema_sql.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/schema_sql.hpp @ONLY)
-add_library(cafarm_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp)
+# One Store class, its source split by concern (store_internal.hpp: the helpers
+# they share; store_schema.cpp alone includes the generated schema_sql.hpp).
+add_library(cafarm_store STATIC
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_internal.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_open.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_schema.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_campaign.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_lock.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_write.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_checkpoints.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_merge.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_verify.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/store_query.cpp
+)
 target_include_directories(cafarm_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(cafarm_store PUBLIC cafarm_sim SQLite::SQLite3)
