@@ -54,6 +54,21 @@ inline constexpr PinnedDigest kPlannerCases190{
     "first-alert planner cases of 190 encounters (seed 1, CAS-30-500, non-cooperative-1), their JSON",
     "545443e7f5faa1b00220f098dcd53de90db4c331e4a33a79a148fbb6901c98d0"};
 
+// Stores written by the real older builds (tests/data/stores/v<N>/, README.md there names the
+// commit), upgraded by this build (StoreTest.StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews,
+// tests/e2e/store_test.cpp): the digest the old build printed (digest.txt beside the store) until
+// a change of the digest's text moves it; then this value, not the file, is updated.
+struct OlderStore {
+  int version;  // its schema version
+  PinnedDigest digest;
+};
+inline constexpr OlderStore kOlderStores[] = {
+    {7, {"tests/data/stores/v7/campaign.db (cafarm e444701, 48 jobs), upgraded",
+         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+};
+// What the older stores' metrics.csv holds, as the old build's `cafarm query` printed it.
+inline constexpr const char* kOlderStoreMetricsQuery = "SELECT * FROM metrics";
+
 // SHA-256 of a text, lower-case hexadecimal (for pins of texts other than results).
 inline std::string sha256_of(std::string_view text) {
   unsigned char md[EVP_MAX_MD_SIZE];

@@ -25,6 +25,7 @@
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
 #include "logic/logic_factory.hpp"
+#include "pinned_digests.hpp"
 #include "store.hpp"
 #include "sweep/sweep.hpp"
 
@@ -1352,6 +1353,45 @@ TEST_F(StoreTest, ATypedResultComesBackBitForBitAndANegativeZeroAsZero) {
     if (values[k] != 0.0) {
       EXPECT_EQ(canonical_result(back->result), canonical_result(batch.results[k].result)) << k;
     }
+  }
+}
+
+}  // namespace
+}  // namespace cafarm::store
+
+namespace cafarm::store {
+namespace {
+
+// Stores written by the real older builds (issue 32, item 3), not by downgrade():
+// tests/data/stores/v<N>/campaign.db, made by the commit its README.md names with
+// `cafarm run` on a small sweep, with that build's own `cafarm digest` and metrics
+// view beside it. Copied, refused read-only, upgraded by this build: the digest is
+// the pinned one (the old build's, until a change of the digest's text moves it:
+// tests/pinned_digests.hpp), the metrics view prints what the old build printed,
+// and the campaign is whole and consistent.
+TEST_F(StoreTest, StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews) {
+  for (const pinned::OlderStore& old : pinned::kOlderStores) {
+    SCOPED_TRACE("schema version " + std::to_string(old.version));
+    const std::string dir = std::string(CAFARM_SOURCE_DIR) + "/tests/data/stores/v" + std::to_string(old.version);
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+    std::filesystem::copy_file(dir + "/campaign.db", path_);
+    expect_refused_read_only(path_, old.version);
+    Store upgraded(path_, Store::Mode::read_write);
+    EXPECT_TRUE(upgraded.migrated());
+    const std::int64_t id = *upgraded.latest_campaign();
+    const std::string now = upgraded.digest(id);
+    EXPECT_EQ(now, old.digest.sha256) << old.digest.name << ": now: " << now
+                                      << " (update procedure: tests/pinned_digests.hpp)";
+    EXPECT_TRUE(upgraded.inconsistencies(id).empty());
+    const Progress p = upgraded.progress(id);
+    EXPECT_EQ(p.done, p.total);
+    EXPECT_GT(p.total, 0u);
+    std::ostringstream metrics;
+    upgraded.query_csv(pinned::kOlderStoreMetricsQuery, metrics);
+    std::ifstream expected_file(dir + "/metrics.csv");
+    std::stringstream expected;
+    expected << expected_file.rdbuf();
+    EXPECT_EQ(metrics.str(), expected.str()) << "the metrics view of the upgraded store";
   }
 }
 
