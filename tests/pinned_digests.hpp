@@ -63,6 +63,8 @@ struct OlderStore {
   PinnedDigest digest;
 };
 inline constexpr OlderStore kOlderStores[] = {
+    {5, {"tests/data/stores/v5/campaign.db (cafarm 5488a9e, 48 jobs), upgraded",
+         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
     {6, {"tests/data/stores/v6/campaign.db (cafarm 8ddd987, 48 jobs), upgraded",
          "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
     {7, {"tests/data/stores/v7/campaign.db (cafarm e444701, 48 jobs), upgraded",
