@@ -1367,7 +1367,8 @@ namespace {
 // `cafarm run` on a small sweep, with that build's own `cafarm digest` and metrics
 // view beside it. Copied, refused read-only, upgraded by this build: the digest is
 // the pinned one (the old build's, until a change of the digest's text moves it:
-// tests/pinned_digests.hpp), the metrics view prints what the old build printed,
+// tests/pinned_digests.hpp), the metrics view prints what the old build printed (every
+// column it had, the same text in every row),
 // and the campaign is whole and consistent.
 TEST_F(StoreTest, StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews) {
   for (const pinned::OlderStore& old : pinned::kOlderStores) {
@@ -1386,12 +1387,39 @@ TEST_F(StoreTest, StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews) 
     const Progress p = upgraded.progress(id);
     EXPECT_EQ(p.done, p.total);
     EXPECT_GT(p.total, 0u);
+    // Every column the old build's metrics view printed, with the same text in every row (a
+    // later version's view may add columns: schema 2 added nm_res and the condition's noise).
     std::ostringstream metrics;
     upgraded.query_csv(pinned::kOlderStoreMetricsQuery, metrics);
     std::ifstream expected_file(dir + "/metrics.csv");
     std::stringstream expected;
     expected << expected_file.rdbuf();
-    EXPECT_EQ(metrics.str(), expected.str()) << "the metrics view of the upgraded store";
+    const auto table = [](const std::string& csv) {  // rows of {column: text}; no quoted commas in these views
+      std::vector<std::map<std::string, std::string>> rows;
+      std::istringstream in(csv);
+      std::vector<std::string> header;
+      for (std::string line; std::getline(in, line);) {
+        std::vector<std::string> cells;
+        std::istringstream fields(line);
+        for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+        if (line.ends_with(",")) cells.emplace_back();
+        if (header.empty()) {
+          header = cells;
+          continue;
+        }
+        std::map<std::string, std::string>& row = rows.emplace_back();
+        for (std::size_t c = 0; c < header.size(); ++c) row[header[c]] = c < cells.size() ? cells[c] : "";
+      }
+      return rows;
+    };
+    const auto before = table(expected.str()), after = table(metrics.str());
+    ASSERT_EQ(after.size(), before.size()) << metrics.str();
+    ASSERT_FALSE(before.empty());
+    for (std::size_t r = 0; r < before.size(); ++r)
+      for (const auto& [column, text] : before[r]) {
+        ASSERT_TRUE(after[r].count(column)) << "row " << r << ": no column " << column << " after the upgrade";
+        EXPECT_EQ(after[r].at(column), text) << "row " << r << ", column " << column;
+      }
   }
 }
 
