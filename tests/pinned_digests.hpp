@@ -63,6 +63,8 @@ struct OlderStore {
   PinnedDigest digest;
 };
 inline constexpr OlderStore kOlderStores[] = {
+    {1, {"tests/data/stores/v1/campaign.db (cafarm 6a36b8a, 48 jobs), upgraded",
+         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
     {2, {"tests/data/stores/v2/campaign.db (cafarm 8435c57, 48 jobs), upgraded",
          "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
     {3, {"tests/data/stores/v3/campaign.db (cafarm c839b09, 48 jobs), upgraded",

@@ -1415,9 +1415,20 @@ TEST_F(StoreTest, StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews) 
     const auto before = table(expected.str()), after = table(metrics.str());
     ASSERT_EQ(after.size(), before.size()) << metrics.str();
     ASSERT_FALSE(before.empty());
+    // A metric without a denominator, which schema 1's view printed as 0, is NULL since schema 2.
+    const auto denominator = [](const std::string& column) -> std::string {
+      if (column.rfind("rr", 0) == 0) return "necessary_alerts";
+      if (column.rfind("pr_nmac", 0) == 0) return "n";
+      for (const char* m : {"pr_ua", "pr_sc", "pr_coc", "e_ava", "e_err"})
+        if (column.rfind(m, 0) == 0) return "alerts";
+      return "";
+    };
     for (std::size_t r = 0; r < before.size(); ++r)
       for (const auto& [column, text] : before[r]) {
         ASSERT_TRUE(after[r].count(column)) << "row " << r << ": no column " << column << " after the upgrade";
+        const std::string d = denominator(column);
+        if (old.version < 2 && text == "0" && after[r].at(column).empty() && !d.empty() && before[r].at(d) == "0")
+          continue;
         EXPECT_EQ(after[r].at(column), text) << "row " << r << ", column " << column;
       }
   }
