@@ -25,6 +25,7 @@
 #include "evaluation/digest.hpp"
 #include "evaluation/metrics.hpp"
 #include "logic/logic_factory.hpp"
+#include "pinned_digests.hpp"
 #include "store.hpp"
 #include "sweep/sweep.hpp"
 
@@ -1572,6 +1573,78 @@ TEST(SchemaDocs, SchemaMdAndFarmMdNameKSchemaVersion) {
   EXPECT_TRUE(std::filesystem::exists(std::string(CAFARM_SOURCE_DIR) + "/schema/schema_v" + v + ".sql"));
   EXPECT_FALSE(std::filesystem::exists(std::string(CAFARM_SOURCE_DIR) + "/schema/schema_v" +
                                        std::to_string(kSchemaVersion + 1) + ".sql"));
+}
+
+// Stores written by the real older builds (issue 32, item 3), not by downgrade():
+// tests/data/stores/v<N>/campaign.db, made by the commit its README.md names with
+// `cafarm run` on a small sweep, with that build's own `cafarm digest` and metrics
+// view beside it. Copied, refused read-only, upgraded by this build: the digest is
+// the pinned one (the old build's, until a change of the digest's text moves it:
+// tests/pinned_digests.hpp), the metrics view prints what the old build printed (every
+// column it had, the same text in every row),
+// and the campaign is whole and consistent.
+TEST_F(StoreTest, StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews) {
+  for (const pinned::OlderStore& old : pinned::kOlderStores) {
+    SCOPED_TRACE("schema version " + std::to_string(old.version));
+    const std::string dir = std::string(CAFARM_SOURCE_DIR) + "/tests/data/stores/v" + std::to_string(old.version);
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+    std::filesystem::copy_file(dir + "/campaign.db", path_);
+    expect_refused_read_only(path_, old.version);
+    Store upgraded(path_, Store::Mode::read_write);
+    EXPECT_TRUE(upgraded.migrated());
+    const std::int64_t id = *upgraded.latest_campaign();
+    const std::string now = upgraded.digest(id);
+    EXPECT_EQ(now, old.digest.sha256) << old.digest.name << ": now: " << now
+                                      << " (update procedure: tests/pinned_digests.hpp)";
+    EXPECT_TRUE(upgraded.inconsistencies(id).empty());
+    const Progress p = upgraded.progress(id);
+    EXPECT_EQ(p.done, p.total);
+    EXPECT_GT(p.total, 0u);
+    // Every column the old build's metrics view printed, with the same text in every row (a
+    // later version's view may add columns: schema 2 added nm_res and the condition's noise).
+    std::ostringstream metrics;
+    upgraded.query_csv(pinned::kOlderStoreMetricsQuery, metrics);
+    std::ifstream expected_file(dir + "/metrics.csv");
+    std::stringstream expected;
+    expected << expected_file.rdbuf();
+    const auto table = [](const std::string& csv) {  // rows of {column: text}; no quoted commas in these views
+      std::vector<std::map<std::string, std::string>> rows;
+      std::istringstream in(csv);
+      std::vector<std::string> header;
+      for (std::string line; std::getline(in, line);) {
+        std::vector<std::string> cells;
+        std::istringstream fields(line);
+        for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+        if (line.ends_with(",")) cells.emplace_back();
+        if (header.empty()) {
+          header = cells;
+          continue;
+        }
+        std::map<std::string, std::string>& row = rows.emplace_back();
+        for (std::size_t c = 0; c < header.size(); ++c) row[header[c]] = c < cells.size() ? cells[c] : "";
+      }
+      return rows;
+    };
+    const auto before = table(expected.str()), after = table(metrics.str());
+    ASSERT_EQ(after.size(), before.size()) << metrics.str();
+    ASSERT_FALSE(before.empty());
+    // A metric without a denominator, which schema 1's view printed as 0, is NULL since schema 2.
+    const auto denominator = [](const std::string& column) -> std::string {
+      if (column.rfind("rr", 0) == 0) return "necessary_alerts";
+      if (column.rfind("pr_nmac", 0) == 0) return "n";
+      for (const char* m : {"pr_ua", "pr_sc", "pr_coc", "e_ava", "e_err"})
+        if (column.rfind(m, 0) == 0) return "alerts";
+      return "";
+    };
+    for (std::size_t r = 0; r < before.size(); ++r)
+      for (const auto& [column, text] : before[r]) {
+        ASSERT_TRUE(after[r].count(column)) << "row " << r << ": no column " << column << " after the upgrade";
+        const std::string d = denominator(column);
+        if (old.version < 2 && text == "0" && after[r].at(column).empty() && !d.empty() && before[r].at(d) == "0")
+          continue;
+        EXPECT_EQ(after[r].at(column), text) << "row " << r << ", column " << column;
+      }
+  }
 }
 
 }  // namespace
