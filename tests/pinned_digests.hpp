@@ -58,26 +58,30 @@ inline constexpr PinnedDigest kPlannerCases190{
 // Stores written by the real older builds (tests/data/stores/v<N>/, README.md there names the
 // commit), upgraded by this build (StoreTest.StoresWrittenByOlderBuildsAreUpgradedWithTheirDigestAndViews,
 // tests/e2e/store_test.cpp): the digest the old build printed (digest.txt beside the store) until
-// a change of the digest's text moves it; then this value, not the file, is updated.
+// a change of the digest's text moves it; then this value, not the file, is updated. Digest
+// version 2 (issue 26, item 7: the labels covered) moved them all from the old builds'
+// cd1c4911...; the value is the in-process `cafarm simulate --sweep tests/data/stores/v<N>/sweep.toml --digest`.
 struct OlderStore {
   int version;  // its schema version
   PinnedDigest digest;
 };
 inline constexpr OlderStore kOlderStores[] = {
     {1, {"tests/data/stores/v1/campaign.db (cafarm 6a36b8a, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
     {2, {"tests/data/stores/v2/campaign.db (cafarm 8435c57, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
     {3, {"tests/data/stores/v3/campaign.db (cafarm c839b09, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
     {4, {"tests/data/stores/v4/campaign.db (cafarm 5c46165, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
     {5, {"tests/data/stores/v5/campaign.db (cafarm 5488a9e, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
     {6, {"tests/data/stores/v6/campaign.db (cafarm 8ddd987, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
     {7, {"tests/data/stores/v7/campaign.db (cafarm e444701, 48 jobs), upgraded",
-         "cd1c491136b2d1672109413b114367ee7c164b5f89e35676e32c82bbdc052f5c"}},
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
+    {8, {"tests/data/stores/v8/campaign.db (cafarm c74d878, 48 jobs), upgraded",
+         "f848b228d7ac7a5648c35c4cec5b851dd5fc0af4875fe9bc6655ef42ef1193f3"}},
 };
 // What the older stores' metrics.csv holds, as the old build's `cafarm query` printed it.
 inline constexpr const char* kOlderStoreMetricsQuery = "SELECT * FROM metrics";
