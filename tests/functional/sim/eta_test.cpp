@@ -33,11 +33,12 @@ TEST(InProcessOrder, EveryGroupsFirstEncounterRunsFirstThenEveryOtherJobOnce) {
 
 // Two groups of very different cost: the unequipped reference (no logic) and
 // the planning logic, last in the sweep. A rate of jobs per second would
-// read the cheap half as most of the work; the estimate stays within a
-// factor 3 of the time that was left (the ratio of the costs is about 50).
+// read the cheap half as most of the work (3 to 46 times short before issue 27);
+// the estimate is at least a third of the time that was left (the ratio of the
+// costs is about 50).
 TEST(InProcessEta, TwoGroupsOfVeryDifferentCostAreEstimatedByTheirOwnCost) {
   const Sweep sweep = parse_sweep(
-      "name = \"eta\"\nlogics = [\"none\", \"CAS-30-500-TP\"]\n[encounters]\ncount = 16\nseed = 4\n"
+      "name = \"eta\"\nlogics = [\"none\", \"CAS-30-500-TP\"]\n[encounters]\ncount = 24\nseed = 4\n"
       "[[conditions]]\nname = \"a\"\n",
       "test");
   using Clock = std::chrono::steady_clock;
@@ -60,14 +61,21 @@ TEST(InProcessEta, TwoGroupsOfVeryDifferentCostAreEstimatedByTheirOwnCost) {
   ASSERT_GT(dear_s, 10.0 * cheap_s) << "the two groups must differ in cost for this test to mean anything";
   int judged = 0;
   for (const Sample& s : samples) {
-    if (s.done < 2) continue;  // both groups' first jobs (run first) not yet done
+    // Until three of the planning logic's jobs are measured: its first (run second) is one
+    // sample, and the dearest (the planner's one-time set-up), so under load it alone may
+    // make the estimate several times the rest's cost. A rate of jobs per second is still
+    // 6 times short there (the 24 cheap and 3 dear jobs done against 21 dear ones left).
+    if (s.done < sweep.encounter_count + 3) continue;
     // The last jobs: too few to judge (one planning encounter costs from under a millisecond to
     // tens of them, so the mean of the group says little of the last few).
     if (s.done + 8 > sweep.job_count()) continue;
     ASSERT_TRUE(s.eta_s.has_value()) << s.done;
     const double left_s = std::chrono::duration<double>(end - s.at).count();
     EXPECT_GT(*s.eta_s, left_s / 3.0) << "at " << s.done << " jobs done: ETA " << *s.eta_s << " s, left " << left_s << " s";
-    EXPECT_LT(*s.eta_s, left_s * 3.0) << "at " << s.done << " jobs done: ETA " << *s.eta_s << " s, left " << left_s << " s";
+    // Above it the bound is wider: the last six of these planning encounters have no alert and
+    // cost a fraction of the mean of those before them, so a mean-cost estimate overshoots
+    // near the end (up to 4 times, seen with both cores loaded), as it should.
+    EXPECT_LT(*s.eta_s, left_s * 10.0) << "at " << s.done << " jobs done: ETA " << *s.eta_s << " s, left " << left_s << " s";
     ++judged;
   }
   EXPECT_GT(judged, 0) << samples.size() << " progress calls";
