@@ -174,20 +174,6 @@ void OutcomeTally::add(std::uint64_t job, const JobOutcome& outcome) {
     by_subset_[numbering_.group(job)][static_cast<std::size_t>(subset_of_[numbering_.encounter(job)])].add(outcome.result);
 }
 
-std::vector<OutcomeCounts> count_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes) {
-  OutcomeTally tally(sweep);
-  for (std::uint64_t job = 0; job < outcomes.size(); ++job) tally.add(job, outcomes[job]);
-  return tally.counts();
-}
-
-std::vector<std::vector<OutcomeCounts>> count_outcomes_by_subset(const Sweep& sweep,
-                                                                 const std::vector<JobOutcome>& outcomes,
-                                                                 const std::vector<int>& subset_of, int subsets) {
-  OutcomeTally tally(sweep, subset_of, subsets);
-  for (std::uint64_t job = 0; job < outcomes.size(); ++job) tally.add(job, outcomes[job]);
-  return tally.by_subset();
-}
-
 std::string digest_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes) {
   OutcomeTally tally(sweep);
   for (std::uint64_t job = 0; job < outcomes.size(); ++job) tally.add(job, outcomes[job]);

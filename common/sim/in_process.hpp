@@ -75,16 +75,6 @@ class OutcomeTally {
   ResultsDigest digest_;
 };
 
-// Counts per (condition, logic) in sweep order: index c * logics + l.
-// Failed jobs are left out of the counts (and reported by the caller).
-std::vector<OutcomeCounts> count_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes);
-
-// The same per (condition, logic), split by encounter into the random subsets
-// of evaluation/subsets.hpp: entry [group][subset].
-std::vector<std::vector<OutcomeCounts>> count_outcomes_by_subset(const Sweep& sweep,
-                                                                 const std::vector<JobOutcome>& outcomes,
-                                                                 const std::vector<int>& subset_of, int subsets);
-
 // SHA-256 digest of the results in job order (evaluation/digest.hpp); a failed
 // job contributes its error text, so a failure also changes the digest.
 std::string digest_outcomes(const Sweep& sweep, const std::vector<JobOutcome>& outcomes);
